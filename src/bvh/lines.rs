@@ -1,0 +1,97 @@
+//! Splitting a BVH file into numbered lines and whitespace-separated tokens.
+//!
+//! Works on bytes so that a stray non-UTF-8 byte in a data row is reported
+//! as a bad value on its line instead of failing the whole file up front.
+
+/// A cursor over the lines of a file, numbered from 1.
+pub(crate) struct Lines<'a> {
+    rest: &'a [u8],
+    number: usize,
+}
+
+impl<'a> Lines<'a> {
+    pub(crate) fn new(bytes: &'a [u8]) -> Self {
+        Lines {
+            rest: bytes,
+            number: 0,
+        }
+    }
+
+    /// Number of the line most recently returned (0 before the first).
+    pub(crate) fn number(&self) -> usize {
+        self.number
+    }
+
+    /// The next line without its terminator (`\n`, `\r\n` or a lone `\r` before `\n`).
+    pub(crate) fn next_line(&mut self) -> Option<&'a [u8]> {
+        if self.rest.is_empty() {
+            return None;
+        }
+        let (line, rest) = match self.rest.iter().position(|&b| b == b'\n') {
+            Some(end) => (&self.rest[..end], &self.rest[end + 1..]),
+            None => (self.rest, &[][..]),
+        };
+        self.rest = rest;
+        self.number += 1;
+        Some(line.strip_suffix(b"\r").unwrap_or(line))
+    }
+
+    /// The next line holding at least one token, with its tokens.
+    pub(crate) fn next_tokens(&mut self) -> Option<Vec<&'a [u8]>> {
+        while let Some(line) = self.next_line() {
+            let tokens: Vec<&[u8]> = tokens(line).collect();
+            if !tokens.is_empty() {
+                return Some(tokens);
+            }
+        }
+        None
+    }
+
+    /// True when nothing but whitespace is left.
+    pub(crate) fn rest_is_blank(&self) -> bool {
+        self.rest.iter().all(u8::is_ascii_whitespace)
+    }
+
+    /// Bytes not yet consumed.
+    pub(crate) fn remaining_len(&self) -> usize {
+        self.rest.len()
+    }
+}
+
+/// Whitespace-separated tokens of one line (spaces, tabs, stray `\r`).
+pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
+    line.split(u8::is_ascii_whitespace).filter(|t| !t.is_empty())
+}
+
+/// Renders a token for an error message, replacing invalid UTF-8 and keeping it short.
+pub(crate) fn show(token: &[u8]) -> String {
+    let text = String::from_utf8_lossy(token);
+    if text.chars().count() > 40 {
+        let short: String = text.chars().take(40).collect();
+        format!("{short}...")
+    } else {
+        text.into_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mixed_line_endings_and_final_line_without_newline() {
+        let mut lines = Lines::new(b"a\r\nb\n\nc");
+        assert_eq!(lines.next_line(), Some(&b"a"[..]));
+        assert_eq!(lines.next_line(), Some(&b"b"[..]));
+        assert_eq!(lines.next_tokens(), Some(vec![&b"c"[..]]));
+        assert_eq!(lines.number(), 4);
+        assert_eq!(lines.next_line(), None);
+        assert!(lines.rest_is_blank());
+    }
+
+    #[test]
+    fn tokens_split_on_tabs_and_runs_of_spaces() {
+        let t: Vec<&[u8]> = tokens(b"\t1.5   -2\t\t.5 ").collect();
+        assert_eq!(t, vec![&b"1.5"[..], &b"-2"[..], &b".5"[..]]);
+    }
+}

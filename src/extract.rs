@@ -1,0 +1,81 @@
+//! The extract job for one clip: build the objective, run the chosen method,
+//! optionally solve exactly for the gap, and assemble the report.
+
+use std::time::Instant;
+
+use crate::bvh::Clip;
+use crate::error::Result;
+use crate::method::gwo::Gwo;
+use crate::method::optimal::{self, Optimal};
+use crate::method::Selector;
+use crate::objective::Objective;
+use crate::report::{Report, measure};
+
+/// A validated method choice.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Method {
+    /// The binary Grey Wolf Optimizer.
+    Gwo(Gwo),
+    /// The exact solver.
+    Optimal(Optimal),
+}
+
+impl Method {
+    /// The method as a [`Selector`].
+    pub fn selector(&self) -> &dyn Selector {
+        match self {
+            Method::Gwo(g) => g,
+            Method::Optimal(o) => o,
+        }
+    }
+}
+
+/// Everything `extract` needs besides the clip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExtractConfig {
+    /// The method and its knobs.
+    pub method: Method,
+    /// The weight `l` of eq. (9).
+    pub weight: f64,
+    /// Also compute the exact optimum and the gap to it.
+    pub gap: bool,
+}
+
+impl ExtractConfig {
+    /// Checks the settings; errors name the flag.
+    pub fn validate(&self) -> Result<()> {
+        if !(0.0..=1.0).contains(&self.weight) {
+            return Err(crate::Error::Config(format!(
+                "--weight must be between 0 and 1, got {}",
+                self.weight
+            )));
+        }
+        if let Method::Gwo(g) = &self.method {
+            g.validate()?;
+        }
+        Ok(())
+    }
+}
+
+/// Runs the configured method on `clip` and reports the keys.
+pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
+    config.validate()?;
+    let objective = Objective::new(&clip.motion, config.weight);
+    let selector = config.method.selector();
+    let start = Instant::now();
+    let selection = selector.select(&objective)?;
+    let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
+    let mut report = Report::new(
+        clip,
+        &objective,
+        selector.name(),
+        selector.params(),
+        &selection,
+        elapsed_ms,
+    );
+    if config.gap {
+        let best = optimal::minimum_fitness_keys(&objective);
+        report.set_optimum(measure(clip, &objective, &best).fitness);
+    }
+    Ok(report)
+}

@@ -1,0 +1,27 @@
+//! gwo-keys: keyframe extraction for motion capture after Zhang, Li and Zhang,
+//! "Motion Key frame Extraction Based on Grey Wolf Optimization Algorithm".
+//!
+//! The pipeline is: [`bvh::load`] a clip into a [`motion::Motion`] matrix,
+//! build an [`objective::Objective`] (eqs. 9-12, with O(channels) segment
+//! costs from [`segment`]), run a [`method::Selector`] (the binary GWO or the
+//! exact solver), and turn the keys into a [`report::Report`]. The binary in
+//! `src/main.rs` is a thin layer over [`cli`].
+#![deny(missing_docs)]
+
+pub mod bvh;
+pub mod cli;
+pub mod error;
+pub mod extract;
+pub mod interpolate;
+pub mod method;
+pub mod motion;
+pub mod objective;
+pub mod output;
+pub mod report;
+pub mod segment;
+pub mod skeleton;
+
+pub use error::{Error, Result};
+
+/// The crate version, recorded in every report.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");

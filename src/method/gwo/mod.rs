@@ -1,0 +1,367 @@
+//! The binary Grey Wolf Optimizer of the paper, with switchable improvements.
+//!
+//! A wolf is a key set (sorted frames, first and last always keys). Each
+//! iteration moves every wolf towards the three best key sets found so far
+//! (alpha, beta, delta) with `a` falling linearly from 2 to 0 ([`update`]), then
+//! scores the pack in parallel. Random numbers are drawn sequentially from one
+//! seeded generator before scoring, so the result does not depend on the
+//! thread count.
+//!
+//! The paper-faithful form is `--variant bgwo2|bgwo1 --init-density 0.5
+//! --refine none`. The improvements, each a named switch recorded in the
+//! report, are a sparse initial pack (`--init-density auto`) and a local
+//! refinement of new alphas ([`refine`], `--refine alpha`) or of the final
+//! one only (`--refine final`).
+
+mod random;
+mod refine;
+mod update;
+
+use std::fmt;
+
+use rayon::prelude::*;
+use serde_json::{Map, Value, json};
+
+use super::{Selection, Selector, trivial_keys};
+use crate::error::{Error, Result};
+use crate::objective::Objective;
+use random::Uniforms;
+
+/// Which binary form of the position update to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// Emary et al. 2016 bGWO1: per-leader sigmoid step, then stochastic crossover.
+    Bgwo1,
+    /// Emary et al. 2016 bGWO2: sigmoid of the averaged continuous position.
+    Bgwo2,
+}
+
+impl Variant {
+    /// Name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Bgwo1 => "bgwo1",
+            Variant::Bgwo2 => "bgwo2",
+        }
+    }
+}
+
+/// Density of keys in the initial pack.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InitDensity {
+    /// Every interior frame is a key with this probability (the paper: 0.5).
+    Fixed(f64),
+    /// Wolf w of K gets density 2^(-1 - 5w/(K-1)): from 1/2 down to 1/64, so
+    /// the pack spans dense to sparse key sets.
+    Auto,
+}
+
+impl InitDensity {
+    fn for_wolf(self, wolf: usize, wolves: usize) -> f64 {
+        match self {
+            InitDensity::Fixed(d) => d,
+            InitDensity::Auto => {
+                let t = if wolves > 1 {
+                    wolf as f64 / (wolves - 1) as f64
+                } else {
+                    0.0
+                };
+                0.5f64.powf(1.0 + 5.0 * t)
+            }
+        }
+    }
+}
+
+impl fmt::Display for InitDensity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            InitDensity::Fixed(d) => write!(f, "{d}"),
+            InitDensity::Auto => f.write_str("auto"),
+        }
+    }
+}
+
+/// When to apply the local refinement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refine {
+    /// Never (the paper).
+    None,
+    /// Once, to the final alpha.
+    Final,
+    /// To every new alpha during the run (a memetic GWO), and the final one.
+    Alpha,
+}
+
+impl Refine {
+    /// Name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Refine::None => "none",
+            Refine::Final => "final",
+            Refine::Alpha => "alpha",
+        }
+    }
+}
+
+/// Largest number of refinement passes per call (each is O(frames x channels)).
+const REFINE_PASSES: usize = 100;
+
+/// Settings of one GWO run (already validated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gwo {
+    /// Pack size K.
+    pub wolves: usize,
+    /// Iterations M.
+    pub iterations: usize,
+    /// The weight `l` the objective was built with (recorded in the report).
+    pub weight: f64,
+    /// Seed of the ChaCha8 generator.
+    pub seed: u64,
+    /// Position update.
+    pub variant: Variant,
+    /// Initial key density.
+    pub init_density: InitDensity,
+    /// Local refinement.
+    pub refine: Refine,
+}
+
+impl Default for Gwo {
+    fn default() -> Self {
+        Gwo {
+            wolves: 30,
+            iterations: 100,
+            weight: 0.3,
+            seed: 0,
+            variant: Variant::Bgwo2,
+            init_density: InitDensity::Auto,
+            refine: Refine::Alpha,
+        }
+    }
+}
+
+impl Gwo {
+    /// Checks ranges; messages name the flag.
+    pub fn validate(&self) -> Result<()> {
+        if self.wolves < 3 {
+            return Err(Error::Config(format!(
+                "--wolves must be at least 3 (alpha, beta and delta), got {}",
+                self.wolves
+            )));
+        }
+        if let InitDensity::Fixed(d) = self.init_density {
+            if !(d > 0.0 && d <= 1.0) {
+                return Err(Error::Config(format!(
+                    "--init-density must be in (0, 1] or 'auto', got {d}"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs the optimizer, telling `observer` the alpha fitness after each iteration.
+    pub fn run(&self, objective: &Objective, observer: &mut dyn FnMut(usize, f64)) -> Selection {
+        let frames = objective.frames();
+        if let Some(keys) = trivial_keys(frames) {
+            return Selection {
+                keys,
+                evaluations: 0,
+                iterations: 0,
+            };
+        }
+        let mut random = Uniforms::new(self.seed);
+        let mut pack: Vec<Vec<usize>> = (0..self.wolves)
+            .map(|w| {
+                let density = self.init_density.for_wolf(w, self.wolves);
+                initial_wolf(frames, density, &mut random)
+            })
+            .collect();
+        let mut fitness = score_pack(objective, &pack);
+        let mut evaluations = pack.len() as u64;
+        let mut leaders = Leaders::default();
+        for (keys, &f) in pack.iter().zip(&fitness) {
+            leaders.offer(keys, f);
+        }
+        if self.refine == Refine::Alpha {
+            self.refine_alpha(objective, &mut leaders);
+        }
+
+        let mut next = Vec::new();
+        for t in 0..self.iterations {
+            // a falls linearly from 2 (first iteration) to 0 (last).
+            let a = if self.iterations > 1 {
+                2.0 * (1.0 - t as f64 / (self.iterations - 1) as f64)
+            } else {
+                0.0
+            };
+            let snapshot = leaders.keys();
+            let lead = [&snapshot[0][..], &snapshot[1][..], &snapshot[2][..]];
+            for wolf in &mut pack {
+                update::step(self.variant, wolf, lead, a, frames, &mut random, &mut next);
+                std::mem::swap(wolf, &mut next);
+            }
+            fitness = score_pack(objective, &pack);
+            evaluations += pack.len() as u64;
+            let alpha_before = leaders.alpha_fitness();
+            for (keys, &f) in pack.iter().zip(&fitness) {
+                leaders.offer(keys, f);
+            }
+            if self.refine == Refine::Alpha && leaders.alpha_fitness() < alpha_before {
+                self.refine_alpha(objective, &mut leaders);
+            }
+            observer(t, leaders.alpha_fitness());
+        }
+        if self.refine == Refine::Final {
+            self.refine_alpha(objective, &mut leaders);
+        }
+        Selection {
+            keys: leaders.alpha().to_vec(),
+            evaluations,
+            iterations: self.iterations as u64,
+        }
+    }
+
+    fn refine_alpha(&self, objective: &Objective, leaders: &mut Leaders) {
+        let mut keys = leaders.alpha().to_vec();
+        refine::refine(
+            objective.costs(),
+            objective.key_weight(),
+            objective.segment_weight(),
+            &mut keys,
+            REFINE_PASSES,
+        );
+        let f = objective.fitness(&keys);
+        leaders.offer(&keys, f);
+    }
+}
+
+impl Selector for Gwo {
+    fn name(&self) -> &'static str {
+        "gwo"
+    }
+
+    fn params(&self) -> Map<String, Value> {
+        let mut params = Map::new();
+        params.insert("seed".into(), json!(self.seed));
+        params.insert("variant".into(), json!(self.variant.name()));
+        params.insert("wolves".into(), json!(self.wolves));
+        params.insert("iterations".into(), json!(self.iterations));
+        params.insert("weight".into(), json!(self.weight));
+        params.insert("init_density".into(), json!(self.init_density.to_string()));
+        params.insert("refine".into(), json!(self.refine.name()));
+        params
+    }
+
+    fn select(&self, objective: &Objective) -> Result<Selection> {
+        self.validate()?;
+        Ok(self.run(objective, &mut |_, _| {}))
+    }
+}
+
+/// A random key set: each interior frame a key with probability `density`.
+fn initial_wolf(frames: usize, density: f64, random: &mut Uniforms) -> Vec<usize> {
+    let mut keys = vec![0];
+    for n in 1..frames - 1 {
+        if random.fine() <= density {
+            keys.push(n);
+        }
+    }
+    keys.push(frames - 1);
+    keys
+}
+
+/// Fitness of every wolf, in parallel; order is the pack's.
+fn score_pack(objective: &Objective, pack: &[Vec<usize>]) -> Vec<f64> {
+    pack.par_iter().map(|keys| objective.fitness(keys)).collect()
+}
+
+/// The three best distinct key sets seen so far, best first.
+#[derive(Debug, Default)]
+struct Leaders {
+    best: Vec<(f64, Vec<usize>)>,
+}
+
+impl Leaders {
+    fn offer(&mut self, keys: &[usize], fitness: f64) {
+        if self.best.iter().any(|(_, k)| k == keys) {
+            return;
+        }
+        if self.best.len() == 3 && fitness >= self.best[2].0 {
+            return;
+        }
+        let at = self.best.partition_point(|(f, _)| *f <= fitness);
+        self.best.insert(at, (fitness, keys.to_vec()));
+        self.best.truncate(3);
+    }
+
+    fn alpha(&self) -> &[usize] {
+        &self.best[0].1
+    }
+
+    fn alpha_fitness(&self) -> f64 {
+        self.best[0].0
+    }
+
+    /// Alpha, beta, delta (repeating the last when fewer than three are known).
+    fn keys(&self) -> [Vec<usize>; 3] {
+        let get = |i: usize| self.best[i.min(self.best.len() - 1)].1.clone();
+        [get(0), get(1), get(2)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::Motion;
+
+    fn wavy(frames: usize) -> Motion {
+        let values = (0..frames * 3)
+            .map(|k| {
+                let (n, c) = ((k / 3) as f64, (k % 3) as f64);
+                (n * 0.11 * (c + 1.0)).sin() * 10.0 + n * 0.05
+            })
+            .collect();
+        Motion::from_rows(frames, 3, values)
+    }
+
+    #[test]
+    fn alpha_fitness_never_rises() {
+        let obj = Objective::new(&wavy(120), 0.3);
+        for refine in [Refine::None, Refine::Alpha] {
+            let gwo = Gwo {
+                iterations: 40,
+                refine,
+                ..Gwo::default()
+            };
+            let mut history = Vec::new();
+            let sel = gwo.run(&obj, &mut |_, f| history.push(f));
+            assert_eq!(history.len(), 40);
+            assert!(history.windows(2).all(|w| w[1] <= w[0]));
+            assert_eq!(*history.last().unwrap(), obj.fitness(&sel.keys));
+            assert_eq!(sel.evaluations, 30 * 41);
+        }
+    }
+
+    #[test]
+    fn leaders_stay_sorted_and_distinct() {
+        let mut l = Leaders::default();
+        l.offer(&[0, 9], 0.5);
+        l.offer(&[0, 9], 0.5);
+        l.offer(&[0, 3, 9], 0.2);
+        l.offer(&[0, 4, 9], 0.9);
+        l.offer(&[0, 5, 9], 0.1);
+        let f: Vec<f64> = l.best.iter().map(|b| b.0).collect();
+        assert_eq!(f, vec![0.1, 0.2, 0.5]);
+    }
+
+    #[test]
+    fn too_few_wolves_is_a_config_error() {
+        let gwo = Gwo {
+            wolves: 2,
+            ..Gwo::default()
+        };
+        assert_eq!(
+            gwo.validate().unwrap_err().to_string(),
+            "--wolves must be at least 3 (alpha, beta and delta), got 2"
+        );
+    }
+}

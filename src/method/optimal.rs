@@ -1,0 +1,245 @@
+//! The exact optimum, as a shortest path over frames.
+//!
+//! Because the fitness is `key_weight` per key plus `segment_weight` times each
+//! segment's cost, the best key set ending at frame j is the best over i < j
+//! of (best ending at i) + (segment i..j): a dynamic programme over frames
+//! with O(N^2) segment costs of O(channels) each. With `count` fixed the same
+//! recursion runs once per key, minimising the error alone.
+//!
+//! Segment costs are computed a block of rows at a time in parallel (they do
+//! not depend on the recursion) and scanned sequentially, so memory stays
+//! O(block x N) and the answer does not depend on the thread count. For the
+//! fixed-count form the whole triangle is cached when it is small enough.
+
+use rayon::prelude::*;
+use serde_json::{Map, Value, json};
+
+use super::{Selection, Selector, trivial_keys};
+use crate::error::{Error, Result};
+use crate::objective::Objective;
+use crate::segment::SegmentCosts;
+
+/// Rows of segment costs computed together.
+const BLOCK: usize = 64;
+/// Largest cost triangle (entries) kept in memory for the fixed-count solver (128 MiB).
+const TRIANGLE_LIMIT: usize = 16 << 20;
+
+/// The exact solver: minimum fitness, or minimum error with exactly `count` keys.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Optimal {
+    /// The weight `l` the objective was built with (recorded in the report).
+    pub weight: f64,
+    /// Exactly this many keys, minimising E; `None` minimises the fitness.
+    pub count: Option<usize>,
+}
+
+impl Selector for Optimal {
+    fn name(&self) -> &'static str {
+        "optimal"
+    }
+
+    fn params(&self) -> Map<String, Value> {
+        let mut params = Map::new();
+        params.insert("weight".into(), json!(self.weight));
+        params.insert("count".into(), json!(self.count));
+        params
+    }
+
+    fn select(&self, objective: &Objective) -> Result<Selection> {
+        let keys = match self.count {
+            None => minimum_fitness_keys(objective),
+            Some(count) => minimum_error_keys(objective, count)?,
+        };
+        Ok(Selection {
+            keys,
+            evaluations: 0,
+            iterations: 0,
+        })
+    }
+}
+
+/// The key set of least fitness (eq. 9). Ties go to the longer last segment.
+pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
+    let n = objective.frames();
+    if let Some(keys) = trivial_keys(n) {
+        return keys;
+    }
+    let key_weight = objective.key_weight();
+    let segment_weight = objective.segment_weight();
+    let mut best = vec![f64::INFINITY; n];
+    let mut parent = vec![0usize; n];
+    best[0] = key_weight;
+    let mut block = vec![0.0; BLOCK * n];
+    for start in (1..n).step_by(BLOCK) {
+        let end = (start + BLOCK).min(n);
+        fill_rows(objective.costs(), start, end, n, &mut block);
+        for j in start..end {
+            let row = &block[(j - start) * n..(j - start) * n + j];
+            let (mut value, mut from) = (f64::INFINITY, 0);
+            for (i, cost) in row.iter().enumerate() {
+                let candidate = best[i] + segment_weight * cost;
+                if candidate < value {
+                    value = candidate;
+                    from = i;
+                }
+            }
+            best[j] = value + key_weight;
+            parent[j] = from;
+        }
+    }
+    backtrack(&parent, n - 1)
+}
+
+/// The least-error key set with exactly `count` keys (first and last included).
+pub fn minimum_error_keys(objective: &Objective, count: usize) -> Result<Vec<usize>> {
+    let n = objective.frames();
+    let lowest = n.min(2);
+    if count < lowest || count > n {
+        return Err(Error::Config(format!(
+            "--count must be between {lowest} and {n} for a clip of {n} frames, got {count}"
+        )));
+    }
+    if count == n {
+        return Ok((0..n).collect());
+    }
+    if n <= 2 {
+        return Ok(trivial_keys(n).expect("n <= 2"));
+    }
+    let costs = objective.costs();
+    let triangle = (n * (n - 1) / 2 <= TRIANGLE_LIMIT).then(|| cost_triangle(costs));
+    // best[j] after layer k: least error of k+1 keys ending at j.
+    let mut best = vec![f64::INFINITY; n];
+    best[0] = 0.0;
+    let mut parents: Vec<Vec<u32>> = Vec::with_capacity(count - 1);
+    let mut block = vec![0.0; if triangle.is_some() { 0 } else { BLOCK * n }];
+    for layer in 1..count {
+        // Key `layer` sits at j in layer..=n-count+layer so that the rest still fit.
+        let lo = layer;
+        let hi = n - count + layer;
+        let mut next = vec![f64::INFINITY; n];
+        let mut parent = vec![0u32; n];
+        let relax = |j: usize, row: &[f64]| -> (f64, u32) {
+            let (mut value, mut from) = (f64::INFINITY, 0u32);
+            for i in layer - 1..j {
+                let candidate = best[i] + row[i];
+                if candidate < value {
+                    value = candidate;
+                    from = i as u32;
+                }
+            }
+            (value, from)
+        };
+        match &triangle {
+            Some(tri) => {
+                let results: Vec<(f64, u32)> = (lo..=hi)
+                    .into_par_iter()
+                    .map(|j| relax(j, &tri[j * (j - 1) / 2..j * (j - 1) / 2 + j]))
+                    .collect();
+                for (j, (value, from)) in (lo..=hi).zip(results) {
+                    next[j] = value;
+                    parent[j] = from;
+                }
+            }
+            None => {
+                for start in (lo..=hi).step_by(BLOCK) {
+                    let end = (start + BLOCK).min(hi + 1);
+                    fill_rows(costs, start, end, n, &mut block);
+                    for j in start..end {
+                        let (value, from) = relax(j, &block[(j - start) * n..(j - start) * n + j]);
+                        next[j] = value;
+                        parent[j] = from;
+                    }
+                }
+            }
+        }
+        best = next;
+        parents.push(parent);
+    }
+    let mut keys = vec![n - 1];
+    let mut j = n - 1;
+    for parent in parents.iter().rev() {
+        j = parent[j] as usize;
+        keys.push(j);
+    }
+    keys.reverse();
+    debug_assert_eq!(keys[0], 0);
+    Ok(keys)
+}
+
+/// Writes cost(i, j) for i < j into row `j - start` (stride `n`) for j in start..end.
+fn fill_rows(costs: &SegmentCosts, start: usize, end: usize, n: usize, block: &mut [f64]) {
+    block
+        .par_chunks_mut(n)
+        .take(end - start)
+        .enumerate()
+        .for_each(|(r, row)| {
+            let j = start + r;
+            for (i, slot) in row[..j].iter_mut().enumerate() {
+                *slot = costs.cost(i, j);
+            }
+        });
+}
+
+/// All segment costs, row j (holding i = 0..j) starting at j(j-1)/2.
+fn cost_triangle(costs: &SegmentCosts) -> Vec<f64> {
+    let n = costs.frames();
+    let mut rows: Vec<Vec<f64>> = (0..n)
+        .into_par_iter()
+        .map(|j| (0..j).map(|i| costs.cost(i, j)).collect())
+        .collect();
+    let mut tri = Vec::with_capacity(n * (n - 1) / 2);
+    for row in &mut rows {
+        tri.append(row);
+    }
+    tri
+}
+
+/// Follows parent links from `last` back to frame 0.
+fn backtrack(parent: &[usize], last: usize) -> Vec<usize> {
+    let mut keys = vec![last];
+    let mut j = last;
+    while j != 0 {
+        j = parent[j];
+        keys.push(j);
+    }
+    keys.reverse();
+    keys
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::Motion;
+
+    /// Piecewise-linear motion with corners at 0, 7, 15, 29.
+    fn corners() -> Motion {
+        let corners = [(0usize, [0.0, 0.0]), (7, [7.0, -3.0]), (15, [2.0, 5.0]), (29, [20.0, 5.0])];
+        let mut values = Vec::new();
+        for n in 0..30 {
+            let seg = corners.windows(2).find(|w| n <= w[1].0).expect("n in range");
+            let ((i, a), (j, b)) = (seg[0], seg[1]);
+            let t = (n - i) as f64 / (j - i) as f64;
+            values.extend([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+        }
+        Motion::from_rows(30, 2, values)
+    }
+
+    #[test]
+    fn fixed_count_recovers_exact_corners() {
+        let obj = Objective::new(&corners(), 0.3);
+        assert_eq!(minimum_error_keys(&obj, 4).unwrap(), vec![0, 7, 15, 29]);
+    }
+
+    #[test]
+    fn minimum_fitness_keeps_exactly_the_corners() {
+        let obj = Objective::new(&corners(), 0.3);
+        assert_eq!(minimum_fitness_keys(&obj), vec![0, 7, 15, 29]);
+    }
+
+    #[test]
+    fn count_out_of_range_names_the_flag() {
+        let obj = Objective::new(&corners(), 0.3);
+        let err = minimum_error_keys(&obj, 31).unwrap_err().to_string();
+        assert_eq!(err, "--count must be between 2 and 30 for a clip of 30 frames, got 31");
+    }
+}

@@ -1,0 +1,141 @@
+//! The fitness of a key set, eqs. (9)-(12) of the paper, to be minimised.
+//!
+//! ```text
+//! f = l * E/Emax + (1 - l) * R      (9)      R = keys / N            (10)
+//! Emax = E({0, N-1})                (11)     E = sum_n |F(n) - F'(n)|^2 / N   (12)
+//! ```
+//!
+//! (The paper says "maximum"; the method only makes sense minimised.) When the
+//! clip never moves, Emax = 0 and the error term is taken as 0. Since both
+//! terms are sums over segments, `f` is `key_weight * keys + segment_weight *
+//! sum of segment costs`, which is what the optimizers and the exact solver use.
+
+use crate::motion::Motion;
+use crate::segment::SegmentCosts;
+
+/// The error, compression and fitness of one key set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Score {
+    /// Number of keys.
+    pub count: usize,
+    /// E of eq. (12): mean over frames of the squared interpolation error.
+    pub error: f64,
+    /// f of eq. (9).
+    pub fitness: f64,
+}
+
+/// Scores key sets of one clip for one weight `l`.
+#[derive(Debug, Clone)]
+pub struct Objective {
+    costs: SegmentCosts,
+    weight: f64,
+    error_max: f64,
+}
+
+impl Objective {
+    /// Prepares the prefix sums of `motion`; `weight` is `l` in [0, 1].
+    pub fn new(motion: &Motion, weight: f64) -> Self {
+        let costs = SegmentCosts::new(motion);
+        let frames = motion.frames();
+        let error_max = if frames >= 2 {
+            costs.cost(0, frames - 1) / frames as f64
+        } else {
+            0.0
+        };
+        Objective {
+            costs,
+            weight,
+            error_max,
+        }
+    }
+
+    /// Number of frames N.
+    pub fn frames(&self) -> usize {
+        self.costs.frames()
+    }
+
+    /// The weight `l` of eq. (9).
+    pub fn weight(&self) -> f64 {
+        self.weight
+    }
+
+    /// Emax of eq. (11).
+    pub fn error_max(&self) -> f64 {
+        self.error_max
+    }
+
+    /// The segment cost oracle.
+    pub fn costs(&self) -> &SegmentCosts {
+        &self.costs
+    }
+
+    /// Fitness added per key: (1 - l) / N.
+    pub fn key_weight(&self) -> f64 {
+        (1.0 - self.weight) / self.frames() as f64
+    }
+
+    /// Fitness per unit of summed squared error: l / (N * Emax), or 0 for a static clip.
+    pub fn segment_weight(&self) -> f64 {
+        if self.error_max > 0.0 {
+            self.weight / (self.frames() as f64 * self.error_max)
+        } else {
+            0.0
+        }
+    }
+
+    /// f of eq. (9) for a key count and error E.
+    pub fn fitness_of(&self, count: usize, error: f64) -> f64 {
+        let normalised = if self.error_max > 0.0 {
+            error / self.error_max
+        } else {
+            0.0
+        };
+        self.weight * normalised + (1.0 - self.weight) * count as f64 / self.frames() as f64
+    }
+
+    /// E of eq. (12) for sorted keys, in O(keys x channels).
+    pub fn error(&self, keys: &[usize]) -> f64 {
+        self.costs.total(keys) / self.frames() as f64
+    }
+
+    /// Scores sorted keys that include the first and last frame.
+    pub fn score(&self, keys: &[usize]) -> Score {
+        let error = self.error(keys);
+        Score {
+            count: keys.len(),
+            error,
+            fitness: self.fitness_of(keys.len(), error),
+        }
+    }
+
+    /// Fitness only, the quantity the optimizers compare.
+    pub fn fitness(&self, keys: &[usize]) -> f64 {
+        self.key_weight() * keys.len() as f64 + self.segment_weight() * self.costs.total(keys)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fitness_forms_agree() {
+        let values: Vec<f64> = (0..40).map(|k| ((k * 13 % 7) as f64).sin()).collect();
+        let m = Motion::from_rows(20, 2, values);
+        let obj = Objective::new(&m, 0.3);
+        let keys = [0, 4, 9, 19];
+        let s = obj.score(&keys);
+        assert!((s.fitness - obj.fitness(&keys)).abs() < 1e-12);
+        let ends = obj.score(&[0, 19]);
+        assert!((ends.error - obj.error_max()).abs() < 1e-12);
+        assert!((ends.fitness - (0.3 + 0.7 * 2.0 / 20.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn static_clip_has_zero_error_term() {
+        let m = Motion::from_rows(5, 1, vec![2.0; 5]);
+        let obj = Objective::new(&m, 0.3);
+        assert_eq!(obj.error_max(), 0.0);
+        assert!((obj.score(&[0, 4]).fitness - 0.7 * 2.0 / 5.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,131 @@
+//! The JSON result of one extraction (schema documented in README.md).
+//!
+//! Field order is the struct's; optional fields are omitted when absent. The
+//! error, error_max and fitness come from the direct reconstruction in
+//! [`crate::interpolate`], not from the prefix sums the search used.
+
+use serde::Serialize;
+use serde_json::{Map, Value};
+
+use crate::bvh::Clip;
+use crate::interpolate::squared_error;
+use crate::method::Selection;
+use crate::objective::Objective;
+
+/// One file's keyframes and their quality.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Report {
+    /// Input path as given.
+    pub file: String,
+    /// Number of frames N (data rows).
+    pub frames: usize,
+    /// Channels per frame.
+    pub channels: usize,
+    /// Seconds per frame.
+    pub frame_time: f64,
+    /// Method name (`gwo`, `optimal`).
+    pub method: String,
+    /// Every knob of the method.
+    pub params: Map<String, Value>,
+    /// Sorted 0-based key frame indices.
+    pub keyframes: Vec<usize>,
+    /// Number of keys.
+    pub count: usize,
+    /// count / frames (eq. 10).
+    pub compression: f64,
+    /// E (eq. 12).
+    pub error: f64,
+    /// Emax (eq. 11).
+    pub error_max: f64,
+    /// f (eq. 9).
+    pub fitness: f64,
+    /// Fitness evaluations the method spent.
+    pub evaluations: u64,
+    /// Exact minimum fitness, with `--gap`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optimal_fitness: Option<f64>,
+    /// fitness / optimal_fitness - 1, with `--gap`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optimality_gap: Option<f64>,
+    /// Loader and method warnings.
+    pub warnings: Vec<String>,
+    /// Wall time of the method plus scoring, in milliseconds.
+    pub elapsed_ms: f64,
+    /// gwo-keys version.
+    pub version: String,
+}
+
+/// The quality figures of a key set, measured directly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measured {
+    /// E.
+    pub error: f64,
+    /// Emax.
+    pub error_max: f64,
+    /// f.
+    pub fitness: f64,
+}
+
+/// Measures `keys` on the clip's motion by direct interpolation.
+pub fn measure(clip: &Clip, objective: &Objective, keys: &[usize]) -> Measured {
+    let motion = &clip.motion;
+    let n = motion.frames();
+    let error = squared_error(motion, keys) / n as f64;
+    let error_max = if n >= 2 {
+        squared_error(motion, &[0, n - 1]) / n as f64
+    } else {
+        0.0
+    };
+    let normalised = if error_max > 0.0 { error / error_max } else { 0.0 };
+    let weight = objective.weight();
+    Measured {
+        error,
+        error_max,
+        fitness: weight * normalised + (1.0 - weight) * keys.len() as f64 / n as f64,
+    }
+}
+
+impl Report {
+    /// Assembles the report for `selection` on `clip`.
+    pub fn new(
+        clip: &Clip,
+        objective: &Objective,
+        method: &str,
+        params: Map<String, Value>,
+        selection: &Selection,
+        elapsed_ms: f64,
+    ) -> Self {
+        let m = measure(clip, objective, &selection.keys);
+        let frames = clip.motion.frames();
+        Report {
+            file: clip.path.display().to_string(),
+            frames,
+            channels: clip.motion.channels(),
+            frame_time: clip.frame_time,
+            method: method.to_string(),
+            params,
+            keyframes: selection.keys.clone(),
+            count: selection.keys.len(),
+            compression: selection.keys.len() as f64 / frames as f64,
+            error: m.error,
+            error_max: m.error_max,
+            fitness: m.fitness,
+            evaluations: selection.evaluations,
+            optimal_fitness: None,
+            optimality_gap: None,
+            warnings: clip.warnings.clone(),
+            elapsed_ms,
+            version: crate::VERSION.to_string(),
+        }
+    }
+
+    /// Records the exact optimum's fitness and this result's gap to it.
+    pub fn set_optimum(&mut self, optimal_fitness: f64) {
+        self.optimal_fitness = Some(optimal_fitness);
+        self.optimality_gap = Some(if optimal_fitness > 0.0 {
+            self.fitness / optimal_fitness - 1.0
+        } else {
+            0.0
+        });
+    }
+}
