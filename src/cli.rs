@@ -108,6 +108,10 @@ struct ExtractArgs {
     #[arg(long, value_enum, default_value_t = RefineArg::Alpha)]
     refine: RefineArg,
 
+    /// GWO: segments per window of the final exact re-solve of alpha (0 or 1: single-key moves only).
+    #[arg(long, default_value_t = 4, value_name = "W")]
+    refine_window: usize,
+
     /// Also compute the exact optimum and report optimal_fitness and optimality_gap.
     #[arg(long)]
     gap: bool,
@@ -169,6 +173,7 @@ fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
                     RefineArg::Final => Refine::Final,
                     RefineArg::None => Refine::None,
                 },
+                refine_window: args.refine_window,
             })
         }
         MethodArg::Optimal => Method::Optimal(Optimal {

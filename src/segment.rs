@@ -32,10 +32,18 @@ pub struct SegmentCosts {
     moment: Vec<f64>,
     /// Prefix sums of |F(n)|^2.
     sum_sq: Vec<f64>,
+    /// Whether this CPU has AVX2 (same arithmetic, four lanes per instruction).
+    avx2: bool,
+    /// cost(i, i + len) for len in 2..=SHORT, at `(len - 2) * frames + i`:
+    /// dense key sets are mostly short segments.
+    short: Vec<f64>,
 }
 
-/// Four-wide accumulators let the compiler use SIMD without reassociating floats.
-const LANES: usize = 4;
+/// Longest segment whose cost is tabulated.
+const SHORT: usize = 6;
+
+/// Eight accumulator lanes: SIMD without reassociating floats, and short dependency chains.
+const LANES: usize = 8;
 
 impl SegmentCosts {
     /// Precomputes prefix sums for `motion` (O(frames x channels)).
@@ -94,7 +102,22 @@ impl SegmentCosts {
             sum,
             moment,
             sum_sq,
+            avx2: has_avx2(),
+            short: Vec::new(),
         }
+        .with_short_table()
+    }
+
+    fn with_short_table(mut self) -> Self {
+        let n = self.frames;
+        let mut short = vec![0.0; (SHORT - 1) * n];
+        for len in 2..=SHORT {
+            for i in 0..n.saturating_sub(len) {
+                short[(len - 2) * n + i] = self.cost_computed(i, i + len);
+            }
+        }
+        self.short = short;
+        self
     }
 
     /// Number of frames N.
@@ -112,6 +135,80 @@ impl SegmentCosts {
     #[inline]
     pub fn cost(&self, i: usize, j: usize) -> f64 {
         debug_assert!(i < j && j < self.frames);
+        let len = j - i;
+        if len < 2 {
+            return 0.0;
+        }
+        if len <= SHORT {
+            return self.short[(len - 2) * self.frames + i];
+        }
+        self.cost_computed(i, j)
+    }
+
+    #[inline]
+    fn cost_computed(&self, i: usize, j: usize) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only when the CPU was detected to support AVX2.
+            return unsafe { self.cost_avx2(i, j) };
+        }
+        self.cost_portable(i, j)
+    }
+
+    /// [`Self::cost`] with AVX2 intrinsics: two four-lane accumulators per sum,
+    /// the same operations in the same order as the portable path, so the
+    /// results are bit-identical (no FMA).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn cost_avx2(&self, i: usize, j: usize) -> f64 {
+        use std::arch::x86_64::*;
+        debug_assert!(i < j && j < self.frames);
+        if j - i < 2 {
+            return 0.0;
+        }
+        let w = self.width;
+        let a = self.centred[i * w..(i + 1) * w].as_ptr();
+        let b = self.centred[j * w..(j + 1) * w].as_ptr();
+        let s_lo = self.sum[(i + 1) * w..(i + 2) * w].as_ptr();
+        let s_hi = self.sum[j * w..(j + 1) * w].as_ptr();
+        let m_lo = self.moment[(i + 1) * w..(i + 2) * w].as_ptr();
+        let m_hi = self.moment[j * w..(j + 1) * w].as_ptr();
+        // SAFETY: every pointer addresses `w` valid f64s (the slices above),
+        // `w` is a multiple of LANES = 8, and unaligned loads are used.
+        unsafe {
+            let fi = _mm256_set1_pd(i as f64);
+            let zero = _mm256_setzero_pd();
+            let (mut au0, mut au1, mut dw0, mut dw1, mut ab0, mut ab1) =
+                (zero, zero, zero, zero, zero, zero);
+            let mut k = 0;
+            while k < w {
+                let half = |k: usize, au: &mut __m256d, dw: &mut __m256d, ab: &mut __m256d| {
+                    let av = _mm256_loadu_pd(a.add(k));
+                    let bv = _mm256_loadu_pd(b.add(k));
+                    let u = _mm256_sub_pd(_mm256_loadu_pd(s_hi.add(k)), _mm256_loadu_pd(s_lo.add(k)));
+                    let m = _mm256_sub_pd(_mm256_loadu_pd(m_hi.add(k)), _mm256_loadu_pd(m_lo.add(k)));
+                    let wv = _mm256_sub_pd(m, _mm256_mul_pd(fi, u));
+                    *au = _mm256_add_pd(*au, _mm256_mul_pd(av, u));
+                    *dw = _mm256_add_pd(*dw, _mm256_mul_pd(_mm256_sub_pd(bv, av), wv));
+                    *ab = _mm256_add_pd(*ab, _mm256_mul_pd(av, bv));
+                };
+                half(k, &mut au0, &mut dw0, &mut ab0);
+                half(k + 4, &mut au1, &mut dw1, &mut ab1);
+                k += LANES;
+            }
+            let lanes = |lo: __m256d, hi: __m256d| {
+                let mut out = [0.0; LANES];
+                _mm256_storeu_pd(out.as_mut_ptr(), lo);
+                _mm256_storeu_pd(out.as_mut_ptr().add(4), hi);
+                out
+            };
+            self.finish(i, j, lanes(au0, au1), lanes(dw0, dw1), lanes(ab0, ab1))
+        }
+    }
+
+    #[inline(always)]
+    fn cost_portable(&self, i: usize, j: usize) -> f64 {
+        debug_assert!(i < j && j < self.frames);
         if j - i < 2 {
             return 0.0;
         }
@@ -126,19 +223,28 @@ impl SegmentCosts {
         let mut au = [0.0; LANES];
         let mut dw = [0.0; LANES];
         let mut ab = [0.0; LANES];
-        for k0 in (0..w).step_by(LANES) {
+        let rows = a
+            .chunks_exact(LANES)
+            .zip(b.chunks_exact(LANES))
+            .zip(s_lo.chunks_exact(LANES).zip(s_hi.chunks_exact(LANES)))
+            .zip(m_lo.chunks_exact(LANES).zip(m_hi.chunks_exact(LANES)));
+        for (((a, b), (s_lo, s_hi)), (m_lo, m_hi)) in rows {
             for l in 0..LANES {
-                let k = k0 + l;
-                let u = s_hi[k] - s_lo[k];
-                let wv = (m_hi[k] - m_lo[k]) - fi * u;
-                au[l] += a[k] * u;
-                dw[l] += (b[k] - a[k]) * wv;
-                ab[l] += a[k] * b[k];
+                let u = s_hi[l] - s_lo[l];
+                let wv = (m_hi[l] - m_lo[l]) - fi * u;
+                au[l] += a[l] * u;
+                dw[l] += (b[l] - a[l]) * wv;
+                ab[l] += a[l] * b[l];
             }
         }
-        let au: f64 = au.iter().sum();
-        let dw: f64 = dw.iter().sum();
-        let ab: f64 = ab.iter().sum();
+        self.finish(i, j, au, dw, ab)
+    }
+
+    /// Combines the per-lane dot products into the segment cost.
+    #[inline(always)]
+    fn finish(&self, i: usize, j: usize, au: [f64; LANES], dw: [f64; LANES], ab: [f64; LANES]) -> f64 {
+        let total = |x: [f64; LANES]| x.iter().fold(0.0, |s, v| s + v);
+        let (au, dw, ab) = (total(au), total(dw), total(ab));
         let len = (j - i) as f64;
         let s1 = (len - 1.0) / 2.0;
         let s2 = (len - 1.0) * (2.0 * len - 1.0) / (6.0 * len);
@@ -153,9 +259,36 @@ impl SegmentCosts {
     }
 }
 
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn simd_and_portable_paths_agree_bit_for_bit() {
+        let frames = 40;
+        let channels = 13;
+        let values: Vec<f64> = (0..frames * channels)
+            .map(|k| ((k * 7919 % 1009) as f64).sqrt() * 3.1 - (k % 17) as f64)
+            .collect();
+        let costs = SegmentCosts::new(&Motion::from_rows(frames, channels, values));
+        for i in 0..frames {
+            for j in i + 1..frames {
+                assert_eq!(costs.cost(i, j).to_bits(), costs.cost_portable(i, j).to_bits());
+                assert_eq!(costs.cost_computed(i, j).to_bits(), costs.cost_portable(i, j).to_bits());
+            }
+        }
+    }
 
     fn direct(m: &Motion, i: usize, j: usize) -> f64 {
         let mut total = 0.0;

@@ -103,10 +103,10 @@ impl Refine {
     }
 }
 
-/// Largest number of refinement passes per call (each is O(frames x channels)).
-const REFINE_PASSES: usize = 100;
+/// Largest number of refinement rounds per call.
+const REFINE_ROUNDS: usize = 100;
 
-/// Settings of one GWO run (already validated).
+/// Settings of one GWO run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gwo {
     /// Pack size K.
@@ -121,11 +121,15 @@ pub struct Gwo {
     pub variant: Variant,
     /// Initial key density.
     pub init_density: InitDensity,
-    /// Local refinement.
+    /// When to refine alpha.
     pub refine: Refine,
+    /// Segments per window of the final refinement (below 2: single-key moves only).
+    pub refine_window: usize,
 }
 
 impl Default for Gwo {
+    /// The tool's default: bGWO2 with a sparse initial pack, refined alphas
+    /// and a final window refinement over 4 segments.
     fn default() -> Self {
         Gwo {
             wolves: 30,
@@ -135,11 +139,22 @@ impl Default for Gwo {
             variant: Variant::Bgwo2,
             init_density: InitDensity::Auto,
             refine: Refine::Alpha,
+            refine_window: 4,
         }
     }
 }
 
 impl Gwo {
+    /// The paper-faithful form: bGWO2, half the frames keyed at start, no refinement.
+    pub fn paper() -> Self {
+        Gwo {
+            init_density: InitDensity::Fixed(0.5),
+            refine: Refine::None,
+            refine_window: 0,
+            ..Gwo::default()
+        }
+    }
+
     /// Checks ranges; messages name the flag.
     pub fn validate(&self) -> Result<()> {
         if self.wolves < 3 {
@@ -160,77 +175,19 @@ impl Gwo {
 
     /// Runs the optimizer, telling `observer` the alpha fitness after each iteration.
     pub fn run(&self, objective: &Objective, observer: &mut dyn FnMut(usize, f64)) -> Selection {
-        let frames = objective.frames();
-        if let Some(keys) = trivial_keys(frames) {
+        if let Some(keys) = trivial_keys(objective.frames()) {
             return Selection {
                 keys,
                 evaluations: 0,
                 iterations: 0,
             };
         }
-        let mut random = Uniforms::new(self.seed);
-        let mut pack: Vec<Vec<usize>> = (0..self.wolves)
-            .map(|w| {
-                let density = self.init_density.for_wolf(w, self.wolves);
-                initial_wolf(frames, density, &mut random)
-            })
-            .collect();
-        let mut fitness = score_pack(objective, &pack);
-        let mut evaluations = pack.len() as u64;
-        let mut leaders = Leaders::default();
-        for (keys, &f) in pack.iter().zip(&fitness) {
-            leaders.offer(keys, f);
-        }
-        if self.refine == Refine::Alpha {
-            self.refine_alpha(objective, &mut leaders);
-        }
-
-        let mut next = Vec::new();
+        let mut state = GwoState::new(self, objective);
         for t in 0..self.iterations {
-            // a falls linearly from 2 (first iteration) to 0 (last).
-            let a = if self.iterations > 1 {
-                2.0 * (1.0 - t as f64 / (self.iterations - 1) as f64)
-            } else {
-                0.0
-            };
-            let snapshot = leaders.keys();
-            let lead = [&snapshot[0][..], &snapshot[1][..], &snapshot[2][..]];
-            for wolf in &mut pack {
-                update::step(self.variant, wolf, lead, a, frames, &mut random, &mut next);
-                std::mem::swap(wolf, &mut next);
-            }
-            fitness = score_pack(objective, &pack);
-            evaluations += pack.len() as u64;
-            let alpha_before = leaders.alpha_fitness();
-            for (keys, &f) in pack.iter().zip(&fitness) {
-                leaders.offer(keys, f);
-            }
-            if self.refine == Refine::Alpha && leaders.alpha_fitness() < alpha_before {
-                self.refine_alpha(objective, &mut leaders);
-            }
-            observer(t, leaders.alpha_fitness());
+            state.step(objective);
+            observer(t, state.alpha_fitness());
         }
-        if self.refine == Refine::Final {
-            self.refine_alpha(objective, &mut leaders);
-        }
-        Selection {
-            keys: leaders.alpha().to_vec(),
-            evaluations,
-            iterations: self.iterations as u64,
-        }
-    }
-
-    fn refine_alpha(&self, objective: &Objective, leaders: &mut Leaders) {
-        let mut keys = leaders.alpha().to_vec();
-        refine::refine(
-            objective.costs(),
-            objective.key_weight(),
-            objective.segment_weight(),
-            &mut keys,
-            REFINE_PASSES,
-        );
-        let f = objective.fitness(&keys);
-        leaders.offer(&keys, f);
+        state.finish(objective)
     }
 }
 
@@ -248,12 +205,145 @@ impl Selector for Gwo {
         params.insert("weight".into(), json!(self.weight));
         params.insert("init_density".into(), json!(self.init_density.to_string()));
         params.insert("refine".into(), json!(self.refine.name()));
+        params.insert("refine_window".into(), json!(self.refine_window));
         params
     }
 
     fn select(&self, objective: &Objective) -> Result<Selection> {
         self.validate()?;
         Ok(self.run(objective, &mut |_, _| {}))
+    }
+}
+
+/// One member of the pack: its key set, its own random stream, and scratch space.
+#[derive(Clone)]
+struct Wolf {
+    keys: Vec<usize>,
+    random: Uniforms,
+    scratch: Vec<usize>,
+    fitness: f64,
+}
+
+/// The pack between iterations: the optimizer's whole state.
+#[derive(Clone)]
+pub struct GwoState {
+    config: Gwo,
+    pack: Vec<Wolf>,
+    leaders: Leaders,
+    iteration: usize,
+    evaluations: u64,
+}
+
+impl GwoState {
+    /// Draws and scores the initial pack. The clip must have at least 3 frames.
+    pub fn new(config: &Gwo, objective: &Objective) -> Self {
+        let frames = objective.frames();
+        assert!(frames >= 3, "GwoState needs at least 3 frames");
+        let pack: Vec<Wolf> = (0..config.wolves)
+            .map(|w| {
+                let mut random = Uniforms::stream(config.seed, w as u64 + 1);
+                let density = config.init_density.for_wolf(w, config.wolves);
+                let keys = initial_wolf(frames, density, &mut random);
+                Wolf {
+                    keys,
+                    random,
+                    scratch: Vec::new(),
+                    fitness: f64::INFINITY,
+                }
+            })
+            .collect();
+        let mut state = GwoState {
+            config: config.clone(),
+            pack,
+            leaders: Leaders::default(),
+            iteration: 0,
+            evaluations: 0,
+        };
+        state
+            .pack
+            .par_iter_mut()
+            .for_each(|wolf| wolf.fitness = objective.fitness(&wolf.keys));
+        state.offer_pack();
+        if config.refine == Refine::Alpha {
+            state.refine_alpha(objective, 0);
+        }
+        state
+    }
+
+    /// One iteration: every wolf moves towards the leaders (drawing from its
+    /// own stream) and is scored, in parallel; then the leaders are updated in
+    /// pack order and a new alpha is refined.
+    pub fn step(&mut self, objective: &Objective) {
+        let m = self.config.iterations;
+        // a falls linearly from 2 (first iteration) to 0 (last).
+        let a = if m > 1 {
+            2.0 * (1.0 - (self.iteration.min(m - 1)) as f64 / (m - 1) as f64)
+        } else {
+            0.0
+        };
+        let [alpha, beta, delta] = self.leaders.keys();
+        let lead = [&alpha[..], &beta[..], &delta[..]];
+        let variant = self.config.variant;
+        let frames = objective.frames();
+        self.pack.par_iter_mut().for_each(|wolf| {
+            update::step(
+                variant,
+                &wolf.keys,
+                lead,
+                a,
+                frames,
+                &mut wolf.random,
+                &mut wolf.scratch,
+            );
+            std::mem::swap(&mut wolf.keys, &mut wolf.scratch);
+            wolf.fitness = objective.fitness(&wolf.keys);
+        });
+        let before = self.leaders.alpha_fitness();
+        self.offer_pack();
+        if self.config.refine == Refine::Alpha && self.leaders.alpha_fitness() < before {
+            self.refine_alpha(objective, 0);
+        }
+        self.iteration += 1;
+    }
+
+    /// Fitness of the best key set found so far.
+    pub fn alpha_fitness(&self) -> f64 {
+        self.leaders.alpha_fitness()
+    }
+
+    /// Applies the final refinement and returns alpha.
+    pub fn finish(mut self, objective: &Objective) -> Selection {
+        if self.config.refine != Refine::None {
+            let window = self.config.refine_window;
+            self.refine_alpha(objective, window);
+        }
+        Selection {
+            keys: self.leaders.alpha().to_vec(),
+            evaluations: self.evaluations,
+            iterations: self.iteration as u64,
+        }
+    }
+
+    /// Offers every wolf to the leaders, in pack order (so ties resolve the same way always).
+    fn offer_pack(&mut self) {
+        self.evaluations += self.pack.len() as u64;
+        for wolf in &self.pack {
+            self.leaders.offer(&wolf.keys, wolf.fitness);
+        }
+    }
+
+    /// Offers alpha's refinement (windows of `window` segments) as a leader.
+    fn refine_alpha(&mut self, objective: &Objective, window: usize) {
+        let mut keys = self.leaders.alpha().to_vec();
+        refine::Refiner::new(
+            objective.costs(),
+            objective.key_weight(),
+            objective.segment_weight(),
+            window,
+        )
+        .refine(&mut keys, REFINE_ROUNDS);
+        let f = objective.fitness(&keys);
+        self.leaders.offer(&keys, f);
     }
 }
 
@@ -269,13 +359,8 @@ fn initial_wolf(frames: usize, density: f64, random: &mut Uniforms) -> Vec<usize
     keys
 }
 
-/// Fitness of every wolf, in parallel; order is the pack's.
-fn score_pack(objective: &Objective, pack: &[Vec<usize>]) -> Vec<f64> {
-    pack.par_iter().map(|keys| objective.fitness(keys)).collect()
-}
-
 /// The three best distinct key sets seen so far, best first.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 struct Leaders {
     best: Vec<(f64, Vec<usize>)>,
 }

@@ -1,5 +1,7 @@
-//! Random numbers for the GWO update, drawn in a fixed order from one
-//! `ChaCha8Rng` so that a seed gives the same run on any number of threads.
+//! Random numbers for the GWO update. Wolf w draws, in a fixed order, from
+//! stream w + 1 of `ChaCha8Rng::seed_from_u64(seed)` and from nothing else,
+//! so a seed gives the same run on any number of threads even though the
+//! wolves move in parallel.
 //!
 //! The coefficients r1, r2 and the transfer comparisons need little
 //! precision, so each 64-bit draw is split into four 16-bit fractions; runs of
@@ -10,32 +12,60 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// A buffered source of uniform fractions.
+#[derive(Clone)]
 pub(crate) struct Uniforms {
     rng: ChaCha8Rng,
-    buffer: u64,
-    left: u32,
+    /// 16-bit draws not yet handed out, refilled from `rng` in blocks.
+    pool: Vec<u16>,
+    next: usize,
 }
 
+/// 16-bit draws per refill of the pool.
+const POOL: usize = 2048;
+
 impl Uniforms {
+    /// Stream 0 of the seed (used by tests).
+    #[cfg(test)]
     pub(crate) fn new(seed: u64) -> Self {
+        Self::stream(seed, 0)
+    }
+
+    /// Stream `stream` of `ChaCha8Rng::seed_from_u64(seed)`.
+    pub(crate) fn stream(seed: u64, stream: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(stream);
         Uniforms {
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            buffer: 0,
-            left: 0,
+            rng,
+            pool: vec![0; POOL],
+            next: POOL,
         }
     }
 
-    /// A uniform fraction in (0, 1) on a grid of 2^-16 (midpoints, so never 0 or 1).
-    #[inline]
-    pub(crate) fn fraction(&mut self) -> f64 {
-        if self.left == 0 {
-            self.buffer = self.rng.next_u64();
-            self.left = 4;
+    fn refill(&mut self) {
+        let mut bytes = [0u8; 2 * POOL];
+        self.rng.fill_bytes(&mut bytes);
+        for (slot, pair) in self.pool.iter_mut().zip(bytes.chunks_exact(2)) {
+            *slot = u16::from_le_bytes([pair[0], pair[1]]);
         }
-        let bits = (self.buffer & 0xFFFF) as f64;
-        self.buffer >>= 16;
-        self.left -= 1;
-        (bits + 0.5) * (1.0 / 65536.0)
+        self.next = 0;
+    }
+
+    /// `K` uniform fractions in (0, 1) on a grid of 2^-16 (midpoints, so never 0 or 1).
+    #[inline]
+    pub(crate) fn fractions<const K: usize>(&mut self) -> [f64; K] {
+        if self.next + K > POOL {
+            self.refill();
+        }
+        let at = self.next;
+        self.next += K;
+        let pool = &self.pool[at..at + K];
+        std::array::from_fn(|k| (f64::from(pool[k]) + 0.5) * (1.0 / 65536.0))
+    }
+
+    /// One uniform fraction, as [`Self::fractions`].
+    #[cfg(test)]
+    pub(crate) fn fraction(&mut self) -> f64 {
+        self.fractions::<1>()[0]
     }
 
     /// A uniform in (0, 1] with 53 bits of precision.
@@ -76,6 +106,14 @@ mod tests {
         let mean = (0..n).map(|_| u.geometric((1.0 - p).ln()) as f64).sum::<f64>() / n as f64;
         // E[failures] = (1 - p) / p = 19.
         assert!((mean - 19.0).abs() < 0.8, "mean {mean}");
+    }
+
+    #[test]
+    fn streams_of_one_seed_differ() {
+        let mut a = Uniforms::stream(5, 1);
+        let mut b = Uniforms::stream(5, 2);
+        let (x, y): (Vec<f64>, Vec<f64>) = (0..8).map(|_| (a.fine(), b.fine())).unzip();
+        assert_ne!(x, y);
     }
 
     #[test]

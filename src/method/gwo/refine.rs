@@ -1,86 +1,201 @@
-//! Local refinement of a key set: move, drop or insert single keys while the
-//! fitness falls.
+//! Local refinement of a key set: improve it while the fitness falls.
 //!
-//! Each pass tries, for every interior key, its best position between its two
-//! neighbours (or removing it), then the best single insertion into every
-//! segment. All moves are exact in the prefix-sum cost, so a pass is
-//! O(frames x channels). Passes repeat until none improves: the result is a
-//! local optimum under one-key moves. This is the `refine` improvement of the
-//! GWO driver; it is deterministic and draws no random numbers.
+//! Two kinds of move, both exact in the prefix-sum cost:
+//! - single-key moves: each interior key to its best position between its
+//!   neighbours, or removed; the best single insertion into each segment
+//!   (a pass is O(frames x channels));
+//! - window moves (`window` >= 2): the keys strictly inside every run of
+//!   `window` consecutive segments are re-solved exactly with the segment
+//!   dynamic programme, keeping the run's two end keys. Only runs that
+//!   contain a key changed since they were last solved are solved again.
+//!
+//! Passes repeat until neither kind improves: the result is a local optimum
+//! under both. Deterministic; no random numbers.
 
 use crate::segment::SegmentCosts;
 
-/// Changes smaller than this fraction of the fitness are not improvements,
-/// so rounding cannot make passes cycle.
+/// Changes smaller than this fraction of one key's fitness are not
+/// improvements, so rounding cannot make passes cycle.
 const TOLERANCE: f64 = 1e-12;
 
-/// Refines `keys` in place; returns the number of passes that changed something.
-pub(crate) fn refine(
-    costs: &SegmentCosts,
+/// Refines sorted key sets of one clip.
+pub(crate) struct Refiner<'a> {
+    costs: &'a SegmentCosts,
     key_weight: f64,
     segment_weight: f64,
-    keys: &mut Vec<usize>,
-    max_passes: usize,
-) -> usize {
-    let mut changed_passes = 0;
-    for _ in 0..max_passes {
-        let slack = TOLERANCE * key_weight;
+    window: usize,
+    slack: f64,
+    /// Frames whose key changed since the windows around them were solved.
+    dirty: Vec<bool>,
+    best: Vec<f64>,
+    parent: Vec<usize>,
+}
+
+impl<'a> Refiner<'a> {
+    pub(crate) fn new(
+        costs: &'a SegmentCosts,
+        key_weight: f64,
+        segment_weight: f64,
+        window: usize,
+    ) -> Self {
+        Refiner {
+            costs,
+            key_weight,
+            segment_weight,
+            window,
+            slack: TOLERANCE * key_weight,
+            dirty: vec![false; costs.frames()],
+            best: Vec::new(),
+            parent: Vec::new(),
+        }
+    }
+
+    /// Refines `keys` in place, at most `max_rounds` rounds of (single-key passes, window pass).
+    pub(crate) fn refine(&mut self, keys: &mut Vec<usize>, max_rounds: usize) {
+        self.dirty.fill(false);
+        for &k in keys.iter() {
+            self.dirty[k] = true;
+        }
+        for _ in 0..max_rounds {
+            for _ in 0..max_rounds {
+                if !self.single_pass(keys) {
+                    break;
+                }
+            }
+            if self.window < 2 || !self.window_pass(keys) {
+                break;
+            }
+        }
+    }
+
+    /// Fitness of segment a..b plus the key at b.
+    #[inline]
+    fn link(&self, a: usize, b: usize) -> f64 {
+        self.segment_weight * self.costs.cost(a, b) + self.key_weight
+    }
+
+    /// Best split of a..b by one key: (position, fitness of a..q..b without the key at b).
+    fn best_split(&self, a: usize, b: usize, skip: Option<usize>) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for q in a + 1..b {
+            if Some(q) == skip {
+                continue;
+            }
+            let v = self.link(a, q) + self.segment_weight * self.costs.cost(q, b);
+            if best.is_none_or(|(_, bv)| v < bv) {
+                best = Some((q, v));
+            }
+        }
+        best
+    }
+
+    fn mark(&mut self, frames: &[usize]) {
+        for &f in frames {
+            self.dirty[f] = true;
+        }
+    }
+
+    /// One sweep of single-key moves; returns whether anything changed.
+    fn single_pass(&mut self, keys: &mut Vec<usize>) -> bool {
         let mut changed = false;
-        // Move or drop each interior key.
         let mut p = 1;
         while p + 1 < keys.len() {
             let (a, k, b) = (keys[p - 1], keys[p], keys[p + 1]);
-            let current = segment_weight * (costs.cost(a, k) + costs.cost(k, b)) + key_weight;
-            let dropped = segment_weight * costs.cost(a, b);
-            let (mut best_q, mut best) = (k, current);
-            for q in a + 1..b {
-                if q == k {
-                    continue;
-                }
-                let v = segment_weight * (costs.cost(a, q) + costs.cost(q, b)) + key_weight;
-                if v < best - slack {
-                    best = v;
-                    best_q = q;
-                }
-            }
-            if dropped < best - slack {
+            let current = self.link(a, k) + self.segment_weight * self.costs.cost(k, b);
+            let dropped = self.segment_weight * self.costs.cost(a, b);
+            let moved = self
+                .best_split(a, b, Some(k))
+                .filter(|&(_, v)| v < current - self.slack);
+            let best_kept = moved.map_or(current, |(_, v)| v);
+            if dropped < best_kept - self.slack {
                 keys.remove(p);
+                self.mark(&[a, b]);
                 changed = true;
                 continue;
             }
-            if best_q != k {
-                keys[p] = best_q;
+            if let Some((q, _)) = moved {
+                keys[p] = q;
+                self.mark(&[a, q, b]);
                 changed = true;
             }
             p += 1;
         }
-        // Insert the best key into each segment where that pays.
         let mut p = 0;
         while p + 1 < keys.len() {
             let (a, b) = (keys[p], keys[p + 1]);
-            if b - a >= 2 {
-                let whole = segment_weight * costs.cost(a, b);
-                let (mut best_q, mut best) = (a, whole);
-                for q in a + 1..b {
-                    let v = segment_weight * (costs.cost(a, q) + costs.cost(q, b)) + key_weight;
-                    if v < best - slack {
-                        best = v;
-                        best_q = q;
-                    }
-                }
-                if best_q != a {
-                    keys.insert(p + 1, best_q);
+            let whole = self.segment_weight * self.costs.cost(a, b);
+            if let Some((q, v)) = self.best_split(a, b, None) {
+                if v < whole - self.slack {
+                    keys.insert(p + 1, q);
+                    self.mark(&[a, q, b]);
                     changed = true;
                 }
             }
             p += 1;
         }
-        if !changed {
-            break;
-        }
-        changed_passes += 1;
+        changed
     }
-    changed_passes
+
+    /// Re-solves every run of `window` segments that holds a dirty key.
+    fn window_pass(&mut self, keys: &mut Vec<usize>) -> bool {
+        let window = self.window;
+        let todo = std::mem::replace(&mut self.dirty, vec![false; self.costs.frames()]);
+        let mut changed = false;
+        let mut p = 0;
+        while p + window < keys.len() {
+            if !keys[p..=p + window].iter().any(|&k| todo[k] || self.dirty[k]) {
+                p += 1;
+                continue;
+            }
+            let (lo, hi) = (keys[p], keys[p + window]);
+            let current: f64 = keys[p..=p + window]
+                .windows(2)
+                .map(|w| self.link(w[0], w[1]))
+                .sum();
+            let (value, inner) = self.solve_span(lo, hi);
+            if value < current - self.slack {
+                self.mark(&inner);
+                self.mark(&[lo, hi]);
+                let added = inner.len();
+                keys.splice(p + 1..p + window, inner);
+                changed = true;
+                p += added.max(1);
+            } else {
+                p += 1;
+            }
+        }
+        changed
+    }
+
+    /// Exact best keys strictly between `lo` and `hi` (both kept): (fitness, keys).
+    fn solve_span(&mut self, lo: usize, hi: usize) -> (f64, Vec<usize>) {
+        let span = hi - lo;
+        self.best.clear();
+        self.best.resize(span + 1, f64::INFINITY);
+        self.parent.clear();
+        self.parent.resize(span + 1, 0);
+        self.best[0] = 0.0;
+        for j in 1..=span {
+            let (mut value, mut from) = (f64::INFINITY, 0);
+            for i in 0..j {
+                let v = self.best[i] + self.segment_weight * self.costs.cost(lo + i, lo + j);
+                if v < value {
+                    value = v;
+                    from = i;
+                }
+            }
+            self.best[j] = value + self.key_weight;
+            self.parent[j] = from;
+        }
+        let mut inner = Vec::new();
+        let mut j = self.parent[span];
+        while j != 0 {
+            inner.push(lo + j);
+            j = self.parent[j];
+        }
+        inner.reverse();
+        (self.best[span], inner)
+    }
 }
 
 #[cfg(test)]
@@ -90,15 +205,49 @@ mod tests {
     use crate::objective::Objective;
 
     #[test]
-    fn refinement_never_worsens_and_finds_a_single_corner() {
+    fn single_moves_find_a_single_corner() {
         // A V shape: the exact answer is [0, 10, 20].
         let values: Vec<f64> = (0..21).map(|n| (n as f64 - 10.0).abs()).collect();
         let m = Motion::from_rows(21, 1, values);
         let obj = Objective::new(&m, 0.3);
         let mut keys = vec![0, 3, 4, 17, 20];
         let before = obj.fitness(&keys);
-        refine(obj.costs(), obj.key_weight(), obj.segment_weight(), &mut keys, 50);
+        Refiner::new(obj.costs(), obj.key_weight(), obj.segment_weight(), 0).refine(&mut keys, 50);
         assert!(obj.fitness(&keys) <= before);
         assert_eq!(keys, vec![0, 10, 20]);
+    }
+
+    #[test]
+    fn a_window_spanning_the_clip_is_the_exact_optimum() {
+        let values: Vec<f64> = (0..60).map(|n| ((n as f64) * 0.37).sin() * 5.0).collect();
+        let m = Motion::from_rows(60, 1, values);
+        let obj = Objective::new(&m, 0.5);
+        let exact = crate::method::optimal::minimum_fitness_keys(&obj);
+        let mut refiner = Refiner::new(obj.costs(), obj.key_weight(), obj.segment_weight(), 2);
+        let mut whole = vec![0, 59];
+        let (value, inner) = refiner.solve_span(0, 59);
+        whole.splice(1..1, inner);
+        assert!((obj.fitness(&whole) - obj.fitness(&exact)).abs() < 1e-12);
+        assert!((value + obj.key_weight() - obj.fitness(&exact)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn window_refinement_never_worsens_and_ends_at_a_local_optimum() {
+        let values: Vec<f64> = (0..200)
+            .map(|n| ((n as f64) * 0.13).sin() * 5.0 + ((n as f64) * 0.031).cos() * 9.0)
+            .collect();
+        let obj = Objective::new(&Motion::from_rows(200, 1, values), 0.3);
+        let mut keys: Vec<usize> = (0..200).step_by(37).chain([199]).collect();
+        let before = obj.fitness(&keys);
+        let mut refiner = Refiner::new(obj.costs(), obj.key_weight(), obj.segment_weight(), 3);
+        refiner.refine(&mut keys, 100);
+        let after = obj.fitness(&keys);
+        assert!(after < before);
+        assert!(keys.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!((keys[0], *keys.last().unwrap()), (0, 199));
+        // Nothing left to gain from another round.
+        let mut again = keys.clone();
+        refiner.refine(&mut again, 100);
+        assert_eq!(again, keys);
     }
 }

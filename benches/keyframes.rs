@@ -1,0 +1,84 @@
+//! Criterion benches: one fitness evaluation, one GWO iteration, the exact solver.
+//!
+//! Real clips come from ../shared/mocap when it is there; otherwise a
+//! generated clip of the same shape stands in, so `cargo bench` always runs.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use gwo_keys::method::gwo::{Gwo, GwoState};
+use gwo_keys::method::optimal;
+use gwo_keys::motion::Motion;
+use gwo_keys::objective::Objective;
+
+/// The dance clip (1124 x 96) or a synthetic stand-in of that size.
+fn dance() -> Motion {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu_05_02_dance_pirouette.bvh");
+    match gwo_keys::bvh::load(&path) {
+        Ok(clip) => clip.motion,
+        Err(_) => {
+            eprintln!("../shared/mocap absent: benchmarking a generated 1124 x 96 clip");
+            let (frames, channels) = (1124, 96);
+            let values = (0..frames * channels)
+                .map(|k| {
+                    let (n, c) = ((k / channels) as f64, (k % channels) as f64);
+                    (n * 0.01 * (1.0 + c * 0.1)).sin() * (10.0 + c)
+                })
+                .collect();
+            Motion::from_rows(frames, channels, values)
+        }
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    let motion = dance();
+    let objective = Objective::new(&motion, 0.3);
+    let n = motion.frames();
+    let optimum = optimal::minimum_fitness_keys(&objective);
+
+    c.bench_function("fitness/optimal keys (dance)", |b| {
+        b.iter(|| objective.fitness(black_box(&optimum)))
+    });
+    c.bench_function("segment cost/one 40-frame segment (dance)", |b| {
+        b.iter(|| objective.costs().cost(black_box(100), black_box(140)))
+    });
+    let dense: Vec<usize> = (0..n).step_by(2).chain([n - 1]).collect();
+    c.bench_function("fitness/every other frame (dance)", |b| {
+        b.iter(|| objective.fitness(black_box(&dense)))
+    });
+
+    for (name, config) in [
+        ("gwo iteration/default (dance)", Gwo::default()),
+        ("gwo iteration/paper bgwo2 (dance)", Gwo::paper()),
+    ] {
+        let config = Gwo {
+            iterations: 500,
+            ..config
+        };
+        let mut state = GwoState::new(&config, &objective);
+        for _ in 0..50 {
+            state.step(&objective);
+        }
+        c.bench_function(name, |b| {
+            b.iter_batched(
+                || state.clone(),
+                |mut s| s.step(&objective),
+                criterion::BatchSize::SmallInput,
+            )
+        });
+    }
+
+    let mut group = c.benchmark_group("exact solver");
+    group.sample_size(10);
+    group.bench_function("minimum fitness (dance)", |b| {
+        b.iter(|| optimal::minimum_fitness_keys(black_box(&objective)))
+    });
+    group.bench_function("minimum error, 10 keys (dance)", |b| {
+        b.iter(|| optimal::minimum_error_keys(black_box(&objective), 10))
+    });
+    group.finish();
+}
+
+criterion_group!(keyframes, benches);
+criterion_main!(keyframes);
