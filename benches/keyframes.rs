@@ -14,7 +14,8 @@ use gwo_keys::objective::Objective;
 
 /// The dance clip (1124 x 96) or a synthetic stand-in of that size.
 fn dance() -> Motion {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu_05_02_dance_pirouette.bvh");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu_05_02_dance_pirouette.bvh");
     match gwo_keys::bvh::load(&path) {
         Ok(clip) => clip.motion,
         Err(_) => {

@@ -102,8 +102,15 @@ mod tests {
 
     #[test]
     fn format_error_names_file_and_line() {
-        let err = Error::format(Path::new("walk.bvh"), Some(212), "expected 96 values, found 95");
-        assert_eq!(err.to_string(), "walk.bvh:212: expected 96 values, found 95");
+        let err = Error::format(
+            Path::new("walk.bvh"),
+            Some(212),
+            "expected 96 values, found 95",
+        );
+        assert_eq!(
+            err.to_string(),
+            "walk.bvh:212: expected 96 values, found 95"
+        );
         assert!(err.is_bad_input());
     }
 

@@ -5,9 +5,9 @@ use std::time::Instant;
 
 use crate::bvh::Clip;
 use crate::error::Result;
+use crate::method::Selector;
 use crate::method::gwo::Gwo;
 use crate::method::optimal::{self, Optimal};
-use crate::method::Selector;
 use crate::objective::Objective;
 use crate::report::{Report, measure};
 

@@ -54,11 +54,9 @@ impl Motion {
         // chunks_exact on an empty row width would panic; a zero-channel motion
         // is rejected by the loader, but keep this total anyway.
         let width = self.channels.max(1);
-        self.values.chunks_exact(width).take(if self.channels == 0 {
-            0
-        } else {
-            self.frames
-        })
+        self.values
+            .chunks_exact(width)
+            .take(if self.channels == 0 { 0 } else { self.frames })
     }
 }
 

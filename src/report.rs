@@ -76,7 +76,11 @@ pub fn measure(clip: &Clip, objective: &Objective, keys: &[usize]) -> Measured {
     } else {
         0.0
     };
-    let normalised = if error_max > 0.0 { error / error_max } else { 0.0 };
+    let normalised = if error_max > 0.0 {
+        error / error_max
+    } else {
+        0.0
+    };
     let weight = objective.weight();
     Measured {
         error,
@@ -114,7 +118,7 @@ impl Report {
             optimal_fitness: None,
             optimality_gap: None,
             warnings: clip.warnings.clone(),
-            elapsed_ms,
+            elapsed_ms: (elapsed_ms * 1e3).round() / 1e3,
             version: crate::VERSION.to_string(),
         }
     }

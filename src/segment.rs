@@ -185,8 +185,10 @@ impl SegmentCosts {
                 let half = |k: usize, au: &mut __m256d, dw: &mut __m256d, ab: &mut __m256d| {
                     let av = _mm256_loadu_pd(a.add(k));
                     let bv = _mm256_loadu_pd(b.add(k));
-                    let u = _mm256_sub_pd(_mm256_loadu_pd(s_hi.add(k)), _mm256_loadu_pd(s_lo.add(k)));
-                    let m = _mm256_sub_pd(_mm256_loadu_pd(m_hi.add(k)), _mm256_loadu_pd(m_lo.add(k)));
+                    let u =
+                        _mm256_sub_pd(_mm256_loadu_pd(s_hi.add(k)), _mm256_loadu_pd(s_lo.add(k)));
+                    let m =
+                        _mm256_sub_pd(_mm256_loadu_pd(m_hi.add(k)), _mm256_loadu_pd(m_lo.add(k)));
                     let wv = _mm256_sub_pd(m, _mm256_mul_pd(fi, u));
                     *au = _mm256_add_pd(*au, _mm256_mul_pd(av, u));
                     *dw = _mm256_add_pd(*dw, _mm256_mul_pd(_mm256_sub_pd(bv, av), wv));
@@ -242,7 +244,14 @@ impl SegmentCosts {
 
     /// Combines the per-lane dot products into the segment cost.
     #[inline(always)]
-    fn finish(&self, i: usize, j: usize, au: [f64; LANES], dw: [f64; LANES], ab: [f64; LANES]) -> f64 {
+    fn finish(
+        &self,
+        i: usize,
+        j: usize,
+        au: [f64; LANES],
+        dw: [f64; LANES],
+        ab: [f64; LANES],
+    ) -> f64 {
         let total = |x: [f64; LANES]| x.iter().fold(0.0, |s, v| s + v);
         let (au, dw, ab) = (total(au), total(dw), total(ab));
         let len = (j - i) as f64;
@@ -284,8 +293,14 @@ mod tests {
         let costs = SegmentCosts::new(&Motion::from_rows(frames, channels, values));
         for i in 0..frames {
             for j in i + 1..frames {
-                assert_eq!(costs.cost(i, j).to_bits(), costs.cost_portable(i, j).to_bits());
-                assert_eq!(costs.cost_computed(i, j).to_bits(), costs.cost_portable(i, j).to_bits());
+                assert_eq!(
+                    costs.cost(i, j).to_bits(),
+                    costs.cost_portable(i, j).to_bits()
+                );
+                assert_eq!(
+                    costs.cost_computed(i, j).to_bits(),
+                    costs.cost_portable(i, j).to_bits()
+                );
             }
         }
     }

@@ -100,7 +100,9 @@ pub(crate) fn parse(lines: &mut Lines<'_>, path: &Path) -> Result<Skeleton> {
                     if let Some(first) = names.insert(name.clone(), line) {
                         return Err(err(
                             line,
-                            format!("duplicate joint name '{name}' (first declared at line {first})"),
+                            format!(
+                                "duplicate joint name '{name}' (first declared at line {first})"
+                            ),
                         ));
                     }
                     joints.push(Joint {
@@ -180,7 +182,10 @@ pub(crate) fn parse(lines: &mut Lines<'_>, path: &Path) -> Result<Skeleton> {
                         .ok_or_else(|| {
                             err(
                                 line,
-                                format!("CHANNELS count '{}' is not a whole number", show(declared_token)),
+                                format!(
+                                    "CHANNELS count '{}' is not a whole number",
+                                    show(declared_token)
+                                ),
                             )
                         })?;
                     let named = &tokens[i + 2..];
@@ -225,8 +230,8 @@ pub(crate) fn parse(lines: &mut Lines<'_>, path: &Path) -> Result<Skeleton> {
                             }
                         }
                         Some(Open::EndSite { joint, offset }) => {
-                            let offset = offset
-                                .ok_or_else(|| err(line, "End Site has no OFFSET".into()))?;
+                            let offset =
+                                offset.ok_or_else(|| err(line, "End Site has no OFFSET".into()))?;
                             joints[joint].end_site = Some(offset);
                         }
                         None => return Err(err(line, "unmatched '}'".into())),

@@ -60,7 +60,8 @@ impl<'a> Lines<'a> {
 
 /// Whitespace-separated tokens of one line (spaces, tabs, stray `\r`).
 pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
-    line.split(u8::is_ascii_whitespace).filter(|t| !t.is_empty())
+    line.split(u8::is_ascii_whitespace)
+        .filter(|t| !t.is_empty())
 }
 
 /// Renders a token for an error message, replacing invalid UTF-8 and keeping it short.

@@ -19,6 +19,9 @@
 mod hierarchy;
 mod lines;
 mod motion_section;
+mod write;
+
+pub use write::to_bvh_string;
 
 use std::path::{Path, PathBuf};
 

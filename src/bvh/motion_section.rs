@@ -121,15 +121,13 @@ fn parse_frames(lines: &mut Lines<'_>, path: &Path) -> Result<(u64, usize)> {
     })?;
     let line = lines.number();
     let joined: Vec<u8> = tokens.concat();
-    let value = joined
-        .strip_prefix(b"Frames:")
-        .ok_or_else(|| {
-            Error::format(
-                path,
-                Some(line),
-                format!("expected 'Frames:', found '{}'", show(tokens[0])),
-            )
-        })?;
+    let value = joined.strip_prefix(b"Frames:").ok_or_else(|| {
+        Error::format(
+            path,
+            Some(line),
+            format!("expected 'Frames:', found '{}'", show(tokens[0])),
+        )
+    })?;
     let count = std::str::from_utf8(value)
         .ok()
         .and_then(|s| s.parse::<u64>().ok())
@@ -146,11 +144,7 @@ fn parse_frames(lines: &mut Lines<'_>, path: &Path) -> Result<(u64, usize)> {
 /// `Frame Time: T` in seconds, which must be positive and finite.
 fn parse_frame_time(lines: &mut Lines<'_>, path: &Path) -> Result<f64> {
     let tokens = lines.next_tokens().ok_or_else(|| {
-        Error::format(
-            path,
-            Some(lines.number()),
-            "truncated: no Frame Time: line",
-        )
+        Error::format(path, Some(lines.number()), "truncated: no Frame Time: line")
     })?;
     let line = lines.number();
     let joined: Vec<u8> = tokens.concat();

@@ -213,10 +213,18 @@ mod tests {
 
     /// Piecewise-linear motion with corners at 0, 7, 15, 29.
     fn corners() -> Motion {
-        let corners = [(0usize, [0.0, 0.0]), (7, [7.0, -3.0]), (15, [2.0, 5.0]), (29, [20.0, 5.0])];
+        let corners = [
+            (0usize, [0.0, 0.0]),
+            (7, [7.0, -3.0]),
+            (15, [2.0, 5.0]),
+            (29, [20.0, 5.0]),
+        ];
         let mut values = Vec::new();
         for n in 0..30 {
-            let seg = corners.windows(2).find(|w| n <= w[1].0).expect("n in range");
+            let seg = corners
+                .windows(2)
+                .find(|w| n <= w[1].0)
+                .expect("n in range");
             let ((i, a), (j, b)) = (seg[0], seg[1]);
             let t = (n - i) as f64 / (j - i) as f64;
             values.extend([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
@@ -240,6 +248,9 @@ mod tests {
     fn count_out_of_range_names_the_flag() {
         let obj = Objective::new(&corners(), 0.3);
         let err = minimum_error_keys(&obj, 31).unwrap_err().to_string();
-        assert_eq!(err, "--count must be between 2 and 30 for a clip of 30 frames, got 31");
+        assert_eq!(
+            err,
+            "--count must be between 2 and 30 for a clip of 30 frames, got 31"
+        );
     }
 }

@@ -103,7 +103,10 @@ mod tests {
         let p: f64 = 0.05;
         let mut u = Uniforms::new(11);
         let n = 20_000;
-        let mean = (0..n).map(|_| u.geometric((1.0 - p).ln()) as f64).sum::<f64>() / n as f64;
+        let mean = (0..n)
+            .map(|_| u.geometric((1.0 - p).ln()) as f64)
+            .sum::<f64>()
+            / n as f64;
         // E[failures] = (1 - p) / p = 19.
         assert!((mean - 19.0).abs() < 0.8, "mean {mean}");
     }

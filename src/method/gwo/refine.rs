@@ -143,7 +143,10 @@ impl<'a> Refiner<'a> {
         let mut changed = false;
         let mut p = 0;
         while p + window < keys.len() {
-            if !keys[p..=p + window].iter().any(|&k| todo[k] || self.dirty[k]) {
+            if !keys[p..=p + window]
+                .iter()
+                .any(|&k| todo[k] || self.dirty[k])
+            {
                 p += 1;
                 continue;
             }

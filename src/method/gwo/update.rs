@@ -166,7 +166,15 @@ mod tests {
         let mut total = 0usize;
         let idle: &[usize] = &[0, 999];
         for _ in 0..trials {
-            step(Variant::Bgwo2, idle, [idle, idle, idle], 1.0, 1000, &mut random, &mut out);
+            step(
+                Variant::Bgwo2,
+                idle,
+                [idle, idle, idle],
+                1.0,
+                1000,
+                &mut random,
+                &mut out,
+            );
             total += out.len() - 2;
         }
         let mean = total as f64 / trials as f64;
@@ -181,7 +189,15 @@ mod tests {
         let mut out = Vec::new();
         let lead: &[usize] = &[0, 40, 99];
         for _ in 0..100 {
-            step(Variant::Bgwo1, &[0, 99], [lead, lead, lead], 2.0, 100, &mut random, &mut out);
+            step(
+                Variant::Bgwo1,
+                &[0, 99],
+                [lead, lead, lead],
+                2.0,
+                100,
+                &mut random,
+                &mut out,
+            );
             assert!(out.contains(&40));
         }
     }

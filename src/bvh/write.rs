@@ -1,0 +1,136 @@
+//! Writing a clip back out as BVH text.
+//!
+//! Values are written in Rust's shortest round-trip form, so reading the
+//! output gives back exactly the same f64s. Used to generate the committed
+//! fixtures; later, to write reconstructed clips.
+
+use std::fmt::Write;
+
+use crate::motion::Motion;
+use crate::skeleton::Skeleton;
+
+/// The BVH text for `skeleton` and `motion` (one row per frame).
+///
+/// # Panics
+/// If the motion's width differs from the skeleton's channel count.
+pub fn to_bvh_string(skeleton: &Skeleton, motion: &Motion, frame_time: f64) -> String {
+    assert_eq!(
+        skeleton.channel_count(),
+        motion.channels(),
+        "motion does not fit the skeleton"
+    );
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); skeleton.joints.len()];
+    for (j, joint) in skeleton.joints.iter().enumerate() {
+        if let Some(p) = joint.parent {
+            children[p].push(j);
+        }
+    }
+    let mut out = String::from("HIERARCHY\n");
+    // Explicit stack of (joint, depth, opened); no recursion, so any depth works.
+    let mut stack: Vec<(usize, usize, bool)> = (0..skeleton.joints.len())
+        .rev()
+        .filter(|&j| skeleton.joints[j].parent.is_none())
+        .map(|r| (r, 0, false))
+        .collect();
+    while let Some((j, depth, opened)) = stack.pop() {
+        let pad = "\t".repeat(depth);
+        let joint = &skeleton.joints[j];
+        if opened {
+            if let Some(e) = joint.end_site {
+                let _ = writeln!(out, "{pad}\tEnd Site\n{pad}\t{{");
+                let _ = writeln!(out, "{pad}\t\tOFFSET {} {} {}", e[0], e[1], e[2]);
+                let _ = writeln!(out, "{pad}\t}}");
+            }
+            let _ = writeln!(out, "{pad}}}");
+            continue;
+        }
+        let keyword = if joint.parent.is_none() {
+            "ROOT"
+        } else {
+            "JOINT"
+        };
+        let _ = writeln!(out, "{pad}{keyword} {}\n{pad}{{", joint.name);
+        let o = joint.offset;
+        let _ = writeln!(out, "{pad}\tOFFSET {} {} {}", o[0], o[1], o[2]);
+        let names: Vec<&str> = joint.channels.iter().map(|c| c.name()).collect();
+        let _ = writeln!(out, "{pad}\tCHANNELS {} {}", names.len(), names.join(" "));
+        stack.push((j, depth, true));
+        for &c in children[j].iter().rev() {
+            stack.push((c, depth + 1, false));
+        }
+    }
+    let _ = writeln!(
+        out,
+        "MOTION\nFrames: {}\nFrame Time: {}",
+        motion.frames(),
+        frame_time
+    );
+    for row in motion.rows() {
+        let mut first = true;
+        for v in row {
+            if !first {
+                out.push(' ');
+            }
+            first = false;
+            let _ = write!(out, "{v}");
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::{Channel, Joint};
+    use std::path::Path;
+
+    #[test]
+    fn written_text_reads_back_identically() {
+        let joint = |name: &str, parent, channels: Vec<Channel>, first, end| Joint {
+            name: name.into(),
+            parent,
+            offset: [0.5, -1.25, 3.0],
+            channels,
+            first_column: first,
+            end_site: end,
+            line: 0,
+        };
+        let skeleton = Skeleton {
+            joints: vec![
+                joint(
+                    "Hips",
+                    None,
+                    vec![Channel::Xposition, Channel::Zrotation],
+                    0,
+                    None,
+                ),
+                joint(
+                    "Chest",
+                    Some(0),
+                    vec![Channel::Yrotation],
+                    2,
+                    Some([0.0, 2.0, 0.0]),
+                ),
+                joint("Leg", Some(0), vec![Channel::Xrotation], 3, None),
+            ],
+        };
+        let values = vec![0.1, -2.0 / 3.0, 1e-7, 5.0, 4.0, 3.0, 2.0, 1.0];
+        let motion = Motion::from_rows(2, 4, values);
+        let text = to_bvh_string(&skeleton, &motion, 1.0 / 30.0);
+        let clip = crate::bvh::parse(text.as_bytes(), Path::new("w.bvh")).unwrap();
+        assert_eq!(clip.motion, motion);
+        assert_eq!(clip.frame_time, 1.0 / 30.0);
+        let names: Vec<(&str, Option<usize>)> = clip
+            .skeleton
+            .joints
+            .iter()
+            .map(|j| (j.name.as_str(), j.parent))
+            .collect();
+        assert_eq!(
+            names,
+            vec![("Hips", None), ("Chest", Some(0)), ("Leg", Some(0))]
+        );
+        assert_eq!(clip.skeleton.joints[1].end_site, Some([0.0, 2.0, 0.0]));
+    }
+}

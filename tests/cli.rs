@@ -1,0 +1,232 @@
+//! The `gwo-keys` binary end to end: JSON on stdout and to files, methods,
+//! `info`, help text, errors and exit codes, determinism across threads.
+
+mod common;
+
+use assert_cmd::Command;
+use common::fixture;
+use serde_json::Value;
+
+fn gwo_keys() -> Command {
+    Command::cargo_bin("gwo-keys").expect("binary built")
+}
+
+fn extract_json(args: &[&str]) -> Value {
+    let out = gwo_keys().arg("extract").args(args).output().expect("runs");
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+/// The report without its timing, for byte comparisons.
+fn without_elapsed(mut v: Value) -> String {
+    v.as_object_mut().expect("object").remove("elapsed_ms");
+    v.to_string()
+}
+
+#[test]
+fn extract_prints_every_documented_field() {
+    let path = fixture("wave.bvh");
+    let v = extract_json(&[path.to_str().unwrap()]);
+    let fields: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    for f in [
+        "file", "frames", "channels", "frame_time", "method", "params", "keyframes", "count",
+        "compression", "error", "error_max", "fitness", "warnings", "elapsed_ms", "version",
+    ] {
+        assert!(fields.contains(&f), "missing {f} in {fields:?}");
+    }
+    assert_eq!(v["method"], "gwo");
+    assert_eq!(v["frames"], 300);
+    assert_eq!(v["channels"], 18);
+    for knob in ["seed", "variant", "wolves", "iterations", "weight", "init_density", "refine", "refine_window"] {
+        assert!(v["params"].get(knob).is_some(), "params lacks {knob}");
+    }
+    assert_eq!(v["params"]["wolves"], 30);
+    assert_eq!(v["params"]["variant"], "bgwo2");
+    let keys: Vec<u64> = v["keyframes"].as_array().unwrap().iter().map(|k| k.as_u64().unwrap()).collect();
+    assert_eq!(keys[0], 0);
+    assert_eq!(*keys.last().unwrap(), 299);
+    assert!(keys.windows(2).all(|w| w[0] < w[1]));
+    assert_eq!(v["count"], keys.len());
+    assert_eq!(v["compression"].as_f64().unwrap(), keys.len() as f64 / 300.0);
+    assert!(v.get("optimal_fitness").is_none(), "only with --gap");
+}
+
+#[test]
+fn gap_reports_the_exact_optimum() {
+    let path = fixture("wave.bvh");
+    let v = extract_json(&[path.to_str().unwrap(), "--gap", "--refine", "none", "--iterations", "20"]);
+    let optimal = extract_json(&[path.to_str().unwrap(), "--method", "optimal"]);
+    let of = v["optimal_fitness"].as_f64().unwrap();
+    assert_eq!(of, optimal["fitness"].as_f64().unwrap());
+    let gap = v["optimality_gap"].as_f64().unwrap();
+    assert!((gap - (v["fitness"].as_f64().unwrap() / of - 1.0)).abs() < 1e-15);
+    assert!(gap > 0.0, "an unrefined 20-iteration run should not be optimal: {gap}");
+}
+
+#[test]
+fn optimal_with_count_recovers_the_piecewise_linear_corners() {
+    let path = fixture("piecewise_linear.bvh");
+    let v = extract_json(&[path.to_str().unwrap(), "--method", "optimal", "--count", "7"]);
+    assert_eq!(v["keyframes"], serde_json::json!([0, 17, 40, 41, 77, 103, 119]));
+    assert!(v["error"].as_f64().unwrap() < 1e-20);
+    assert_eq!(v["params"]["count"], 7);
+}
+
+#[test]
+fn output_file_is_written_and_matches_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("walk.keys.json");
+    let path = fixture("wave.bvh");
+    gwo_keys()
+        .args(["extract", path.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .assert()
+        .success()
+        .stdout("");
+    let written: Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let printed = extract_json(&[path.to_str().unwrap()]);
+    assert_eq!(without_elapsed(written), without_elapsed(printed));
+    // Only the target is left in the directory: no temporary file.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn same_seed_same_keys_on_one_and_two_threads() {
+    let path = fixture("wave.bvh");
+    for variant in ["bgwo2", "bgwo1"] {
+        let run = |threads: &str, seed: &str| {
+            let out = gwo_keys()
+                .args(["--threads", threads, "extract", path.to_str().unwrap()])
+                .args(["--seed", seed, "--variant", variant, "--iterations", "60"])
+                .output()
+                .unwrap();
+            assert!(out.status.success());
+            without_elapsed(serde_json::from_slice(&out.stdout).unwrap())
+        };
+        assert_eq!(run("1", "7"), run("2", "7"), "{variant}");
+        assert_eq!(run("2", "7"), run("2", "7"), "{variant}");
+    }
+}
+
+#[test]
+fn different_seeds_explore_differently() {
+    let path = fixture("wave.bvh");
+    let run = |seed: &str| {
+        extract_json(&[path.to_str().unwrap(), "--seed", seed, "--refine", "none", "--iterations", "30"])["keyframes"].clone()
+    };
+    assert_ne!(run("1"), run("2"));
+}
+
+#[test]
+fn info_describes_the_clip() {
+    let path = fixture("extra_row.bvh");
+    let out = gwo_keys().args(["info", path.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("joints:      5 (3 with End Site), root Hips"), "{text}");
+    assert!(text.contains("channels:    18"), "{text}");
+    assert!(text.contains("frames:      120 (header says 119)"), "{text}");
+    assert!(text.contains("warning:     Frames: says 119 but 120 complete rows follow; using all 120"), "{text}");
+    let out = gwo_keys().args(["info", "--json", path.to_str().unwrap()]).output().unwrap();
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["frames"], 120);
+    assert_eq!(v["header_frames"], 119);
+    assert_eq!(v["rotation_orders"]["ZXY"], 5);
+}
+
+#[test]
+fn help_documents_every_extract_flag_with_its_default() {
+    let out = gwo_keys().args(["extract", "--help"]).output().unwrap();
+    let help = String::from_utf8(out.stdout).unwrap();
+    for flag in [
+        "--output", "--method", "--weight", "--count", "--wolves", "--iterations", "--seed",
+        "--variant", "--init-density", "--refine", "--refine-window", "--gap",
+    ] {
+        assert!(help.contains(flag), "{flag} missing from help");
+    }
+    for default in ["[default: gwo]", "[default: 0.3]", "[default: 30]", "[default: 100]", "[default: 0]", "[default: bgwo2]", "[default: auto]", "[default: alpha]", "[default: 4]"] {
+        assert!(help.contains(default), "{default} missing from help:\n{help}");
+    }
+    let out = gwo_keys().arg("--help").output().unwrap();
+    let help = String::from_utf8(out.stdout).unwrap();
+    assert!(help.contains("extract") && help.contains("info") && help.contains("--threads"));
+}
+
+#[test]
+fn every_malformed_fixture_fails_with_its_expected_line() {
+    let dir = fixture("bad");
+    let table = std::fs::read_to_string(dir.join("expected.tsv")).unwrap();
+    let mut cases = 0;
+    for line in table.lines().skip(1) {
+        let (file, expected) = line.split_once('\t').expect("two columns");
+        let out_dir = tempfile::tempdir().unwrap();
+        let out_file = out_dir.path().join("out.json");
+        let out = gwo_keys()
+            .current_dir(&dir)
+            .args(["extract", file, "-o", out_file.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{file}");
+        assert_eq!(String::from_utf8_lossy(&out.stderr), format!("{expected}\n"), "{file}");
+        assert!(out.stdout.is_empty(), "{file}");
+        assert!(!out_file.exists(), "{file}: no output file on error");
+        assert_eq!(std::fs::read_dir(out_dir.path()).unwrap().count(), 0, "{file}: nothing left behind");
+        cases += 1;
+    }
+    assert!(cases >= 15, "only {cases} malformed cases");
+}
+
+#[test]
+fn missing_file_and_directory_are_bad_input() {
+    gwo_keys().args(["extract", "no-such.bvh"]).assert().code(2).stderr("error: no-such.bvh: no such file\n");
+    let dir = fixture("bad");
+    let shown = dir.display().to_string();
+    gwo_keys()
+        .args(["info", &shown])
+        .assert()
+        .code(2)
+        .stderr(format!("error: {shown}: is a directory, not a BVH file\n"));
+}
+
+#[test]
+fn bad_flags_name_themselves() {
+    let path = fixture("wave.bvh");
+    let p = path.to_str().unwrap();
+    gwo_keys().args(["extract", p, "--weight", "1.5"]).assert().code(2).stderr("error: --weight must be between 0 and 1, got 1.5\n");
+    gwo_keys().args(["extract", p, "--wolves", "2"]).assert().code(2).stderr("error: --wolves must be at least 3 (alpha, beta and delta), got 2\n");
+    gwo_keys().args(["extract", p, "--init-density", "dense"]).assert().code(2).stderr("error: --init-density must be a number in (0, 1] or 'auto', got 'dense'\n");
+    gwo_keys().args(["extract", p, "--method", "optimal", "--count", "1"]).assert().code(2).stderr("error: --count must be between 2 and 300 for a clip of 300 frames, got 1\n");
+    gwo_keys().args(["extract", p, "--count", "5"]).assert().code(2).stderr("error: --count is supported by --method optimal only\n");
+    gwo_keys().args(["extract", p, "--method", "annealing"]).assert().code(2);
+}
+
+#[test]
+fn unwritable_output_is_a_failure_not_bad_input() {
+    let path = fixture("wave.bvh");
+    let out = gwo_keys()
+        .args(["extract", path.to_str().unwrap(), "-o", "/nonexistent-dir/k.json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.starts_with("error: /nonexistent-dir/k.json: "), "{err}");
+    assert_eq!(err.lines().count(), 1);
+}
+
+#[test]
+fn tiny_clips_have_the_trivial_answer() {
+    for (name, keys) in [("single_frame.bvh", serde_json::json!([0])), ("two_frames.bvh", serde_json::json!([0, 1]))] {
+        for method in ["gwo", "optimal"] {
+            let v = extract_json(&[fixture(name).to_str().unwrap(), "--method", method]);
+            assert_eq!(v["keyframes"], keys, "{name} {method}");
+            assert_eq!(v["error"], 0.0);
+        }
+    }
+}
+
+#[test]
+fn static_clip_scores_by_key_count_alone() {
+    let v = extract_json(&[fixture("static.bvh").to_str().unwrap()]);
+    assert_eq!(v["keyframes"], serde_json::json!([0, 19]));
+    assert_eq!(v["error_max"], 0.0);
+    assert!((v["fitness"].as_f64().unwrap() - 0.7 * 2.0 / 20.0).abs() < 1e-15);
+}

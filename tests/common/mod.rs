@@ -1,0 +1,97 @@
+//! Helpers shared by the integration tests: fixture paths, the shared mocap
+//! folder, and a naive evaluator written independently of the library's
+//! prefix sums (it interpolates every frame, channel by channel).
+
+#![allow(dead_code)] // each test binary uses a different subset
+
+use std::path::{Path, PathBuf};
+
+/// `fixtures/NAME`.
+pub fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
+}
+
+/// `../shared/mocap`, or `None` (with a message saying the tests are skipped).
+pub fn shared_mocap(test: &str) -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!("SKIPPED {test}: ../shared/mocap is absent (real-data checks need it)");
+        None
+    }
+}
+
+/// Every `.bvh` in `dir`, sorted.
+pub fn bvh_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("readable dir")
+        .map(|e| e.expect("dir entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// Naive eq. (12): mean over frames of the squared per-channel linear
+/// interpolation error between consecutive keys. `rows[n]` is frame n.
+pub fn naive_error(rows: &[Vec<f64>], keys: &[usize]) -> f64 {
+    let n = rows.len();
+    assert!(keys.first() == Some(&0) && keys.last() == Some(&(n - 1)));
+    let mut total = 0.0;
+    for frame in 0..n {
+        // The keys around this frame.
+        let right = keys.iter().position(|&k| k >= frame).expect("last key is n-1");
+        if keys[right] == frame {
+            continue;
+        }
+        let (i, j) = (keys[right - 1], keys[right]);
+        let t = (frame - i) as f64 / (j - i) as f64;
+        for c in 0..rows[frame].len() {
+            let lerp = (1.0 - t) * rows[i][c] + t * rows[j][c];
+            let d = rows[frame][c] - lerp;
+            total += d * d;
+        }
+    }
+    total / n as f64
+}
+
+/// Naive eq. (9) with Emax from eq. (11).
+pub fn naive_fitness(rows: &[Vec<f64>], keys: &[usize], weight: f64) -> f64 {
+    let n = rows.len();
+    let e = naive_error(rows, keys);
+    let emax = if n >= 2 { naive_error(rows, &[0, n - 1]) } else { 0.0 };
+    let ratio = if emax > 0.0 { e / emax } else { 0.0 };
+    weight * ratio + (1.0 - weight) * keys.len() as f64 / n as f64
+}
+
+/// Rows of a loaded clip as owned vectors.
+pub fn rows_of(motion: &gwo_keys::motion::Motion) -> Vec<Vec<f64>> {
+    motion.rows().map(|r| r.to_vec()).collect()
+}
+
+/// Relative difference, with an absolute floor for values near zero.
+pub fn rel_diff(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-300)
+}
+
+/// All key sets over n frames that contain 0 and n-1, by brute force.
+pub fn all_key_sets(n: usize) -> Vec<Vec<usize>> {
+    if n == 1 {
+        return vec![vec![0]];
+    }
+    let inner = n - 2;
+    (0u64..1 << inner)
+        .map(|mask| {
+            let mut keys = vec![0];
+            keys.extend((0..inner).filter(|b| mask >> b & 1 == 1).map(|b| b + 1));
+            keys.push(n - 1);
+            keys
+        })
+        .collect()
+}
+
+/// Whether the environment asks to rewrite golden files and fixtures.
+pub fn blessing() -> bool {
+    std::env::var_os("GWO_KEYS_BLESS").is_some()
+}
