@@ -13,7 +13,11 @@ fn gwo_keys() -> Command {
 
 fn extract_json(args: &[&str]) -> Value {
     let out = gwo_keys().arg("extract").args(args).output().expect("runs");
-    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("stdout is JSON")
 }
 
@@ -29,45 +33,94 @@ fn extract_prints_every_documented_field() {
     let v = extract_json(&[path.to_str().unwrap()]);
     let fields: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
     for f in [
-        "file", "frames", "channels", "frame_time", "method", "params", "keyframes", "count",
-        "compression", "error", "error_max", "fitness", "warnings", "elapsed_ms", "version",
+        "file",
+        "frames",
+        "channels",
+        "frame_time",
+        "method",
+        "params",
+        "keyframes",
+        "count",
+        "compression",
+        "error",
+        "error_max",
+        "fitness",
+        "warnings",
+        "elapsed_ms",
+        "version",
     ] {
         assert!(fields.contains(&f), "missing {f} in {fields:?}");
     }
     assert_eq!(v["method"], "gwo");
     assert_eq!(v["frames"], 300);
     assert_eq!(v["channels"], 18);
-    for knob in ["seed", "variant", "wolves", "iterations", "weight", "init_density", "refine", "refine_window"] {
+    for knob in [
+        "seed",
+        "variant",
+        "wolves",
+        "iterations",
+        "weight",
+        "init_density",
+        "refine",
+        "refine_window",
+    ] {
         assert!(v["params"].get(knob).is_some(), "params lacks {knob}");
     }
     assert_eq!(v["params"]["wolves"], 30);
     assert_eq!(v["params"]["variant"], "bgwo2");
-    let keys: Vec<u64> = v["keyframes"].as_array().unwrap().iter().map(|k| k.as_u64().unwrap()).collect();
+    let keys: Vec<u64> = v["keyframes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| k.as_u64().unwrap())
+        .collect();
     assert_eq!(keys[0], 0);
     assert_eq!(*keys.last().unwrap(), 299);
     assert!(keys.windows(2).all(|w| w[0] < w[1]));
     assert_eq!(v["count"], keys.len());
-    assert_eq!(v["compression"].as_f64().unwrap(), keys.len() as f64 / 300.0);
+    assert_eq!(
+        v["compression"].as_f64().unwrap(),
+        keys.len() as f64 / 300.0
+    );
     assert!(v.get("optimal_fitness").is_none(), "only with --gap");
 }
 
 #[test]
 fn gap_reports_the_exact_optimum() {
     let path = fixture("wave.bvh");
-    let v = extract_json(&[path.to_str().unwrap(), "--gap", "--refine", "none", "--iterations", "20"]);
+    let v = extract_json(&[
+        path.to_str().unwrap(),
+        "--gap",
+        "--refine",
+        "none",
+        "--iterations",
+        "20",
+    ]);
     let optimal = extract_json(&[path.to_str().unwrap(), "--method", "optimal"]);
     let of = v["optimal_fitness"].as_f64().unwrap();
     assert_eq!(of, optimal["fitness"].as_f64().unwrap());
     let gap = v["optimality_gap"].as_f64().unwrap();
     assert!((gap - (v["fitness"].as_f64().unwrap() / of - 1.0)).abs() < 1e-15);
-    assert!(gap > 0.0, "an unrefined 20-iteration run should not be optimal: {gap}");
+    assert!(
+        gap > 0.0,
+        "an unrefined 20-iteration run should not be optimal: {gap}"
+    );
 }
 
 #[test]
 fn optimal_with_count_recovers_the_piecewise_linear_corners() {
     let path = fixture("piecewise_linear.bvh");
-    let v = extract_json(&[path.to_str().unwrap(), "--method", "optimal", "--count", "7"]);
-    assert_eq!(v["keyframes"], serde_json::json!([0, 17, 40, 41, 77, 103, 119]));
+    let v = extract_json(&[
+        path.to_str().unwrap(),
+        "--method",
+        "optimal",
+        "--count",
+        "7",
+    ]);
+    assert_eq!(
+        v["keyframes"],
+        serde_json::json!([0, 17, 40, 41, 77, 103, 119])
+    );
     assert!(v["error"].as_f64().unwrap() < 1e-20);
     assert_eq!(v["params"]["count"], 7);
 }
@@ -78,7 +131,12 @@ fn output_file_is_written_and_matches_stdout() {
     let out = dir.path().join("walk.keys.json");
     let path = fixture("wave.bvh");
     gwo_keys()
-        .args(["extract", path.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args([
+            "extract",
+            path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
         .assert()
         .success()
         .stdout("");
@@ -111,7 +169,16 @@ fn same_seed_same_keys_on_one_and_two_threads() {
 fn different_seeds_explore_differently() {
     let path = fixture("wave.bvh");
     let run = |seed: &str| {
-        extract_json(&[path.to_str().unwrap(), "--seed", seed, "--refine", "none", "--iterations", "30"])["keyframes"].clone()
+        extract_json(&[
+            path.to_str().unwrap(),
+            "--seed",
+            seed,
+            "--refine",
+            "none",
+            "--iterations",
+            "30",
+        ])["keyframes"]
+            .clone()
     };
     assert_ne!(run("1"), run("2"));
 }
@@ -119,14 +186,29 @@ fn different_seeds_explore_differently() {
 #[test]
 fn info_describes_the_clip() {
     let path = fixture("extra_row.bvh");
-    let out = gwo_keys().args(["info", path.to_str().unwrap()]).output().unwrap();
+    let out = gwo_keys()
+        .args(["info", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("joints:      5 (3 with End Site), root Hips"), "{text}");
+    assert!(
+        text.contains("joints:      5 (3 with End Site), root Hips"),
+        "{text}"
+    );
     assert!(text.contains("channels:    18"), "{text}");
-    assert!(text.contains("frames:      120 (header says 119)"), "{text}");
-    assert!(text.contains("warning:     Frames: says 119 but 120 complete rows follow; using all 120"), "{text}");
-    let out = gwo_keys().args(["info", "--json", path.to_str().unwrap()]).output().unwrap();
+    assert!(
+        text.contains("frames:      120 (header says 119)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("warning:     Frames: says 119 but 120 complete rows follow; using all 120"),
+        "{text}"
+    );
+    let out = gwo_keys()
+        .args(["info", "--json", path.to_str().unwrap()])
+        .output()
+        .unwrap();
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["frames"], 120);
     assert_eq!(v["header_frames"], 119);
@@ -138,13 +220,36 @@ fn help_documents_every_extract_flag_with_its_default() {
     let out = gwo_keys().args(["extract", "--help"]).output().unwrap();
     let help = String::from_utf8(out.stdout).unwrap();
     for flag in [
-        "--output", "--method", "--weight", "--count", "--wolves", "--iterations", "--seed",
-        "--variant", "--init-density", "--refine", "--refine-window", "--gap",
+        "--output",
+        "--method",
+        "--weight",
+        "--count",
+        "--wolves",
+        "--iterations",
+        "--seed",
+        "--variant",
+        "--init-density",
+        "--refine",
+        "--refine-window",
+        "--gap",
     ] {
         assert!(help.contains(flag), "{flag} missing from help");
     }
-    for default in ["[default: gwo]", "[default: 0.3]", "[default: 30]", "[default: 100]", "[default: 0]", "[default: bgwo2]", "[default: auto]", "[default: alpha]", "[default: 4]"] {
-        assert!(help.contains(default), "{default} missing from help:\n{help}");
+    for default in [
+        "[default: gwo]",
+        "[default: 0.3]",
+        "[default: 30]",
+        "[default: 100]",
+        "[default: 0]",
+        "[default: bgwo2]",
+        "[default: auto]",
+        "[default: alpha]",
+        "[default: 4]",
+    ] {
+        assert!(
+            help.contains(default),
+            "{default} missing from help:\n{help}"
+        );
     }
     let out = gwo_keys().arg("--help").output().unwrap();
     let help = String::from_utf8(out.stdout).unwrap();
@@ -166,10 +271,18 @@ fn every_malformed_fixture_fails_with_its_expected_line() {
             .output()
             .unwrap();
         assert_eq!(out.status.code(), Some(2), "{file}");
-        assert_eq!(String::from_utf8_lossy(&out.stderr), format!("{expected}\n"), "{file}");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stderr),
+            format!("{expected}\n"),
+            "{file}"
+        );
         assert!(out.stdout.is_empty(), "{file}");
         assert!(!out_file.exists(), "{file}: no output file on error");
-        assert_eq!(std::fs::read_dir(out_dir.path()).unwrap().count(), 0, "{file}: nothing left behind");
+        assert_eq!(
+            std::fs::read_dir(out_dir.path()).unwrap().count(),
+            0,
+            "{file}: nothing left behind"
+        );
         cases += 1;
     }
     assert!(cases >= 15, "only {cases} malformed cases");
@@ -177,7 +290,11 @@ fn every_malformed_fixture_fails_with_its_expected_line() {
 
 #[test]
 fn missing_file_and_directory_are_bad_input() {
-    gwo_keys().args(["extract", "no-such.bvh"]).assert().code(2).stderr("error: no-such.bvh: no such file\n");
+    gwo_keys()
+        .args(["extract", "no-such.bvh"])
+        .assert()
+        .code(2)
+        .stderr("error: no-such.bvh: no such file\n");
     let dir = fixture("bad");
     let shown = dir.display().to_string();
     gwo_keys()
@@ -191,19 +308,47 @@ fn missing_file_and_directory_are_bad_input() {
 fn bad_flags_name_themselves() {
     let path = fixture("wave.bvh");
     let p = path.to_str().unwrap();
-    gwo_keys().args(["extract", p, "--weight", "1.5"]).assert().code(2).stderr("error: --weight must be between 0 and 1, got 1.5\n");
-    gwo_keys().args(["extract", p, "--wolves", "2"]).assert().code(2).stderr("error: --wolves must be at least 3 (alpha, beta and delta), got 2\n");
-    gwo_keys().args(["extract", p, "--init-density", "dense"]).assert().code(2).stderr("error: --init-density must be a number in (0, 1] or 'auto', got 'dense'\n");
-    gwo_keys().args(["extract", p, "--method", "optimal", "--count", "1"]).assert().code(2).stderr("error: --count must be between 2 and 300 for a clip of 300 frames, got 1\n");
-    gwo_keys().args(["extract", p, "--count", "5"]).assert().code(2).stderr("error: --count is supported by --method optimal only\n");
-    gwo_keys().args(["extract", p, "--method", "annealing"]).assert().code(2);
+    gwo_keys()
+        .args(["extract", p, "--weight", "1.5"])
+        .assert()
+        .code(2)
+        .stderr("error: --weight must be between 0 and 1, got 1.5\n");
+    gwo_keys()
+        .args(["extract", p, "--wolves", "2"])
+        .assert()
+        .code(2)
+        .stderr("error: --wolves must be at least 3 (alpha, beta and delta), got 2\n");
+    gwo_keys()
+        .args(["extract", p, "--init-density", "dense"])
+        .assert()
+        .code(2)
+        .stderr("error: --init-density must be a number in (0, 1] or 'auto', got 'dense'\n");
+    gwo_keys()
+        .args(["extract", p, "--method", "optimal", "--count", "1"])
+        .assert()
+        .code(2)
+        .stderr("error: --count must be between 2 and 300 for a clip of 300 frames, got 1\n");
+    gwo_keys()
+        .args(["extract", p, "--count", "5"])
+        .assert()
+        .code(2)
+        .stderr("error: --count is supported by --method optimal only\n");
+    gwo_keys()
+        .args(["extract", p, "--method", "annealing"])
+        .assert()
+        .code(2);
 }
 
 #[test]
 fn unwritable_output_is_a_failure_not_bad_input() {
     let path = fixture("wave.bvh");
     let out = gwo_keys()
-        .args(["extract", path.to_str().unwrap(), "-o", "/nonexistent-dir/k.json"])
+        .args([
+            "extract",
+            path.to_str().unwrap(),
+            "-o",
+            "/nonexistent-dir/k.json",
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
@@ -214,7 +359,10 @@ fn unwritable_output_is_a_failure_not_bad_input() {
 
 #[test]
 fn tiny_clips_have_the_trivial_answer() {
-    for (name, keys) in [("single_frame.bvh", serde_json::json!([0])), ("two_frames.bvh", serde_json::json!([0, 1]))] {
+    for (name, keys) in [
+        ("single_frame.bvh", serde_json::json!([0])),
+        ("two_frames.bvh", serde_json::json!([0, 1])),
+    ] {
         for method in ["gwo", "optimal"] {
             let v = extract_json(&[fixture(name).to_str().unwrap(), "--method", method]);
             assert_eq!(v["keyframes"], keys, "{name} {method}");

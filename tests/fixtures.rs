@@ -13,7 +13,14 @@ use Channel::*;
 /// Corners of the piecewise-linear fixture: its exact keys.
 pub const CORNERS: [usize; 7] = [0, 17, 40, 41, 77, 103, 119];
 
-fn joint(name: &str, parent: Option<usize>, offset: [f64; 3], channels: &[Channel], end: Option<[f64; 3]>, first: usize) -> Joint {
+fn joint(
+    name: &str,
+    parent: Option<usize>,
+    offset: [f64; 3],
+    channels: &[Channel],
+    end: Option<[f64; 3]>,
+    first: usize,
+) -> Joint {
     Joint {
         name: name.into(),
         parent,
@@ -27,15 +34,38 @@ fn joint(name: &str, parent: Option<usize>, offset: [f64; 3], channels: &[Channe
 
 /// Hips (6 channels) with a spine/head chain and two legs, ZXY rotations.
 fn small_skeleton() -> Skeleton {
-    let root = [Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation];
+    let root = [
+        Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation,
+    ];
     let rot = [Zrotation, Xrotation, Yrotation];
     Skeleton {
         joints: vec![
             joint("Hips", None, [0.0, 0.0, 0.0], &root, None, 0),
             joint("Spine", Some(0), [0.0, 10.0, 0.0], &rot, None, 6),
-            joint("Head", Some(1), [0.0, 12.0, 1.0], &rot, Some([0.0, 6.0, 0.0]), 9),
-            joint("LeftLeg", Some(0), [4.0, -2.0, 0.0], &rot, Some([0.0, -18.0, 0.0]), 12),
-            joint("RightLeg", Some(0), [-4.0, -2.0, 0.0], &rot, Some([0.0, -18.0, 0.0]), 15),
+            joint(
+                "Head",
+                Some(1),
+                [0.0, 12.0, 1.0],
+                &rot,
+                Some([0.0, 6.0, 0.0]),
+                9,
+            ),
+            joint(
+                "LeftLeg",
+                Some(0),
+                [4.0, -2.0, 0.0],
+                &rot,
+                Some([0.0, -18.0, 0.0]),
+                12,
+            ),
+            joint(
+                "RightLeg",
+                Some(0),
+                [-4.0, -2.0, 0.0],
+                &rot,
+                Some([0.0, -18.0, 0.0]),
+                15,
+            ),
         ],
     }
 }
@@ -46,7 +76,9 @@ fn r4(x: f64) -> f64 {
 }
 
 fn motion(frames: usize, channels: usize, value: impl Fn(usize, usize) -> f64) -> Motion {
-    let values = (0..frames * channels).map(|k| r4(value(k / channels, k % channels))).collect();
+    let values = (0..frames * channels)
+        .map(|k| r4(value(k / channels, k % channels)))
+        .collect();
     Motion::from_rows(frames, channels, values)
 }
 
@@ -55,7 +87,8 @@ fn motion(frames: usize, channels: usize, value: impl Fn(usize, usize) -> f64) -
 fn piecewise_linear() -> String {
     let sk = small_skeleton();
     let c = sk.channel_count();
-    let slope = |k: usize, ch: usize| -> f64 { ((k * 5 + ch * 3 + k * ch) % 17) as f64 * 0.25 - 2.0 };
+    let slope =
+        |k: usize, ch: usize| -> f64 { ((k * 5 + ch * 3 + k * ch) % 17) as f64 * 0.25 - 2.0 };
     let m = motion(CORNERS[CORNERS.len() - 1] + 1, c, |n, ch| {
         let mut value = ch as f64 * 2.5 - 10.0;
         for (k, w) in CORNERS.windows(2).enumerate() {
@@ -77,7 +110,10 @@ fn wave() -> String {
             0 => 3.0 * (0.9 * t).sin(),
             1 => 90.0 + 1.5 * (4.0 * t).sin(),
             2 => 40.0 * t,
-            _ => (10.0 + ch as f64 * 2.0) * (2.0 * t + phase).sin() + 5.0 * (0.5 * t * (1.0 + phase)).cos(),
+            _ => {
+                (10.0 + ch as f64 * 2.0) * (2.0 * t + phase).sin()
+                    + 5.0 * (0.5 * t * (1.0 + phase)).cos()
+            }
         }
     });
     to_bvh_string(&sk, &m, 1.0 / 30.0)
@@ -85,16 +121,29 @@ fn wave() -> String {
 
 /// Six channels on every joint and a different rotation order on each.
 fn six_channels() -> String {
-    let orders: [[Channel; 3]; 3] = [[Zrotation, Xrotation, Yrotation], [Xrotation, Yrotation, Zrotation], [Yrotation, Zrotation, Xrotation]];
+    let orders: [[Channel; 3]; 3] = [
+        [Zrotation, Xrotation, Yrotation],
+        [Xrotation, Yrotation, Zrotation],
+        [Yrotation, Zrotation, Xrotation],
+    ];
     let joints = (0..3)
         .map(|j| {
             let mut ch = vec![Xposition, Yposition, Zposition];
             ch.extend(orders[j]);
-            joint(&format!("J{j}"), j.checked_sub(1), [0.0, 5.0 * j as f64, 0.0], &ch, (j == 2).then_some([0.0, 3.0, 0.0]), 6 * j)
+            joint(
+                &format!("J{j}"),
+                j.checked_sub(1),
+                [0.0, 5.0 * j as f64, 0.0],
+                &ch,
+                (j == 2).then_some([0.0, 3.0, 0.0]),
+                6 * j,
+            )
         })
         .collect();
     let sk = Skeleton { joints };
-    let m = motion(60, 18, |n, ch| ((n as f64) * 0.1 * (1.0 + ch as f64 * 0.13)).sin() * (5.0 + ch as f64));
+    let m = motion(60, 18, |n, ch| {
+        ((n as f64) * 0.1 * (1.0 + ch as f64 * 0.13)).sin() * (5.0 + ch as f64)
+    });
     to_bvh_string(&sk, &m, 1.0 / 60.0)
 }
 
@@ -106,7 +155,9 @@ fn constant(frames: usize) -> String {
 
 fn ramp(frames: usize) -> String {
     let sk = small_skeleton();
-    let m = motion(frames, sk.channel_count(), |n, ch| (n * (ch + 1)) as f64 * 0.5);
+    let m = motion(frames, sk.channel_count(), |n, ch| {
+        (n * (ch + 1)) as f64 * 0.5
+    });
     to_bvh_string(&sk, &m, 1.0 / 30.0)
 }
 
@@ -147,8 +198,15 @@ fn committed_fixtures_match_their_generator() {
             std::fs::write(&path, &text).expect("write fixture");
             continue;
         }
-        let committed = std::fs::read_to_string(&path)
-            .unwrap_or_else(|e| panic!("{}: {e} (run with GWO_KEYS_BLESS=1 to create)", path.display()));
-        assert!(committed == text, "{name} differs from its generator (GWO_KEYS_BLESS=1 rewrites it)");
+        let committed = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (run with GWO_KEYS_BLESS=1 to create)",
+                path.display()
+            )
+        });
+        assert!(
+            committed == text,
+            "{name} differs from its generator (GWO_KEYS_BLESS=1 rewrites it)"
+        );
     }
 }

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 
 /// `fixtures/NAME`.
 pub fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(name)
 }
 
 /// `../shared/mocap`, or `None` (with a message saying the tests are skipped).
@@ -41,15 +43,17 @@ pub fn naive_error(rows: &[Vec<f64>], keys: &[usize]) -> f64 {
     let mut total = 0.0;
     for frame in 0..n {
         // The keys around this frame.
-        let right = keys.iter().position(|&k| k >= frame).expect("last key is n-1");
+        let right = keys
+            .iter()
+            .position(|&k| k >= frame)
+            .expect("last key is n-1");
         if keys[right] == frame {
             continue;
         }
         let (i, j) = (keys[right - 1], keys[right]);
         let t = (frame - i) as f64 / (j - i) as f64;
-        for c in 0..rows[frame].len() {
-            let lerp = (1.0 - t) * rows[i][c] + t * rows[j][c];
-            let d = rows[frame][c] - lerp;
+        for ((&f, &a), &b) in rows[frame].iter().zip(&rows[i]).zip(&rows[j]) {
+            let d = f - (a + t * (b - a));
             total += d * d;
         }
     }
@@ -60,7 +64,11 @@ pub fn naive_error(rows: &[Vec<f64>], keys: &[usize]) -> f64 {
 pub fn naive_fitness(rows: &[Vec<f64>], keys: &[usize], weight: f64) -> f64 {
     let n = rows.len();
     let e = naive_error(rows, keys);
-    let emax = if n >= 2 { naive_error(rows, &[0, n - 1]) } else { 0.0 };
+    let emax = if n >= 2 {
+        naive_error(rows, &[0, n - 1])
+    } else {
+        0.0
+    };
     let ratio = if emax > 0.0 { e / emax } else { 0.0 };
     weight * ratio + (1.0 - weight) * keys.len() as f64 / n as f64
 }

@@ -163,12 +163,12 @@ impl Gwo {
                 self.wolves
             )));
         }
-        if let InitDensity::Fixed(d) = self.init_density {
-            if !(d > 0.0 && d <= 1.0) {
-                return Err(Error::Config(format!(
-                    "--init-density must be in (0, 1] or 'auto', got {d}"
-                )));
-            }
+        if let InitDensity::Fixed(d) = self.init_density
+            && !(d > 0.0 && d <= 1.0)
+        {
+            return Err(Error::Config(format!(
+                "--init-density must be in (0, 1] or 'auto', got {d}"
+            )));
         }
         Ok(())
     }

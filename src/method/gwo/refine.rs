@@ -124,12 +124,12 @@ impl<'a> Refiner<'a> {
         while p + 1 < keys.len() {
             let (a, b) = (keys[p], keys[p + 1]);
             let whole = self.segment_weight * self.costs.cost(a, b);
-            if let Some((q, v)) = self.best_split(a, b, None) {
-                if v < whole - self.slack {
-                    keys.insert(p + 1, q);
-                    self.mark(&[a, q, b]);
-                    changed = true;
-                }
+            if let Some((q, v)) = self.best_split(a, b, None)
+                && v < whole - self.slack
+            {
+                keys.insert(p + 1, q);
+                self.mark(&[a, q, b]);
+                changed = true;
             }
             p += 1;
         }

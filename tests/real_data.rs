@@ -1,0 +1,199 @@
+//! Real clips from ../shared/mocap: every file loads as MANIFEST.tsv says,
+//! agrees value for value with the `bvh_anim` crate, reproduces the
+//! independent OPTIMA.tsv with the exact solver, and extracts within the
+//! quality bounds. Each test skips, saying so, when ../shared is absent.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use common::{bvh_files, naive_error, naive_fitness, rel_diff, rows_of, shared_mocap};
+use gwo_keys::bvh;
+use gwo_keys::method::Selector;
+use gwo_keys::method::gwo::Gwo;
+use gwo_keys::method::optimal;
+use gwo_keys::objective::Objective;
+
+/// Rows of a TSV file keyed by its first column.
+fn tsv(path: &Path) -> BTreeMap<String, BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(path).expect("readable tsv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split('\t').collect();
+    lines
+        .map(|l| {
+            let row: BTreeMap<String, String> = header
+                .iter()
+                .zip(l.split('\t'))
+                .map(|(h, v)| (h.to_string(), v.to_string()))
+                .collect();
+            (row["file"].clone(), row)
+        })
+        .collect()
+}
+
+#[test]
+fn every_clip_loads_as_the_manifest_says() {
+    let Some(dir) = shared_mocap("every_clip_loads_as_the_manifest_says") else {
+        return;
+    };
+    let manifest = tsv(&dir.join("MANIFEST.tsv"));
+    let files = bvh_files(&dir);
+    assert_eq!(files.len(), manifest.len());
+    for path in files {
+        let name = path.file_name().unwrap().to_str().unwrap();
+        let row = &manifest[name];
+        let clip = bvh::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            clip.skeleton.joints.len().to_string(),
+            row["joints"],
+            "{name} joints"
+        );
+        assert_eq!(
+            clip.motion.channels().to_string(),
+            row["channels_total"],
+            "{name} channels"
+        );
+        assert_eq!(
+            clip.header_frames.to_string(),
+            row["frames"],
+            "{name} frames"
+        );
+        let ft: f64 = row["frame_time"].parse().unwrap();
+        assert_eq!(clip.frame_time, ft, "{name} frame time");
+        if name == "assimp_boxing_toes.bvh" {
+            assert_eq!(clip.motion.frames(), 3070);
+            assert_eq!(
+                clip.warnings,
+                vec!["Frames: says 3069 but 3070 complete rows follow; using all 3070".to_string()]
+            );
+        } else {
+            assert_eq!(clip.motion.frames() as u64, clip.header_frames, "{name}");
+            assert!(clip.warnings.is_empty(), "{name}: {:?}", clip.warnings);
+        }
+    }
+}
+
+#[test]
+fn values_agree_with_bvh_anim() {
+    let Some(dir) = shared_mocap("values_agree_with_bvh_anim") else {
+        return;
+    };
+    for path in bvh_files(&dir) {
+        let name = path.file_name().unwrap().to_str().unwrap().to_string();
+        let ours = bvh::load(&path).unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        if ours.motion.frames() as u64 != ours.header_frames {
+            // bvh_anim 0.4 rejects more rows than the header; show it, then compare on a fixed header.
+            assert!(
+                bvh_anim::from_bytes(&bytes[..]).is_err(),
+                "{name}: bvh_anim now accepts extra rows"
+            );
+            let text = String::from_utf8(bytes).unwrap();
+            let fixed = text.replacen(
+                &format!("Frames:    {}", ours.header_frames),
+                &format!("Frames: {}", ours.motion.frames()),
+                1,
+            );
+            assert_ne!(fixed, text, "{name}: header not found");
+            bytes = fixed.into_bytes();
+        }
+        let theirs = bvh_anim::from_bytes(&bytes[..]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let their_joints: Vec<(String, usize)> = theirs
+            .joints()
+            .map(|j| (j.data().name().to_string(), j.data().channels().len()))
+            .collect();
+        let our_joints: Vec<(String, usize)> = ours
+            .skeleton
+            .joints
+            .iter()
+            .map(|j| (j.name.clone(), j.channels.len()))
+            .collect();
+        assert_eq!(our_joints, their_joints, "{name}");
+        assert_eq!(theirs.num_frames(), ours.motion.frames(), "{name}");
+        for (n, (frame, row)) in theirs.frames().zip(ours.motion.rows()).enumerate() {
+            for (c, (&t, &o)) in frame.as_slice().iter().zip(row).enumerate() {
+                // bvh_anim keeps f32: agree to f32 rounding.
+                assert!(
+                    (f64::from(t) - o).abs() <= o.abs() * 6e-8 + 1e-30,
+                    "{name} frame {n} channel {c}: {t} vs {o}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn exact_solver_reproduces_the_reference_optima() {
+    let Some(dir) = shared_mocap("exact_solver_reproduces_the_reference_optima") else {
+        return;
+    };
+    let optima = tsv(&dir.join("OPTIMA.tsv"));
+    for (name, row) in &optima {
+        let clip = bvh::load(&dir.join(name)).unwrap();
+        let rows = rows_of(&clip.motion);
+        let weight: f64 = row["weight"].parse().unwrap();
+        let obj = Objective::new(&clip.motion, weight);
+        let keys = optimal::minimum_fitness_keys(&obj);
+        let expect = |k: &str| row[k].parse::<f64>().unwrap();
+        assert_eq!(keys.len().to_string(), row["optimal_count"], "{name}");
+        assert!(
+            rel_diff(
+                naive_fitness(&rows, &keys, weight),
+                expect("optimal_fitness")
+            ) < 1e-9,
+            "{name} fitness"
+        );
+        assert!(
+            rel_diff(naive_error(&rows, &keys), expect("error")) < 1e-9,
+            "{name} error"
+        );
+        assert!(
+            rel_diff(obj.error_max(), expect("error_max")) < 1e-9,
+            "{name} error_max"
+        );
+        let ten = optimal::minimum_error_keys(&obj, 10).unwrap();
+        assert!(
+            rel_diff(naive_error(&rows, &ten), expect("min_error_at_10_keys")) < 1e-9,
+            "{name} 10 keys"
+        );
+    }
+}
+
+#[test]
+fn default_gwo_is_within_bounds_of_the_optimum_on_every_clip() {
+    let Some(dir) = shared_mocap("default_gwo_is_within_bounds_of_the_optimum_on_every_clip")
+    else {
+        return;
+    };
+    let optima = tsv(&dir.join("OPTIMA.tsv"));
+    for (name, row) in &optima {
+        let clip = bvh::load(&dir.join(name)).unwrap();
+        let rows = rows_of(&clip.motion);
+        let obj = Objective::new(&clip.motion, 0.3);
+        let best: f64 = row["optimal_fitness"].parse().unwrap();
+        let mut gaps = Vec::new();
+        for seed in 0..3 {
+            let sel = Gwo {
+                seed,
+                ..Gwo::default()
+            }
+            .select(&obj)
+            .unwrap();
+            assert_eq!(
+                (sel.keys[0], *sel.keys.last().unwrap()),
+                (0, rows.len() - 1)
+            );
+            let f = naive_fitness(&rows, &sel.keys, 0.3);
+            assert!(
+                rel_diff(obj.fitness(&sel.keys), f) < 1e-9,
+                "{name}: fast vs naive fitness"
+            );
+            assert!(f >= best * (1.0 - 1e-9), "{name}: below the optimum");
+            gaps.push(f / best - 1.0);
+        }
+        gaps.sort_by(f64::total_cmp);
+        assert!(gaps[1] < 0.01, "{name}: median gap {}", gaps[1]);
+        assert!(gaps[2] < 0.03, "{name}: worst gap {}", gaps[2]);
+    }
+}
