@@ -14,18 +14,6 @@ use gwo_keys::method::gwo::{Gwo, Variant};
 use gwo_keys::method::optimal::Optimal;
 use gwo_keys::objective::Objective;
 
-const FIXTURES: [&str; 9] = [
-    "piecewise_linear.bvh",
-    "wave.bvh",
-    "six_channels.bvh",
-    "static.bvh",
-    "single_frame.bvh",
-    "two_frames.bvh",
-    "crlf_tabs.bvh",
-    "extra_row.bvh",
-    "root_only.bvh",
-];
-
 /// (label, method) pairs covering the defaults and the paper-faithful forms.
 fn methods() -> Vec<(&'static str, Box<dyn Selector>)> {
     vec![
@@ -88,7 +76,7 @@ fn compare_or_bless(name: &str, actual: &str) {
 #[test]
 fn keyframes_of_every_method_on_every_fixture() {
     let mut table = String::from("fixture\tmethod\tkeyframes\n");
-    for name in FIXTURES {
+    for name in common::VALID_FIXTURES {
         let clip = bvh::load(&fixture(name)).unwrap();
         let obj = Objective::new(&clip.motion, 0.3);
         for (label, method) in methods() {

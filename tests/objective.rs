@@ -14,19 +14,6 @@ use gwo_keys::motion::Motion;
 use gwo_keys::objective::Objective;
 use proptest::prelude::*;
 
-const FIXTURES: [&str; 10] = [
-    "piecewise_linear.bvh",
-    "wave.bvh",
-    "six_channels.bvh",
-    "static.bvh",
-    "single_frame.bvh",
-    "two_frames.bvh",
-    "crlf_tabs.bvh",
-    "extra_row.bvh",
-    "root_only.bvh",
-    "piecewise_linear.bvh",
-];
-
 /// Key sets to score on a clip of n frames: ends only, every frame, strides, the optimum.
 fn probe_key_sets(n: usize, optimum: &[usize]) -> Vec<Vec<usize>> {
     let mut sets = vec![optimum.to_vec(), (0..n).collect()];
@@ -43,7 +30,7 @@ fn probe_key_sets(n: usize, optimum: &[usize]) -> Vec<Vec<usize>> {
 
 #[test]
 fn prefix_sums_agree_with_the_naive_evaluator_on_every_fixture() {
-    for name in FIXTURES {
+    for name in common::VALID_FIXTURES {
         let clip = bvh::load(&fixture(name)).unwrap();
         let rows = rows_of(&clip.motion);
         let n = rows.len();
@@ -83,7 +70,7 @@ fn prefix_sums_agree_with_the_naive_evaluator_on_every_fixture() {
 
 #[test]
 fn every_reported_number_is_recomputable_from_the_keys() {
-    for name in FIXTURES {
+    for name in common::VALID_FIXTURES {
         let clip = bvh::load(&fixture(name)).unwrap();
         let rows = rows_of(&clip.motion);
         let n = rows.len();

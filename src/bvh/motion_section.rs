@@ -112,30 +112,21 @@ pub(crate) fn parse(lines: &mut Lines<'_>, skeleton: &Skeleton, path: &Path) -> 
 
 /// `Frames: N` (also `Frames:N` and `Frames : N`). Returns the count and its line.
 fn parse_frames(lines: &mut Lines<'_>, path: &Path) -> Result<(u64, usize)> {
-    let tokens = lines.next_tokens().ok_or_else(|| {
-        Error::format(
-            path,
-            Some(lines.number()),
-            "truncated: MOTION without a Frames: line",
-        )
-    })?;
-    let line = lines.number();
-    let joined: Vec<u8> = tokens.concat();
-    let value = joined.strip_prefix(b"Frames:").ok_or_else(|| {
-        Error::format(
-            path,
-            Some(line),
-            format!("expected 'Frames:', found '{}'", show(tokens[0])),
-        )
-    })?;
-    let count = std::str::from_utf8(value)
+    let (value, line) = header_value(
+        lines,
+        path,
+        b"Frames:",
+        "Frames:",
+        "MOTION without a Frames: line",
+    )?;
+    let count = std::str::from_utf8(&value)
         .ok()
         .and_then(|s| s.parse::<u64>().ok())
         .ok_or_else(|| {
             Error::format(
                 path,
                 Some(line),
-                format!("Frames: '{}' is not a whole number of frames", show(value)),
+                format!("Frames: '{}' is not a whole number of frames", show(&value)),
             )
         })?;
     Ok((count, line))
@@ -143,19 +134,14 @@ fn parse_frames(lines: &mut Lines<'_>, path: &Path) -> Result<(u64, usize)> {
 
 /// `Frame Time: T` in seconds, which must be positive and finite.
 fn parse_frame_time(lines: &mut Lines<'_>, path: &Path) -> Result<f64> {
-    let tokens = lines.next_tokens().ok_or_else(|| {
-        Error::format(path, Some(lines.number()), "truncated: no Frame Time: line")
-    })?;
-    let line = lines.number();
-    let joined: Vec<u8> = tokens.concat();
-    let value = joined.strip_prefix(b"FrameTime:").ok_or_else(|| {
-        Error::format(
-            path,
-            Some(line),
-            format!("expected 'Frame Time:', found '{}'", show(tokens[0])),
-        )
-    })?;
-    std::str::from_utf8(value)
+    let (value, line) = header_value(
+        lines,
+        path,
+        b"FrameTime:",
+        "Frame Time:",
+        "no Frame Time: line",
+    )?;
+    std::str::from_utf8(&value)
         .ok()
         .and_then(|s| s.parse::<f64>().ok())
         .filter(|t| t.is_finite() && *t > 0.0)
@@ -165,10 +151,34 @@ fn parse_frame_time(lines: &mut Lines<'_>, path: &Path) -> Result<f64> {
                 Some(line),
                 format!(
                     "frame time must be a positive number of seconds, found '{}'",
-                    show(value)
+                    show(&value)
                 ),
             )
         })
+}
+
+/// The next non-blank line, which must start with `keyword` once its spaces
+/// are removed; returns what follows the keyword and the line number.
+fn header_value(
+    lines: &mut Lines<'_>,
+    path: &Path,
+    keyword: &[u8],
+    shown: &str,
+    missing: &str,
+) -> Result<(Vec<u8>, usize)> {
+    let tokens = lines.next_tokens().ok_or_else(|| {
+        Error::format(path, Some(lines.number()), format!("truncated: {missing}"))
+    })?;
+    let line = lines.number();
+    let joined: Vec<u8> = tokens.concat();
+    match joined.strip_prefix(keyword) {
+        Some(value) => Ok((value.to_vec(), line)),
+        None => Err(Error::format(
+            path,
+            Some(line),
+            format!("expected '{shown}', found '{}'", show(tokens[0])),
+        )),
+    }
 }
 
 /// "column 4, Hips Zrotation": which joint channel a 0-based column belongs to.

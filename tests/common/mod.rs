@@ -6,6 +6,19 @@
 
 use std::path::{Path, PathBuf};
 
+/// Every fixture that loads (the malformed ones live in `fixtures/bad`).
+pub const VALID_FIXTURES: [&str; 9] = [
+    "piecewise_linear.bvh",
+    "wave.bvh",
+    "six_channels.bvh",
+    "static.bvh",
+    "single_frame.bvh",
+    "two_frames.bvh",
+    "crlf_tabs.bvh",
+    "extra_row.bvh",
+    "root_only.bvh",
+];
+
 /// `fixtures/NAME`.
 pub fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
