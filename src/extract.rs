@@ -74,8 +74,15 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         elapsed_ms,
     );
     if config.gap {
-        let best = optimal::minimum_fitness_keys(&objective);
-        report.set_optimum(measure(clip, &objective, &best).fitness);
+        let optimum = match &config.method {
+            // Already the optimum: no need to solve again.
+            Method::Optimal(Optimal { count: None, .. }) => report.fitness,
+            _ => {
+                let best = optimal::minimum_fitness_keys(&objective);
+                measure(clip, &objective, &best).fitness
+            }
+        };
+        report.set_optimum(optimum);
     }
     Ok(report)
 }

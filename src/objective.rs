@@ -6,12 +6,19 @@
 //! ```
 //!
 //! (The paper says "maximum"; the method only makes sense minimised.) When the
-//! clip never moves, Emax = 0 and the error term is taken as 0. Since both
+//! clip never moves, or moves along a straight line in channel space, Emax = 0
+//! and the error term is taken as 0; "0" here means at most
+//! [`NEGLIGIBLE_EMAX`] times the clip's variance, since rounding alone leaves
+//! a residue of about 1e-30 of it. Since both
 //! terms are sums over segments, `f` is `key_weight * keys + segment_weight *
 //! sum of segment costs`, which is what the optimizers and the exact solver use.
 
 use crate::motion::Motion;
 use crate::segment::SegmentCosts;
+
+/// Emax below this fraction of the clip's variance is rounding noise: the
+/// clip is exactly two keys' worth of motion.
+pub const NEGLIGIBLE_EMAX: f64 = 1e-20;
 
 /// The error, compression and fitness of one key set.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +37,8 @@ pub struct Objective {
     costs: SegmentCosts,
     weight: f64,
     error_max: f64,
+    /// Emax is (numerically) zero, so the error term is dropped.
+    linear: bool,
 }
 
 impl Objective {
@@ -42,10 +51,12 @@ impl Objective {
         } else {
             0.0
         };
+        let linear = error_max <= NEGLIGIBLE_EMAX * costs.variance();
         Objective {
             costs,
             weight,
             error_max,
+            linear,
         }
     }
 
@@ -64,6 +75,12 @@ impl Objective {
         self.error_max
     }
 
+    /// True when Emax is zero up to rounding (a static or straight-line clip):
+    /// the error term of eq. (9) is then 0.
+    pub fn is_linear(&self) -> bool {
+        self.linear
+    }
+
     /// The segment cost oracle.
     pub fn costs(&self) -> &SegmentCosts {
         &self.costs
@@ -76,7 +93,7 @@ impl Objective {
 
     /// Fitness per unit of summed squared error: l / (N * Emax), or 0 for a static clip.
     pub fn segment_weight(&self) -> f64 {
-        if self.error_max > 0.0 {
+        if !self.linear {
             self.weight / (self.frames() as f64 * self.error_max)
         } else {
             0.0
@@ -85,7 +102,7 @@ impl Objective {
 
     /// f of eq. (9) for a key count and error E.
     pub fn fitness_of(&self, count: usize, error: f64) -> f64 {
-        let normalised = if self.error_max > 0.0 {
+        let normalised = if !self.linear {
             error / self.error_max
         } else {
             0.0
@@ -129,6 +146,16 @@ mod tests {
         let ends = obj.score(&[0, 19]);
         assert!((ends.error - obj.error_max()).abs() < 1e-12);
         assert!((ends.fitness - (0.3 + 0.7 * 2.0 / 20.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn straight_line_motion_counts_as_zero_emax() {
+        // Emax is a rounding residue here, not motion.
+        let values: Vec<f64> = (0..100).flat_map(|n| [0.1 * n as f64, 3.0]).collect();
+        let obj = Objective::new(&Motion::from_rows(100, 2, values), 0.3);
+        assert!(obj.is_linear());
+        assert_eq!(obj.segment_weight(), 0.0);
+        assert!((obj.fitness(&[0, 99]) - 0.7 * 2.0 / 100.0).abs() < 1e-15);
     }
 
     #[test]

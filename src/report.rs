@@ -39,7 +39,8 @@ pub struct Report {
     pub error_max: f64,
     /// f (eq. 9).
     pub fitness: f64,
-    /// Fitness evaluations the method spent.
+    /// Fitness evaluations of whole key sets by the method (the pack's;
+    /// refinement moves are not counted).
     pub evaluations: u64,
     /// Exact minimum fitness, with `--gap`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -49,7 +50,7 @@ pub struct Report {
     pub optimality_gap: Option<f64>,
     /// Loader and method warnings.
     pub warnings: Vec<String>,
-    /// Wall time of the method plus scoring, in milliseconds.
+    /// Wall time of the method, in milliseconds (not loading, not `--gap`).
     pub elapsed_ms: f64,
     /// gwo-keys version.
     pub version: String,

@@ -282,6 +282,15 @@ impl SegmentCosts {
         total
     }
 
+    /// Mean over frames of |F(n) - mean F|^2: the clip's total variance.
+    pub fn variance(&self) -> f64 {
+        if self.frames == 0 {
+            0.0
+        } else {
+            self.sum_sq[self.frames] / self.frames as f64
+        }
+    }
+
     /// Sum of segment costs over consecutive keys (sorted, at least one).
     pub fn total(&self, keys: &[usize]) -> f64 {
         keys.windows(2).map(|w| self.cost(w[0], w[1])).sum()

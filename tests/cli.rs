@@ -378,3 +378,22 @@ fn static_clip_scores_by_key_count_alone() {
     assert_eq!(v["error_max"], 0.0);
     assert!((v["fitness"].as_f64().unwrap() - 0.7 * 2.0 / 20.0).abs() < 1e-15);
 }
+
+#[test]
+fn argument_errors_are_one_line() {
+    let out = gwo_keys()
+        .args(["extract", "x.bvh", "--weight", "abc"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8(out.stderr).unwrap(),
+        "error: invalid value 'abc' for '--weight <L>': invalid float literal (see --help)\n"
+    );
+    let out = gwo_keys().arg("extract").output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8(out.stderr).unwrap(),
+        "error: the following required arguments were not provided: <INPUT> (see --help)\n"
+    );
+}

@@ -139,7 +139,8 @@ pub(crate) fn parse(lines: &mut Lines<'_>, path: &Path) -> Result<Skeleton> {
                     i += 2;
                 }
                 b"OFFSET" => {
-                    let values = parse_offset(&tokens[i + 1..], line, path)?;
+                    let values =
+                        parse_offset(&tokens[i + 1..(i + 4).min(tokens.len())], line, path)?;
                     match stack.last_mut() {
                         Some(Open::Joint(j)) => {
                             if offsets_seen[*j] {
@@ -289,12 +290,15 @@ fn parse_offset(tokens: &[&[u8]], line: usize, path: &Path) -> Result<[f64; 3]> 
         *value = std::str::from_utf8(token)
             .ok()
             .and_then(|s| s.parse::<f64>().ok())
-            .filter(|v| v.is_finite())
+            .filter(|v| v.abs() <= super::MAX_ABS_VALUE)
             .ok_or_else(|| {
                 Error::format(
                     path,
                     Some(line),
-                    format!("OFFSET value '{}' is not a finite number", show(token)),
+                    format!(
+                        "OFFSET value '{}' is not a number of magnitude at most 1e12",
+                        show(token)
+                    ),
                 )
             })?;
     }

@@ -22,18 +22,26 @@ impl<'a> Lines<'a> {
         self.number
     }
 
-    /// The next line without its terminator (`\n`, `\r\n` or a lone `\r` before `\n`).
+    /// The next line without its terminator: `\n`, `\r\n`, or a lone `\r`
+    /// (old Mac exports).
     pub(crate) fn next_line(&mut self) -> Option<&'a [u8]> {
         if self.rest.is_empty() {
             return None;
         }
-        let (line, rest) = match self.rest.iter().position(|&b| b == b'\n') {
-            Some(end) => (&self.rest[..end], &self.rest[end + 1..]),
+        let (line, rest) = match self.rest.iter().position(|&b| b == b'\n' || b == b'\r') {
+            Some(end) => {
+                let skip = if self.rest[end..].starts_with(b"\r\n") {
+                    2
+                } else {
+                    1
+                };
+                (&self.rest[..end], &self.rest[end + skip..])
+            }
             None => (self.rest, &[][..]),
         };
         self.rest = rest;
         self.number += 1;
-        Some(line.strip_suffix(b"\r").unwrap_or(line))
+        Some(line)
     }
 
     /// The next line holding at least one token, with its tokens.
@@ -81,13 +89,20 @@ mod tests {
 
     #[test]
     fn mixed_line_endings_and_final_line_without_newline() {
-        let mut lines = Lines::new(b"a\r\nb\n\nc");
+        let mut lines = Lines::new(b"a\r\nb\n\rc");
         assert_eq!(lines.next_line(), Some(&b"a"[..]));
         assert_eq!(lines.next_line(), Some(&b"b"[..]));
         assert_eq!(lines.next_tokens(), Some(vec![&b"c"[..]]));
         assert_eq!(lines.number(), 4);
         assert_eq!(lines.next_line(), None);
         assert!(lines.rest_is_blank());
+    }
+
+    #[test]
+    fn lone_carriage_returns_end_lines() {
+        let mut lines = Lines::new(b"a\rb\r\rc\r");
+        let all: Vec<&[u8]> = std::iter::from_fn(|| lines.next_line()).collect();
+        assert_eq!(all, vec![&b"a"[..], b"b", b"", b"c"]);
     }
 
     #[test]

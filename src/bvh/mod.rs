@@ -29,6 +29,11 @@ use crate::error::{Error, Result};
 use crate::motion::Motion;
 use crate::skeleton::Skeleton;
 
+/// Largest magnitude accepted for any value. Motion capture values are
+/// degrees and centimetres; beyond this, squared errors summed over a clip
+/// could overflow f64, so such a value is reported as out of range.
+pub const MAX_ABS_VALUE: f64 = 1e12;
+
 /// A loaded, validated BVH clip.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Clip {
@@ -188,6 +193,49 @@ mod tests {
         assert_eq!(
             err(&text),
             "t.bvh:20: value '1x3' is not a number (column 4, Hips Zrotation)"
+        );
+    }
+
+    #[test]
+    fn header_values_are_single_tokens() {
+        let text = TWO_JOINTS.replace("Frames: 2", "Frames: 1 0");
+        assert_eq!(
+            err(&text),
+            "t.bvh:17: expected one value after 'Frames:', found 2"
+        );
+        let text = TWO_JOINTS
+            .replace("Frames: 2", "Frames :2")
+            .replace("Frame Time: 0.1", "Frame Time:0.1");
+        assert_eq!(parse_str(&text).unwrap().motion.frames(), 2);
+        let text = TWO_JOINTS.replace("Frame Time: 0.1", "Frame Time:");
+        assert_eq!(err(&text), "t.bvh:18: no value after 'Frame Time:'");
+        let text = TWO_JOINTS.replace("Frame Time: 0.1", "FrameRate: 30");
+        assert_eq!(
+            err(&text),
+            "t.bvh:18: expected 'Frame Time:', found 'FrameRate:'"
+        );
+    }
+
+    #[test]
+    fn huge_finite_values_are_out_of_range() {
+        let text = TWO_JOINTS.replace("13 14", "1e200 14");
+        assert_eq!(
+            err(&text),
+            "t.bvh:20: value '1e200' is out of range, above 1e12 in magnitude (column 4, Hips Zrotation)"
+        );
+        let text = TWO_JOINTS.replace("OFFSET 0 5 0", "OFFSET 0 5e15 0");
+        assert_eq!(
+            err(&text),
+            "t.bvh:8: OFFSET value '5e15' is not a number of magnitude at most 1e12"
+        );
+    }
+
+    #[test]
+    fn offset_may_share_a_line_with_a_brace() {
+        let text = TWO_JOINTS.replace("      OFFSET 0 3 0\n    }", "      OFFSET 0 3 0 }");
+        assert_eq!(
+            parse_str(&text).unwrap().skeleton.joints[1].end_site,
+            Some([0.0, 3.0, 0.0])
         );
     }
 

@@ -66,6 +66,16 @@ pub(crate) fn parse(lines: &mut Lines<'_>, skeleton: &Skeleton, path: &Path) -> 
                     ),
                 ));
             }
+            if value.abs() > super::MAX_ABS_VALUE {
+                return Err(err(
+                    line,
+                    format!(
+                        "value '{}' is out of range, above 1e12 in magnitude ({})",
+                        show(token),
+                        describe_column(skeleton, column)
+                    ),
+                ));
+            }
             values.push(value);
         }
         if found == 0 {
@@ -170,15 +180,43 @@ fn header_value(
         Error::format(path, Some(lines.number()), format!("truncated: {missing}"))
     })?;
     let line = lines.number();
-    let joined: Vec<u8> = tokens.concat();
-    match joined.strip_prefix(keyword) {
-        Some(value) => Ok((value.to_vec(), line)),
-        None => Err(Error::format(
-            path,
-            Some(line),
-            format!("expected '{shown}', found '{}'", show(tokens[0])),
-        )),
+    // The keyword may be split by spaces ("Frame Time:", "Frames :") or
+    // glued to the value ("Frames:120"); exactly one value must follow.
+    let mut joined: Vec<u8> = Vec::new();
+    for (k, token) in tokens.iter().enumerate() {
+        joined.extend_from_slice(token);
+        if joined.len() < keyword.len() {
+            if !keyword.starts_with(&joined) {
+                break;
+            }
+            continue;
+        }
+        let Some(glued) = joined.strip_prefix(keyword) else {
+            break;
+        };
+        let mut values: Vec<&[u8]> = tokens[k + 1..].to_vec();
+        if !glued.is_empty() {
+            values.insert(0, glued);
+        }
+        return match values.as_slice() {
+            [value] => Ok((value.to_vec(), line)),
+            [] => Err(Error::format(
+                path,
+                Some(line),
+                format!("no value after '{shown}'"),
+            )),
+            _ => Err(Error::format(
+                path,
+                Some(line),
+                format!("expected one value after '{shown}', found {}", values.len()),
+            )),
+        };
     }
+    Err(Error::format(
+        path,
+        Some(line),
+        format!("expected '{shown}', found '{}'", show(tokens[0])),
+    ))
 }
 
 /// "column 4, Hips Zrotation": which joint channel a 0-based column belongs to.

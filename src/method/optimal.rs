@@ -9,7 +9,8 @@
 //! Segment costs are computed a block of rows at a time in parallel (they do
 //! not depend on the recursion) and scanned sequentially, so memory stays
 //! O(block x N) and the answer does not depend on the thread count. For the
-//! fixed-count form the whole triangle is cached when it is small enough.
+//! fixed-count form the whole triangle is cached when it is small enough, and
+//! the back-pointers take (count - 1) x N u32s, which is bounded.
 
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
@@ -23,6 +24,8 @@ use crate::segment::SegmentCosts;
 const BLOCK: usize = 64;
 /// Largest cost triangle (entries) kept in memory for the fixed-count solver (128 MiB).
 const TRIANGLE_LIMIT: usize = 16 << 20;
+/// Largest (keys - 1) x frames parent table of the fixed-count solver (1 GiB of u32).
+const PARENT_LIMIT: usize = 1 << 28;
 
 /// The exact solver: minimum fitness, or minimum error with exactly `count` keys.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,6 +107,12 @@ pub fn minimum_error_keys(objective: &Objective, count: usize) -> Result<Vec<usi
     }
     if n <= 2 {
         return Ok(trivial_keys(n).expect("n <= 2"));
+    }
+    if (count - 1).saturating_mul(n) > PARENT_LIMIT {
+        return Err(Error::Config(format!(
+            "--count {count} on {n} frames needs more than 1 GiB for the exact solver's \
+             back-pointers (keys x frames must stay below {PARENT_LIMIT})"
+        )));
     }
     let costs = objective.costs();
     let triangle = (n * (n - 1) / 2 <= TRIANGLE_LIMIT).then(|| cost_triangle(costs));

@@ -14,6 +14,11 @@
 
 use crate::segment::SegmentCosts;
 
+/// Runs spanning more frames than this are not re-solved: the window solve is
+/// O(span^2), and such spans are long static stretches where one-key moves
+/// already do well.
+const MAX_WINDOW_SPAN: usize = 768;
+
 /// Changes smaller than this fraction of one key's fitness are not
 /// improvements, so rounding cannot make passes cycle.
 const TOLERANCE: f64 = 1e-12;
@@ -151,6 +156,10 @@ impl<'a> Refiner<'a> {
                 continue;
             }
             let (lo, hi) = (keys[p], keys[p + window]);
+            if hi - lo > MAX_WINDOW_SPAN {
+                p += 1;
+                continue;
+            }
             let current: f64 = keys[p..=p + window]
                 .windows(2)
                 .map(|w| self.link(w[0], w[1]))
