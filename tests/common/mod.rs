@@ -32,7 +32,13 @@ pub fn shared_mocap(test: &str) -> Option<PathBuf> {
     if dir.is_dir() {
         Some(dir)
     } else {
-        eprintln!("SKIPPED {test}: ../shared/mocap is absent (real-data checks need it)");
+        // Written to the stderr handle directly: libtest captures eprintln! of
+        // passing tests, and a skip must be visible.
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED {test}: ../shared/mocap is absent (real-data checks need it)"
+        );
         None
     }
 }
