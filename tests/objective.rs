@@ -205,6 +205,23 @@ proptest! {
     }
 
     #[test]
+    fn same_seed_same_keys_on_one_and_two_threads(m in motion_strategy(), seed in 0u64..1000, bgwo1 in any::<bool>()) {
+        let obj = Objective::new(&m, 0.3);
+        let gwo = Gwo {
+            wolves: 8,
+            iterations: 20,
+            seed,
+            variant: if bgwo1 { Variant::Bgwo1 } else { Variant::Bgwo2 },
+            ..Gwo::default()
+        };
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| gwo.select(&obj).unwrap())
+        };
+        prop_assert_eq!(on(1), on(2));
+    }
+
+    #[test]
     fn fast_fitness_equals_naive_on_random_key_sets(m in motion_strategy(), mask in any::<u64>()) {
         let rows = rows_of(&m);
         let n = rows.len();

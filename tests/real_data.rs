@@ -197,3 +197,122 @@ fn default_gwo_is_within_bounds_of_the_optimum_on_every_clip() {
         assert!(gaps[2] < 0.03, "{name}: worst gap {}", gaps[2]);
     }
 }
+
+/// The ablation table of README.md ("Quality and speed"): run with
+/// `cargo test --release --test real_data -- --ignored --nocapture gap_table`.
+#[test]
+#[ignore = "prints a report; takes about a minute"]
+fn gap_table() {
+    use gwo_keys::method::gwo::{InitDensity, Refine, Variant};
+    let Some(dir) = shared_mocap("gap_table") else {
+        return;
+    };
+    let optima = tsv(&dir.join("OPTIMA.tsv"));
+    let paper = Gwo::paper();
+    let configs: Vec<(&str, Gwo)> = vec![
+        ("paper bGWO2, 100 iterations", paper.clone()),
+        (
+            "paper bGWO2, 500 iterations",
+            Gwo {
+                iterations: 500,
+                ..paper.clone()
+            },
+        ),
+        (
+            "paper bGWO1, 100 iterations",
+            Gwo {
+                variant: Variant::Bgwo1,
+                ..paper.clone()
+            },
+        ),
+        (
+            "bGWO2, init auto, no refinement",
+            Gwo {
+                init_density: InitDensity::Auto,
+                ..paper.clone()
+            },
+        ),
+        (
+            "+ refine alpha, single-key moves",
+            Gwo {
+                refine_window: 0,
+                ..Gwo::default()
+            },
+        ),
+        (
+            "+ final windows of 2",
+            Gwo {
+                refine_window: 2,
+                ..Gwo::default()
+            },
+        ),
+        (
+            "+ final windows of 3",
+            Gwo {
+                refine_window: 3,
+                ..Gwo::default()
+            },
+        ),
+        ("default (windows of 4)", Gwo::default()),
+        (
+            "default, bgwo1",
+            Gwo {
+                variant: Variant::Bgwo1,
+                ..Gwo::default()
+            },
+        ),
+        (
+            "default, refine final only",
+            Gwo {
+                refine: Refine::Final,
+                ..Gwo::default()
+            },
+        ),
+    ];
+    let clips: Vec<(String, Objective, f64)> = optima
+        .iter()
+        .map(|(name, row)| {
+            let clip = bvh::load(&dir.join(name)).unwrap();
+            (
+                name.clone(),
+                Objective::new(&clip.motion, 0.3),
+                row["optimal_fitness"].parse().unwrap(),
+            )
+        })
+        .collect();
+    println!(
+        "| configuration | median over clips of the median gap | worst clip's median | worst run | seconds |"
+    );
+    println!("|---|---|---|---|---|");
+    for (label, config) in configs {
+        let start = std::time::Instant::now();
+        let mut medians = Vec::new();
+        let mut worst: f64 = 0.0;
+        for (_, obj, best) in &clips {
+            let mut gaps: Vec<f64> = (0..5)
+                .map(|seed| {
+                    let keys = Gwo {
+                        seed,
+                        ..config.clone()
+                    }
+                    .select(obj)
+                    .unwrap()
+                    .keys;
+                    obj.fitness(&keys) / best - 1.0
+                })
+                .collect();
+            gaps.sort_by(f64::total_cmp);
+            medians.push(gaps[2]);
+            worst = worst.max(gaps[4]);
+        }
+        let worst_median = medians.iter().copied().fold(0.0, f64::max);
+        medians.sort_by(f64::total_cmp);
+        println!(
+            "| {label} | {:.2}% | {:.2}% | {:.2}% | {:.1} |",
+            medians[medians.len() / 2] * 100.0,
+            worst_median * 100.0,
+            worst * 100.0,
+            start.elapsed().as_secs_f64()
+        );
+    }
+}
