@@ -10,11 +10,20 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::bvh::{self, Clip};
+use crate::compare::{self, CompareConfig};
 use crate::error::{Error, Result};
 use crate::extract::{ExtractConfig, Method, extract};
+use crate::method::distance_curve::DistanceCurve;
+use crate::method::ga::{Crossover, Ga};
 use crate::method::gwo::{Gwo, InitDensity, Refine, Variant};
 use crate::method::optimal::Optimal;
+use crate::method::pso::Pso;
+use crate::method::quaternion::Quaternion;
+use crate::method::saliency::Saliency;
+use crate::method::simplify::Simplify;
+use crate::method::uniform::Uniform;
 use crate::output::write_atomic;
+use crate::table;
 
 /// Keyframe extraction for BVH motion capture (binary Grey Wolf Optimizer and the exact optimum).
 #[derive(Debug, Parser)]
@@ -34,6 +43,8 @@ enum Command {
     Extract(ExtractArgs),
     /// Show a BVH file's joints, channels, frames, frame time and warnings.
     Info(InfoArgs),
+    /// Run every method on BVH files and print the paper's Tables 1 and 2 and an optimizer fitness table.
+    Compare(CompareArgs),
 }
 
 /// Selection method.
@@ -41,8 +52,40 @@ enum Command {
 enum MethodArg {
     /// Binary Grey Wolf Optimizer (the paper's method).
     Gwo,
+    /// Binary particle swarm optimisation, same fitness.
+    Pso,
+    /// Binary genetic algorithm, same fitness.
+    Ga,
+    /// K evenly spaced keys.
+    Uniform,
+    /// Multiscale motion saliency (Halit and Capin 2011), K keys.
+    Saliency,
+    /// Quaternion pose-distance threshold walk (Li et al. 2015), K keys.
+    Quaternion,
+    /// Most prominent extrema of the distance-to-first-frame curve, K keys.
+    DistanceCurve,
+    /// Ramer-Douglas-Peucker curve simplification (Lim and Thalmann 2001), K keys.
+    Simplify,
     /// The exact minimum of the same fitness (or of the error, with --count).
     Optimal,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum CrossoverArg {
+    /// Each differing key from either parent with probability 1/2.
+    Uniform,
+    /// One random cut.
+    OnePoint,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum FormatArg {
+    /// Markdown tables.
+    Markdown,
+    /// One CSV row per file and method.
+    Csv,
+    /// Every number, as JSON.
+    Json,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -80,19 +123,31 @@ struct ExtractArgs {
     #[arg(long, default_value_t = 0.3, value_name = "L")]
     weight: f64,
 
-    /// Exactly K keys, minimising the error (optimal only).
+    /// Number of keys, for uniform, saliency, quaternion, distance-curve, simplify and
+    /// optimal (exact least error with K keys); without it they use the exact optimum's count.
     #[arg(long, value_name = "K")]
     count: Option<usize>,
 
-    /// GWO: number of wolves K.
+    #[command(flatten)]
+    search: SearchArgs,
+
+    /// Also compute the exact optimum and report optimal_fitness and optimality_gap (O(N^2) extra).
+    #[arg(long)]
+    gap: bool,
+}
+
+/// Knobs of the optimizers (GWO, and PSO/GA where they apply).
+#[derive(Debug, Args)]
+struct SearchArgs {
+    /// GWO/PSO/GA: pack, swarm or population size.
     #[arg(long, default_value_t = 30, value_name = "K")]
     wolves: usize,
 
-    /// GWO: number of iterations M (a falls linearly from 2 to 0 over them).
+    /// GWO/PSO/GA: iterations or generations M (GWO: a falls linearly from 2 to 0 over them).
     #[arg(long, default_value_t = 100, value_name = "M")]
     iterations: usize,
 
-    /// GWO: seed of the ChaCha8 random generator.
+    /// GWO/PSO/GA: seed of the ChaCha8 random generator.
     #[arg(long, default_value_t = 0)]
     seed: u64,
 
@@ -100,21 +155,91 @@ struct ExtractArgs {
     #[arg(long, value_enum, default_value_t = VariantArg::Bgwo2)]
     variant: VariantArg,
 
-    /// GWO: key density of the initial pack, in (0, 1], or 'auto' (wolves spread from 1/2 to 1/64).
+    /// GWO/PSO/GA: key density of the initial population, in (0, 1], or 'auto' (wolves spread from 1/2 to 1/64).
     #[arg(long, default_value = "auto", value_name = "D|auto")]
     init_density: String,
 
-    /// GWO: local refinement of the best key set.
+    /// GWO/PSO/GA: local refinement of the best key set.
     #[arg(long, value_enum, default_value_t = RefineArg::Alpha)]
     refine: RefineArg,
 
-    /// GWO: segments per window of the final exact re-solve of alpha (0 or 1: single-key moves only).
+    /// GWO/PSO/GA: segments per window of the final exact re-solve of the best (0 or 1: single-key moves only).
     #[arg(long, default_value_t = 4, value_name = "W")]
     refine_window: usize,
 
-    /// Also compute the exact optimum and report optimal_fitness and optimality_gap.
+    /// PSO: inertia w.
+    #[arg(long, default_value_t = 0.9)]
+    inertia: f64,
+
+    /// PSO: cognitive coefficient c1.
+    #[arg(long, default_value_t = 2.0)]
+    c1: f64,
+
+    /// PSO: social coefficient c2.
+    #[arg(long, default_value_t = 2.0)]
+    c2: f64,
+
+    /// PSO: velocity clamp vmax.
+    #[arg(long, default_value_t = 6.0)]
+    vmax: f64,
+
+    /// GA: crossover operator.
+    #[arg(long, value_enum, default_value_t = CrossoverArg::Uniform)]
+    crossover: CrossoverArg,
+
+    /// GA: probability that a child is a crossover rather than a copy.
+    #[arg(long, default_value_t = 0.9)]
+    crossover_rate: f64,
+
+    /// GA: per-frame bit-flip probability (default 1/N).
     #[arg(long)]
-    gap: bool,
+    mutation_rate: Option<f64>,
+
+    /// GA: tournament size.
+    #[arg(long, default_value_t = 2)]
+    tournament: usize,
+
+    /// GA: individuals copied unchanged into the next generation.
+    #[arg(long, default_value_t = 2)]
+    elitism: usize,
+}
+
+#[derive(Debug, Args)]
+struct CompareArgs {
+    /// BVH files to compare on.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+
+    /// Write the tables here (atomically) instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Markdown)]
+    format: FormatArg,
+
+    /// Methods to run, comma-separated, in column order.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "gwo,pso,ga,uniform,saliency,quaternion,distance-curve,simplify,optimal"
+    )]
+    methods: Vec<String>,
+
+    /// Seeds 0..N for the stochastic methods.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    seeds: u64,
+
+    /// Weight l of the error term.
+    #[arg(long, default_value_t = 0.3, value_name = "L")]
+    weight: f64,
+
+    /// Run GWO, PSO and GA as published: half-keyed start, no refinement.
+    #[arg(long)]
+    plain: bool,
+
+    #[command(flatten)]
+    search: SearchArgs,
 }
 
 #[derive(Debug, Args)]
@@ -136,58 +261,187 @@ pub fn run(cli: Cli) -> Result<()> {
     pool.install(|| match cli.command {
         Command::Extract(args) => run_extract(args),
         Command::Info(args) => run_info(args),
+        Command::Compare(args) => run_compare(args),
     })
 }
 
+fn init_density(text: &str) -> Result<InitDensity> {
+    if text == "auto" {
+        return Ok(InitDensity::Auto);
+    }
+    text.parse().map(InitDensity::Fixed).map_err(|_| {
+        Error::Config(format!(
+            "--init-density must be a number in (0, 1] or 'auto', got '{text}'"
+        ))
+    })
+}
+
+impl SearchArgs {
+    fn gwo(&self, weight: f64) -> Result<Gwo> {
+        Ok(Gwo {
+            wolves: self.wolves,
+            iterations: self.iterations,
+            weight,
+            seed: self.seed,
+            variant: match self.variant {
+                VariantArg::Bgwo1 => Variant::Bgwo1,
+                VariantArg::Bgwo2 => Variant::Bgwo2,
+            },
+            init_density: init_density(&self.init_density)?,
+            refine: match self.refine {
+                RefineArg::Alpha => Refine::Alpha,
+                RefineArg::Final => Refine::Final,
+                RefineArg::None => Refine::None,
+            },
+            refine_window: self.refine_window,
+        })
+    }
+
+    fn pso(&self, weight: f64) -> Result<Pso> {
+        let g = self.gwo(weight)?;
+        Ok(Pso {
+            particles: g.wolves,
+            iterations: g.iterations,
+            weight,
+            seed: g.seed,
+            inertia: self.inertia,
+            c1: self.c1,
+            c2: self.c2,
+            vmax: self.vmax,
+            init_density: g.init_density,
+            refine: g.refine,
+            refine_window: g.refine_window,
+        })
+    }
+
+    fn ga(&self, weight: f64) -> Result<Ga> {
+        let g = self.gwo(weight)?;
+        if !(0.0..=1.0).contains(&self.crossover_rate) {
+            return Err(Error::Config(format!(
+                "--crossover-rate must be between 0 and 1, got {}",
+                self.crossover_rate
+            )));
+        }
+        if let Some(m) = self.mutation_rate
+            && !(m > 0.0 && m <= 0.5)
+        {
+            return Err(Error::Config(format!(
+                "--mutation-rate must be in (0, 0.5], got {m}"
+            )));
+        }
+        Ok(Ga {
+            population: g.wolves,
+            generations: g.iterations,
+            weight,
+            seed: g.seed,
+            crossover: match self.crossover {
+                CrossoverArg::Uniform => Crossover::Uniform,
+                CrossoverArg::OnePoint => Crossover::OnePoint,
+            },
+            crossover_rate: self.crossover_rate,
+            mutation_rate: self.mutation_rate,
+            tournament: self.tournament,
+            elitism: self.elitism,
+            init_density: g.init_density,
+            refine: g.refine,
+            refine_window: g.refine_window,
+        })
+    }
+}
+
 fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
-    let init_density = if args.init_density == "auto" {
-        InitDensity::Auto
-    } else {
-        let d: f64 = args.init_density.parse().map_err(|_| {
-            Error::Config(format!(
-                "--init-density must be a number in (0, 1] or 'auto', got '{}'",
-                args.init_density
-            ))
-        })?;
-        InitDensity::Fixed(d)
+    let count = args.count;
+    let weight = args.weight;
+    let no_count = |name: &str| -> Result<()> {
+        match count {
+            Some(_) => Err(Error::Config(format!(
+                "--count does not apply to --method {name}, which chooses its own count"
+            ))),
+            None => Ok(()),
+        }
     };
     let method = match args.method {
         MethodArg::Gwo => {
-            if args.count.is_some() {
-                return Err(Error::Config(
-                    "--count is supported by --method optimal only".into(),
-                ));
-            }
-            Method::Gwo(Gwo {
-                wolves: args.wolves,
-                iterations: args.iterations,
-                weight: args.weight,
-                seed: args.seed,
-                variant: match args.variant {
-                    VariantArg::Bgwo1 => Variant::Bgwo1,
-                    VariantArg::Bgwo2 => Variant::Bgwo2,
-                },
-                init_density,
-                refine: match args.refine {
-                    RefineArg::Alpha => Refine::Alpha,
-                    RefineArg::Final => Refine::Final,
-                    RefineArg::None => Refine::None,
-                },
-                refine_window: args.refine_window,
-            })
+            no_count("gwo")?;
+            Method::Gwo(args.search.gwo(weight)?)
         }
-        MethodArg::Optimal => Method::Optimal(Optimal {
-            weight: args.weight,
-            count: args.count,
-        }),
+        MethodArg::Pso => {
+            no_count("pso")?;
+            Method::Pso(args.search.pso(weight)?)
+        }
+        MethodArg::Ga => {
+            no_count("ga")?;
+            Method::Ga(args.search.ga(weight)?)
+        }
+        MethodArg::Uniform => Method::Uniform(Uniform { count }),
+        MethodArg::Saliency => Method::Saliency(Saliency { count }),
+        MethodArg::Quaternion => Method::Quaternion(Quaternion { count }),
+        MethodArg::DistanceCurve => Method::DistanceCurve(DistanceCurve { count }),
+        MethodArg::Simplify => Method::Simplify(Simplify { count }),
+        MethodArg::Optimal => Method::Optimal(Optimal { weight, count }),
     };
     let config = ExtractConfig {
         method,
-        weight: args.weight,
+        weight,
         gap: args.gap,
     };
     config.validate()?;
     Ok(config)
+}
+
+fn run_compare(args: CompareArgs) -> Result<()> {
+    for m in &args.methods {
+        if !compare::METHODS.contains(&m.as_str()) {
+            return Err(Error::Config(format!(
+                "--methods: unknown method '{m}' (choose from {})",
+                compare::METHODS.join(", ")
+            )));
+        }
+    }
+    if !(0.0..=1.0).contains(&args.weight) {
+        return Err(Error::Config(format!(
+            "--weight must be between 0 and 1, got {}",
+            args.weight
+        )));
+    }
+    if args.seeds == 0 {
+        return Err(Error::Config("--seeds must be at least 1".into()));
+    }
+    let mut gwo = args.search.gwo(args.weight)?;
+    if args.plain {
+        gwo = Gwo {
+            wolves: gwo.wolves,
+            iterations: gwo.iterations,
+            variant: gwo.variant,
+            weight: gwo.weight,
+            ..Gwo::paper()
+        };
+    }
+    gwo.validate()?;
+    args.search.pso(args.weight)?.validate()?;
+    args.search.ga(args.weight)?.validate()?;
+    let config = CompareConfig {
+        methods: args.methods.clone(),
+        seeds: args.seeds,
+        weight: args.weight,
+        gwo,
+    };
+    let clips = args
+        .inputs
+        .iter()
+        .map(|p| bvh::load(p))
+        .collect::<Result<Vec<Clip>>>()?;
+    let comparison = compare::compare(&clips, &config)?;
+    let text = match args.format {
+        FormatArg::Markdown => table::markdown(&comparison),
+        FormatArg::Csv => table::csv(&comparison),
+        FormatArg::Json => {
+            let mut s = serde_json::to_string(&comparison).expect("comparisons serialise");
+            s.push('\n');
+            s
+        }
+    };
+    emit(args.output.as_ref(), text.as_bytes())
 }
 
 fn run_extract(args: ExtractArgs) -> Result<()> {

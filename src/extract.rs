@@ -5,9 +5,16 @@ use std::time::Instant;
 
 use crate::bvh::Clip;
 use crate::error::Result;
-use crate::method::Selector;
+use crate::method::distance_curve::DistanceCurve;
+use crate::method::ga::Ga;
 use crate::method::gwo::Gwo;
 use crate::method::optimal::{self, Optimal};
+use crate::method::pso::Pso;
+use crate::method::quaternion::Quaternion;
+use crate::method::saliency::Saliency;
+use crate::method::simplify::Simplify;
+use crate::method::uniform::Uniform;
+use crate::method::{Problem, Selector};
 use crate::objective::Objective;
 use crate::report::{Report, measure};
 
@@ -16,6 +23,20 @@ use crate::report::{Report, measure};
 pub enum Method {
     /// The binary Grey Wolf Optimizer.
     Gwo(Gwo),
+    /// Binary particle swarm optimisation.
+    Pso(Pso),
+    /// A binary genetic algorithm.
+    Ga(Ga),
+    /// Evenly spaced keys.
+    Uniform(Uniform),
+    /// Multiscale motion saliency.
+    Saliency(Saliency),
+    /// Quaternion pose-distance threshold walk.
+    Quaternion(Quaternion),
+    /// Extrema of the distance-to-first-frame curve.
+    DistanceCurve(DistanceCurve),
+    /// Ramer-Douglas-Peucker curve simplification.
+    Simplify(Simplify),
     /// The exact solver.
     Optimal(Optimal),
 }
@@ -24,8 +45,15 @@ impl Method {
     /// The method as a [`Selector`].
     pub fn selector(&self) -> &dyn Selector {
         match self {
-            Method::Gwo(g) => g,
-            Method::Optimal(o) => o,
+            Method::Gwo(m) => m,
+            Method::Pso(m) => m,
+            Method::Ga(m) => m,
+            Method::Uniform(m) => m,
+            Method::Saliency(m) => m,
+            Method::Quaternion(m) => m,
+            Method::DistanceCurve(m) => m,
+            Method::Simplify(m) => m,
+            Method::Optimal(m) => m,
         }
     }
 }
@@ -50,8 +78,11 @@ impl ExtractConfig {
                 self.weight
             )));
         }
-        if let Method::Gwo(g) = &self.method {
-            g.validate()?;
+        match &self.method {
+            Method::Gwo(g) => g.validate()?,
+            Method::Pso(p) => p.validate()?,
+            Method::Ga(g) => g.validate()?,
+            _ => {}
         }
         Ok(())
     }
@@ -63,7 +94,8 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
     let objective = Objective::new(&clip.motion, config.weight);
     let selector = config.method.selector();
     let start = Instant::now();
-    let selection = selector.select(&objective)?;
+    let problem = Problem::with_skeleton(&clip.motion, &clip.skeleton, &objective);
+    let selection = selector.select(&problem)?;
     let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
     let mut report = Report::new(
         clip,
@@ -73,6 +105,7 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         &selection,
         elapsed_ms,
     );
+    report.warnings.extend(selection.notes.iter().cloned());
     if config.gap {
         let optimum = match &config.method {
             // Already the optimum: no need to solve again.

@@ -10,6 +10,7 @@
 
 pub mod bvh;
 pub mod cli;
+pub mod compare;
 pub mod error;
 pub mod extract;
 pub mod interpolate;
@@ -20,6 +21,7 @@ pub mod output;
 pub mod report;
 pub mod segment;
 pub mod skeleton;
+pub mod table;
 
 pub use error::{Error, Result};
 

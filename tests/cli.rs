@@ -332,7 +332,7 @@ fn bad_flags_name_themselves() {
         .args(["extract", p, "--count", "5"])
         .assert()
         .code(2)
-        .stderr("error: --count is supported by --method optimal only\n");
+        .stderr("error: --count does not apply to --method gwo, which chooses its own count\n");
     gwo_keys()
         .args(["extract", p, "--method", "annealing"])
         .assert()

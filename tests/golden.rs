@@ -9,9 +9,9 @@ mod common;
 use assert_cmd::Command;
 use common::{blessing, fixture};
 use gwo_keys::bvh;
-use gwo_keys::method::Selector;
 use gwo_keys::method::gwo::{Gwo, Variant};
 use gwo_keys::method::optimal::Optimal;
+use gwo_keys::method::{Problem, Selector};
 use gwo_keys::objective::Objective;
 
 /// (label, method) pairs covering the defaults and the paper-faithful forms.
@@ -80,15 +80,16 @@ fn keyframes_of_every_method_on_every_fixture() {
         let clip = bvh::load(&fixture(name)).unwrap();
         let obj = Objective::new(&clip.motion, 0.3);
         for (label, method) in methods() {
-            let keys = match method.select(&obj) {
-                Ok(sel) => sel
-                    .keys
-                    .iter()
-                    .map(usize::to_string)
-                    .collect::<Vec<_>>()
-                    .join(","),
-                Err(e) => format!("error: {e}"),
-            };
+            let keys =
+                match method.select(&Problem::with_skeleton(&clip.motion, &clip.skeleton, &obj)) {
+                    Ok(sel) => sel
+                        .keys
+                        .iter()
+                        .map(usize::to_string)
+                        .collect::<Vec<_>>()
+                        .join(","),
+                    Err(e) => format!("error: {e}"),
+                };
             table.push_str(&format!("{name}\t{label}\t{keys}\n"));
         }
     }

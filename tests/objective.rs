@@ -7,9 +7,9 @@ mod common;
 use common::{all_key_sets, fixture, naive_error, naive_fitness, rel_diff, rows_of};
 use gwo_keys::bvh;
 use gwo_keys::extract::{ExtractConfig, Method, extract};
-use gwo_keys::method::Selector;
 use gwo_keys::method::gwo::{Gwo, InitDensity, Refine, Variant};
 use gwo_keys::method::optimal::{self, Optimal};
+use gwo_keys::method::{Problem, Selector};
 use gwo_keys::motion::Motion;
 use gwo_keys::objective::Objective;
 use proptest::prelude::*;
@@ -196,7 +196,7 @@ proptest! {
             refine: [Refine::None, Refine::Final, Refine::Alpha][refine],
             ..Gwo::default()
         };
-        let sel = gwo.select(&obj).unwrap();
+        let sel = gwo.select(&Problem::new(&m, &obj)).unwrap();
         prop_assert_eq!(sel.keys[0], 0);
         prop_assert_eq!(*sel.keys.last().unwrap(), n - 1);
         prop_assert!(sel.keys.windows(2).all(|w| w[0] < w[1]));
@@ -216,7 +216,7 @@ proptest! {
         };
         let on = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| gwo.select(&obj).unwrap())
+            pool.install(|| gwo.select(&Problem::new(&m, &obj)).unwrap())
         };
         prop_assert_eq!(on(1), on(2));
     }
@@ -244,7 +244,7 @@ fn refined_gwo_reaches_the_optimum_on_the_wave_fixture() {
             seed,
             ..Gwo::default()
         }
-        .select(&obj)
+        .select(&Problem::new(&clip.motion, &obj))
         .unwrap();
         let gap = obj.fitness(&sel.keys) / best - 1.0;
         assert!(gap < 0.01, "seed {seed}: gap {gap}");

@@ -10,9 +10,9 @@ use std::path::Path;
 
 use common::{bvh_files, naive_error, naive_fitness, rel_diff, rows_of, shared_mocap};
 use gwo_keys::bvh;
-use gwo_keys::method::Selector;
 use gwo_keys::method::gwo::Gwo;
 use gwo_keys::method::optimal;
+use gwo_keys::method::{Problem, Selector};
 use gwo_keys::objective::Objective;
 
 /// Rows of a TSV file keyed by its first column.
@@ -178,7 +178,7 @@ fn default_gwo_is_within_bounds_of_the_optimum_on_every_clip() {
                 seed,
                 ..Gwo::default()
             }
-            .select(&obj)
+            .select(&Problem::new(&clip.motion, &obj))
             .unwrap();
             assert_eq!(
                 (sel.keys[0], *sel.keys.last().unwrap()),
@@ -295,8 +295,7 @@ fn gap_table() {
                         seed,
                         ..config.clone()
                     }
-                    .select(obj)
-                    .unwrap()
+                    .run(obj, &mut |_, _| {})
                     .keys;
                     obj.fitness(&keys) / best - 1.0
                 })

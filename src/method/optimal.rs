@@ -15,7 +15,7 @@
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::{Selection, Selector, trivial_keys};
+use super::{Problem, Selection, Selector, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
 use crate::segment::SegmentCosts;
@@ -48,16 +48,12 @@ impl Selector for Optimal {
         params
     }
 
-    fn select(&self, objective: &Objective) -> Result<Selection> {
+    fn select(&self, problem: &Problem<'_>) -> Result<Selection> {
         let keys = match self.count {
-            None => minimum_fitness_keys(objective),
-            Some(count) => minimum_error_keys(objective, count)?,
+            None => minimum_fitness_keys(problem.objective),
+            Some(count) => minimum_error_keys(problem.objective, count)?,
         };
-        Ok(Selection {
-            keys,
-            evaluations: 0,
-            iterations: 0,
-        })
+        Ok(Selection::direct(keys))
     }
 }
 
@@ -175,6 +171,55 @@ pub fn minimum_error_keys(objective: &Objective, count: usize) -> Result<Vec<usi
     Ok(keys)
 }
 
+/// The least E (eq. 12) for every key count from 2 to `max_count` (index =
+/// count; entries below 2 are infinite unless the clip is that short). One
+/// pass of the layered recursion serves all counts.
+pub fn minimum_errors_up_to(objective: &Objective, max_count: usize) -> Vec<f64> {
+    let n = objective.frames();
+    let max_count = max_count.min(n);
+    let mut out = vec![f64::INFINITY; max_count + 1];
+    if n <= 2 {
+        if max_count >= n {
+            out[n] = 0.0;
+        }
+        return out;
+    }
+    let costs = objective.costs();
+    let triangle = (n * (n - 1) / 2 <= TRIANGLE_LIMIT).then(|| cost_triangle(costs));
+    let mut block = vec![0.0; if triangle.is_some() { 0 } else { BLOCK * n }];
+    let mut best = vec![f64::INFINITY; n];
+    best[0] = 0.0;
+    for layer in 1..max_count {
+        let relax = |j: usize, row: &[f64]| -> f64 {
+            (layer - 1..j)
+                .map(|i| best[i] + row[i])
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut next = vec![f64::INFINITY; n];
+        match &triangle {
+            Some(tri) => {
+                let values: Vec<f64> = (layer..n)
+                    .into_par_iter()
+                    .map(|j| relax(j, &tri[j * (j - 1) / 2..j * (j - 1) / 2 + j]))
+                    .collect();
+                next[layer..].copy_from_slice(&values);
+            }
+            None => {
+                for start in (layer..n).step_by(BLOCK) {
+                    let end = (start + BLOCK).min(n);
+                    fill_rows(costs, start, end, n, &mut block);
+                    for j in start..end {
+                        next[j] = relax(j, &block[(j - start) * n..(j - start) * n + j]);
+                    }
+                }
+            }
+        }
+        best = next;
+        out[layer + 1] = best[n - 1] / n as f64;
+    }
+    out
+}
+
 /// Writes cost(i, j) for i < j into row `j - start` (stride `n`) for j in start..end.
 fn fill_rows(costs: &SegmentCosts, start: usize, end: usize, n: usize, block: &mut [f64]) {
     block
@@ -251,6 +296,20 @@ mod tests {
     fn minimum_fitness_keeps_exactly_the_corners() {
         let obj = Objective::new(&corners(), 0.3);
         assert_eq!(minimum_fitness_keys(&obj), vec![0, 7, 15, 29]);
+    }
+
+    #[test]
+    fn all_counts_at_once_match_one_count_at_a_time() {
+        let obj = Objective::new(&corners(), 0.3);
+        let all = minimum_errors_up_to(&obj, 12);
+        for (k, &least) in all.iter().enumerate().skip(2) {
+            let keys = minimum_error_keys(&obj, k).unwrap();
+            let e = obj.error(&keys);
+            assert!(
+                (least - e).abs() <= 1e-9 * e.max(1e-9),
+                "{k}: {least} vs {e}"
+            );
+        }
     }
 
     #[test]

@@ -13,8 +13,6 @@
 //! refinement of new alphas ([`refine`], `--refine alpha`) or of the final
 //! one only (`--refine final`).
 
-mod random;
-mod refine;
 mod update;
 
 use std::fmt;
@@ -22,10 +20,11 @@ use std::fmt;
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::{Selection, Selector, trivial_keys};
+use super::random::Uniforms;
+use super::refine;
+use super::{Problem, Selection, Selector, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
-use random::Uniforms;
 
 /// Which binary form of the position update to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,7 +56,7 @@ pub enum InitDensity {
 }
 
 impl InitDensity {
-    fn for_wolf(self, wolf: usize, wolves: usize) -> f64 {
+    pub(crate) fn for_wolf(self, wolf: usize, wolves: usize) -> f64 {
         match self {
             InitDensity::Fixed(d) => d,
             InitDensity::Auto => {
@@ -102,9 +101,6 @@ impl Refine {
         }
     }
 }
-
-/// Largest number of refinement rounds per call.
-const REFINE_ROUNDS: usize = 100;
 
 /// Settings of one GWO run.
 #[derive(Debug, Clone, PartialEq)]
@@ -176,11 +172,7 @@ impl Gwo {
     /// Runs the optimizer, telling `observer` the alpha fitness after each iteration.
     pub fn run(&self, objective: &Objective, observer: &mut dyn FnMut(usize, f64)) -> Selection {
         if let Some(keys) = trivial_keys(objective.frames()) {
-            return Selection {
-                keys,
-                evaluations: 0,
-                iterations: 0,
-            };
+            return Selection::direct(keys);
         }
         let mut state = GwoState::new(self, objective);
         for t in 0..self.iterations {
@@ -209,9 +201,9 @@ impl Selector for Gwo {
         params
     }
 
-    fn select(&self, objective: &Objective) -> Result<Selection> {
+    fn select(&self, problem: &Problem<'_>) -> Result<Selection> {
         self.validate()?;
-        Ok(self.run(objective, &mut |_, _| {}))
+        Ok(self.run(problem.objective, &mut |_, _| {}))
     }
 }
 
@@ -243,7 +235,7 @@ impl GwoState {
             .map(|w| {
                 let mut random = Uniforms::stream(config.seed, w as u64 + 1);
                 let density = config.init_density.for_wolf(w, config.wolves);
-                let keys = initial_wolf(frames, density, &mut random);
+                let keys = random.key_set(frames, density);
                 Wolf {
                     keys,
                     random,
@@ -321,6 +313,7 @@ impl GwoState {
             keys: self.leaders.alpha().to_vec(),
             evaluations: self.evaluations,
             iterations: self.iteration as u64,
+            notes: Vec::new(),
         }
     }
 
@@ -334,29 +327,10 @@ impl GwoState {
 
     /// Offers alpha's refinement (windows of `window` segments) as a leader.
     fn refine_alpha(&mut self, objective: &Objective, window: usize) {
-        let mut keys = self.leaders.alpha().to_vec();
-        refine::Refiner::new(
-            objective.costs(),
-            objective.key_weight(),
-            objective.segment_weight(),
-            window,
-        )
-        .refine(&mut keys, REFINE_ROUNDS);
+        let keys = refine::polish(objective, self.leaders.alpha(), window);
         let f = objective.fitness(&keys);
         self.leaders.offer(&keys, f);
     }
-}
-
-/// A random key set: each interior frame a key with probability `density`.
-fn initial_wolf(frames: usize, density: f64, random: &mut Uniforms) -> Vec<usize> {
-    let mut keys = vec![0];
-    for n in 1..frames - 1 {
-        if random.fine() <= density {
-            keys.push(n);
-        }
-    }
-    keys.push(frames - 1);
-    keys
 }
 
 /// The three best distinct key sets seen so far, best first.

@@ -15,7 +15,7 @@
 //! frame lists; the first and last frame are always set.
 
 use super::Variant;
-use super::random::Uniforms;
+use crate::method::random::Uniforms;
 
 /// The transfer function of both variants.
 #[inline]

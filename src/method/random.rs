@@ -63,7 +63,7 @@ impl Uniforms {
     }
 
     /// One uniform fraction, as [`Self::fractions`].
-    #[cfg(test)]
+    #[inline]
     pub(crate) fn fraction(&mut self) -> f64 {
         self.fractions::<1>()[0]
     }
@@ -71,6 +71,24 @@ impl Uniforms {
     /// A uniform in (0, 1] with 53 bits of precision.
     pub(crate) fn fine(&mut self) -> f64 {
         ((self.rng.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// A uniform index in 0..len (len > 0).
+    pub(crate) fn index(&mut self, len: usize) -> usize {
+        ((self.fine() * len as f64) as usize).min(len - 1)
+    }
+
+    /// A random key set over `frames` (at least 3): each interior frame a key
+    /// with probability `density`, the first and last always.
+    pub(crate) fn key_set(&mut self, frames: usize, density: f64) -> Vec<usize> {
+        let mut keys = vec![0];
+        for n in 1..frames - 1 {
+            if self.fine() <= density {
+                keys.push(n);
+            }
+        }
+        keys.push(frames - 1);
+        keys
     }
 
     /// Number of failures before the first success of Bernoulli(p) trials,

@@ -12,7 +12,24 @@
 //! Passes repeat until neither kind improves: the result is a local optimum
 //! under both. Deterministic; no random numbers.
 
+use crate::objective::Objective;
 use crate::segment::SegmentCosts;
+
+/// Largest number of refinement rounds per call.
+const ROUNDS: usize = 100;
+
+/// `keys` refined for `objective` with windows of `window` segments (below 2: single-key moves only).
+pub(crate) fn polish(objective: &Objective, keys: &[usize], window: usize) -> Vec<usize> {
+    let mut keys = keys.to_vec();
+    Refiner::new(
+        objective.costs(),
+        objective.key_weight(),
+        objective.segment_weight(),
+        window,
+    )
+    .refine(&mut keys, ROUNDS);
+    keys
+}
 
 /// Runs spanning more frames than this are not re-solved: the window solve is
 /// O(span^2), and such spans are long static stretches where one-key moves
