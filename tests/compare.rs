@@ -1,0 +1,168 @@
+//! `gwo-keys compare`: the tables, the formats, determinism, and a golden
+//! Markdown rendering on the fixtures.
+
+mod common;
+
+use assert_cmd::Command;
+use common::{blessing, fixture};
+use gwo_keys::bvh;
+use gwo_keys::compare::{self, CompareConfig};
+use gwo_keys::method::gwo::Gwo;
+use gwo_keys::table;
+use serde_json::Value;
+
+const FILES: [&str; 3] = ["wave.bvh", "piecewise_linear.bvh", "six_channels.bvh"];
+
+fn paths() -> Vec<String> {
+    FILES
+        .iter()
+        .map(|f| fixture(f).to_string_lossy().into_owned())
+        .collect()
+}
+
+fn run(args: &[&str]) -> std::process::Output {
+    Command::cargo_bin("gwo-keys")
+        .unwrap()
+        .arg("compare")
+        .args(paths())
+        .args(["--seeds", "2"])
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Removes every `elapsed_ms` (the only field that varies between runs).
+fn strip_timing(v: &mut Value) {
+    match v {
+        Value::Object(map) => {
+            map.remove("elapsed_ms");
+            map.values_mut().for_each(strip_timing);
+        }
+        Value::Array(items) => items.iter_mut().for_each(strip_timing),
+        _ => {}
+    }
+}
+
+#[test]
+fn markdown_has_the_three_tables() {
+    let out = run(&[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    for heading in ["## Table 1", "## Table 2", "## Fitness of the optimizers"] {
+        assert!(text.contains(heading), "{heading} missing");
+    }
+    assert!(text.contains("| wave.bvh | 300 |"), "{text}");
+    assert!(text.contains(
+        "| file | K | exact min E at K | gwo | pso | ga | uniform | saliency | quaternion | distance-curve | simplify | optimal |"
+    ));
+    assert!(text.contains("Lowest excess (excluding optimal), files won:"));
+}
+
+#[test]
+fn json_carries_every_number_and_is_deterministic() {
+    let a = run(&["--format", "json"]);
+    let b = run(&["--format", "json", "--threads", "1"]);
+    let mut va: Value = serde_json::from_slice(&a.stdout).unwrap();
+    let mut vb: Value = serde_json::from_slice(&b.stdout).unwrap();
+    strip_timing(&mut va);
+    strip_timing(&mut vb);
+    assert_eq!(va, vb);
+    let files = va["files"].as_array().unwrap();
+    assert_eq!(files.len(), 3);
+    let piecewise = &files[1];
+    assert_eq!(piecewise["frames"], 120);
+    let methods = piecewise["methods"].as_array().unwrap();
+    assert_eq!(methods.len(), 9);
+    for m in methods {
+        let runs = m["runs"].as_array().unwrap();
+        assert_eq!(
+            runs.len(),
+            if m["chooses_count"] == true { 2 } else { 1 },
+            "{}",
+            m["method"]
+        );
+        for r in runs {
+            let (e, floor) = (
+                r["error"].as_f64().unwrap(),
+                r["optimal_error_at_count"].as_f64().unwrap(),
+            );
+            assert!(
+                e >= floor * (1.0 - 1e-9) - 1e-12,
+                "{}: {e} < {floor}",
+                m["method"]
+            );
+            assert_eq!(
+                r["count"].as_u64().unwrap() as usize,
+                r["keyframes"].as_array().unwrap().len()
+            );
+        }
+    }
+    // The exact solver at K has zero excess.
+    let optimal = methods.iter().find(|m| m["method"] == "optimal").unwrap();
+    assert_eq!(optimal["runs"][0]["count"], piecewise["count"]);
+    assert!(optimal["excess_percent"]["mean"].as_f64().unwrap().abs() < 1e-6);
+}
+
+#[test]
+fn csv_has_one_row_per_file_and_method() {
+    let out = run(&["--format", "csv", "--methods", "gwo,uniform,optimal"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + 3 * 3);
+    assert!(lines[0].starts_with("file,frames,channels,gwo_count,"));
+    let columns = lines[0].split(',').count();
+    assert!(lines.iter().all(|l| l.split(',').count() == columns));
+    assert!(lines[1].contains(",gwo,true,2,"), "{}", lines[1]);
+}
+
+#[test]
+fn output_file_and_bad_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("table.md");
+    let out = run(&["--methods", "uniform,optimal", "-o", path.to_str().unwrap()]);
+    assert!(out.status.success());
+    assert!(out.stdout.is_empty());
+    assert!(
+        std::fs::read_to_string(&path)
+            .unwrap()
+            .contains("## Table 2")
+    );
+    let out = run(&["--methods", "gwo,annealing"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8(out.stderr).unwrap(),
+        "error: --methods: unknown method 'annealing' (choose from gwo, pso, ga, uniform, saliency, quaternion, distance-curve, simplify, optimal)\n"
+    );
+}
+
+#[test]
+fn golden_markdown_on_fixtures() {
+    // Paths relative to the crate root, so the golden text does not depend on where it lives.
+    std::env::set_current_dir(env!("CARGO_MANIFEST_DIR")).unwrap();
+    let clips: Vec<_> = FILES
+        .iter()
+        .map(|f| bvh::load(&std::path::Path::new("fixtures").join(f)).unwrap())
+        .collect();
+    let config = CompareConfig {
+        methods: compare::METHODS.iter().map(|m| m.to_string()).collect(),
+        seeds: 2,
+        weight: 0.3,
+        gwo: Gwo::default(),
+    };
+    let text = table::markdown_with(&compare::compare(&clips, &config).unwrap(), false);
+    let golden = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/compare.md");
+    if blessing() {
+        std::fs::write(&golden, &text).unwrap();
+        return;
+    }
+    let expected = std::fs::read_to_string(&golden)
+        .expect("tests/golden/compare.md (GWO_KEYS_BLESS=1 creates it)");
+    assert!(
+        expected == text,
+        "compare output changed; GWO_KEYS_BLESS=1 rewrites tests/golden/compare.md\n{text}"
+    );
+}
