@@ -13,6 +13,7 @@ use crate::bvh::{self, Clip};
 use crate::compare::{self, CompareConfig};
 use crate::error::{Error, Result};
 use crate::extract::{ExtractConfig, Method, extract};
+use crate::interpolate::{Interpolation, reconstruct_with};
 use crate::method::distance_curve::DistanceCurve;
 use crate::method::ga::{Crossover, Ga};
 use crate::method::gwo::{Gwo, InitDensity, Refine, Variant};
@@ -22,6 +23,7 @@ use crate::method::quaternion::Quaternion;
 use crate::method::saliency::Saliency;
 use crate::method::simplify::Simplify;
 use crate::method::uniform::Uniform;
+use crate::motion::Motion;
 use crate::output::write_atomic;
 use crate::table;
 
@@ -45,6 +47,43 @@ enum Command {
     Info(InfoArgs),
     /// Run every method on BVH files and print the paper's Tables 1 and 2 and an optimizer fitness table.
     Compare(CompareArgs),
+    /// Rebuild a full-length BVH from a clip and its keys (as written by extract).
+    Reconstruct(ReconstructArgs),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum InterpArg {
+    /// Every channel linearly (the paper).
+    Linear,
+    /// Positions linearly, joint rotations by quaternion slerp on the shorter arc.
+    Slerp,
+}
+
+impl InterpArg {
+    fn interpolation(self) -> Interpolation {
+        match self {
+            InterpArg::Linear => Interpolation::Linear,
+            InterpArg::Slerp => Interpolation::Slerp,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+struct ReconstructArgs {
+    /// BVH file the keys were extracted from.
+    input: PathBuf,
+
+    /// Keys: a JSON report from extract (its `keyframes`) or a JSON array of frame indices.
+    #[arg(long, value_name = "FILE")]
+    keys: PathBuf,
+
+    /// Write the BVH here (atomically) instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+
+    /// How frames between keys are rebuilt.
+    #[arg(long, value_enum, default_value_t = InterpArg::Linear)]
+    interp: InterpArg,
 }
 
 /// Selection method.
@@ -134,6 +173,14 @@ struct ExtractArgs {
     /// Also compute the exact optimum and report optimal_fitness and optimality_gap (O(N^2) extra).
     #[arg(long)]
     gap: bool,
+
+    /// How frames between keys are rebuilt for position_rmse and position_max.
+    #[arg(long, value_enum, default_value_t = InterpArg::Linear)]
+    interp: InterpArg,
+
+    /// Also write a BVH holding only the key poses, in order (frame indices are in the JSON).
+    #[arg(long, value_name = "FILE")]
+    write_keys: Option<PathBuf>,
 }
 
 /// Knobs of the optimizers (GWO, and PSO/GA where they apply).
@@ -250,6 +297,10 @@ struct InfoArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
+
+    /// With --json: also give the world position of every joint and End Site at this frame.
+    #[arg(long, value_name = "N")]
+    frame: Option<usize>,
 }
 
 /// Runs a parsed command line.
@@ -262,6 +313,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Extract(args) => run_extract(args),
         Command::Info(args) => run_info(args),
         Command::Compare(args) => run_compare(args),
+        Command::Reconstruct(args) => run_reconstruct(args),
     })
 }
 
@@ -384,6 +436,7 @@ fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
         method,
         weight,
         gap: args.gap,
+        interp: args.interp.interpolation(),
     };
     config.validate()?;
     Ok(config)
@@ -444,10 +497,63 @@ fn run_compare(args: CompareArgs) -> Result<()> {
     emit(args.output.as_ref(), text.as_bytes())
 }
 
+/// The rows of `keys`, in order, as a motion of their own.
+fn key_poses(clip: &Clip, keys: &[usize]) -> Motion {
+    let values: Vec<f64> = keys
+        .iter()
+        .flat_map(|&k| clip.motion.frame(k).iter().copied())
+        .collect();
+    Motion::from_rows(keys.len(), clip.motion.channels(), values)
+}
+
+/// Reads keys from an extract report (its `keyframes`) or a bare JSON array, checked against the clip.
+fn read_keys(path: &std::path::Path, frames: usize) -> Result<Vec<usize>> {
+    let bad = |message: String| Error::Format {
+        path: path.to_path_buf(),
+        line: None,
+        message,
+    };
+    let text = std::fs::read(path).map_err(|e| Error::read(path, &e))?;
+    let value: serde_json::Value =
+        serde_json::from_slice(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let list = value.get("keyframes").unwrap_or(&value);
+    let keys: Vec<usize> = serde_json::from_value(list.clone()).map_err(|_| {
+        bad("expected a JSON array of frame indices or an object with 'keyframes'".into())
+    })?;
+    let sorted = keys.windows(2).all(|w| w[0] < w[1]);
+    if keys.first() != Some(&0) || keys.last() != Some(&(frames.saturating_sub(1))) || !sorted {
+        return Err(bad(format!(
+            "keyframes must be increasing, from 0 to {} (the clip's last frame)",
+            frames.saturating_sub(1)
+        )));
+    }
+    Ok(keys)
+}
+
+fn run_reconstruct(args: ReconstructArgs) -> Result<()> {
+    let clip = bvh::load(&args.input)?;
+    let keys = read_keys(&args.keys, clip.motion.frames())?;
+    let rebuilt = reconstruct_with(
+        &clip.motion,
+        &clip.skeleton,
+        &keys,
+        args.interp.interpolation(),
+    );
+    let text = bvh::to_bvh_string(&clip.skeleton, &rebuilt, clip.frame_time);
+    emit(args.output.as_ref(), text.as_bytes())
+}
+
 fn run_extract(args: ExtractArgs) -> Result<()> {
     let config = extract_config(&args)?;
     let clip = bvh::load(&args.input)?;
     let report = extract(&clip, &config)?;
+    if let Some(path) = &args.write_keys {
+        let poses = key_poses(&clip, &report.keyframes);
+        write_atomic(
+            path,
+            bvh::to_bvh_string(&clip.skeleton, &poses, clip.frame_time).as_bytes(),
+        )?;
+    }
     let mut json = serde_json::to_string(&report).expect("reports serialise");
     json.push('\n');
     emit(args.output.as_ref(), json.as_bytes())
@@ -456,7 +562,25 @@ fn run_extract(args: ExtractArgs) -> Result<()> {
 fn run_info(args: InfoArgs) -> Result<()> {
     let clip = bvh::load(&args.input)?;
     let text = if args.json {
-        let mut s = serde_json::to_string(&info_json(&clip)).expect("info serialises");
+        let mut v = info_json(&clip);
+        if let Some(frame) = args.frame {
+            if frame >= clip.motion.frames() {
+                return Err(Error::Config(format!(
+                    "--frame must be below {} (the clip's frame count), got {frame}",
+                    clip.motion.frames()
+                )));
+            }
+            let pose = crate::kinematics::pose(&clip.skeleton, clip.motion.frame(frame));
+            let names = crate::kinematics::point_names(&clip.skeleton);
+            let points: serde_json::Map<String, serde_json::Value> = names
+                .into_iter()
+                .zip(pose)
+                .map(|(n, p)| (n, serde_json::json!([p.x, p.y, p.z])))
+                .collect();
+            v["frame"] = serde_json::json!(frame);
+            v["positions"] = serde_json::Value::Object(points);
+        }
+        let mut s = serde_json::to_string(&v).expect("info serialises");
         s.push('\n');
         s
     } else {

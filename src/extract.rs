@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use crate::bvh::Clip;
 use crate::error::Result;
+use crate::interpolate::Interpolation;
 use crate::method::distance_curve::DistanceCurve;
 use crate::method::ga::Ga;
 use crate::method::gwo::Gwo;
@@ -67,6 +68,8 @@ pub struct ExtractConfig {
     pub weight: f64,
     /// Also compute the exact optimum and the gap to it.
     pub gap: bool,
+    /// How frames between keys are rebuilt for the position figures.
+    pub interp: Interpolation,
 }
 
 impl ExtractConfig {
@@ -104,6 +107,7 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         selector.params(),
         &selection,
         elapsed_ms,
+        config.interp,
     );
     report.warnings.extend(selection.notes.iter().cloned());
     if config.gap {

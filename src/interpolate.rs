@@ -4,8 +4,145 @@
 //! This is the direct O(frames x channels) route. The optimizers use the
 //! prefix-sum form in [`crate::segment`]; reports use this one, so the numbers
 //! a user sees do not depend on the algebra that made the search fast.
+//!
+//! [`Interpolation::Slerp`] rebuilds rotations instead along the shorter arc
+//! between the keys' joint quaternions (positions stay linear), and writes
+//! them back as Euler angles in each joint's channel order, choosing among
+//! equivalent angles the one nearest the linear interpolation.
 
+use glam::{DQuat, EulerRot};
+
+use crate::kinematics::{self, Pose};
 use crate::motion::Motion;
+use crate::skeleton::{Channel, Skeleton};
+
+/// How frames between keys are rebuilt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Every channel linearly (the paper).
+    Linear,
+    /// Positions linearly; joint rotations by quaternion slerp.
+    Slerp,
+}
+
+impl Interpolation {
+    /// Name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interpolation::Linear => "linear",
+            Interpolation::Slerp => "slerp",
+        }
+    }
+}
+
+/// The Euler order of a joint whose rotation channels name all three axes once.
+fn euler_order(channels: &[Channel]) -> Option<(EulerRot, [usize; 3])> {
+    let rot: Vec<(usize, Channel)> = channels
+        .iter()
+        .copied()
+        .enumerate()
+        .filter(|(_, c)| c.is_rotation())
+        .collect();
+    if rot.len() != 3 {
+        return None;
+    }
+    let axes: String = rot.iter().map(|(_, c)| &c.name()[..1]).collect();
+    let order = match axes.as_str() {
+        "XYZ" => EulerRot::XYZ,
+        "XZY" => EulerRot::XZY,
+        "YXZ" => EulerRot::YXZ,
+        "YZX" => EulerRot::YZX,
+        "ZXY" => EulerRot::ZXY,
+        "ZYX" => EulerRot::ZYX,
+        _ => return None,
+    };
+    Some((order, [rot[0].0, rot[1].0, rot[2].0]))
+}
+
+/// The full-length motion rebuilt from `keys` with `interp`. Key frames are
+/// copied exactly. Slerp needs the skeleton; joints without three distinct
+/// rotation axes are interpolated linearly.
+pub fn reconstruct_with(
+    motion: &Motion,
+    skeleton: &Skeleton,
+    keys: &[usize],
+    interp: Interpolation,
+) -> Motion {
+    let mut out = reconstruct(motion, keys);
+    if interp == Interpolation::Linear {
+        return out;
+    }
+    let channels = motion.channels();
+    let mut values = out.values().to_vec();
+    for joint in &skeleton.joints {
+        let Some((order, slots)) = euler_order(&joint.channels) else {
+            continue;
+        };
+        let cols = slots.map(|k| joint.first_column + k);
+        let quat = |row: &[f64]| {
+            let [a, b, c] = cols.map(|col| row[col].to_radians());
+            DQuat::from_euler(order, a, b, c)
+        };
+        for pair in keys.windows(2) {
+            let (i, j) = (pair[0], pair[1]);
+            let (qa, qb) = (quat(motion.frame(i)), quat(motion.frame(j)));
+            // Shorter arc: q and -q are the same rotation.
+            let qb = if qa.dot(qb) < 0.0 { -qb } else { qb };
+            for n in i + 1..j {
+                let t = (n - i) as f64 / (j - i) as f64;
+                let (a, b, c) = qa.slerp(qb, t).normalize().to_euler(order);
+                for (col, angle) in cols.into_iter().zip([a, b, c]) {
+                    let linear = values[n * channels + col];
+                    let deg = angle.to_degrees();
+                    values[n * channels + col] = deg + 360.0 * ((linear - deg) / 360.0).round();
+                }
+            }
+        }
+    }
+    out = Motion::from_rows(motion.frames(), channels, values);
+    out
+}
+
+/// Joint-position error of a rebuilt motion against the original, in file units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PositionError {
+    /// sqrt of the mean over frames and points of the squared displacement.
+    pub rmse: f64,
+    /// Mean over frames of the summed squared displacement of all points.
+    pub mean_sum_sq: f64,
+    /// The largest single displacement.
+    pub max: f64,
+    /// Frame of the largest displacement.
+    pub max_frame: usize,
+    /// Point (joint or End Site) of the largest displacement.
+    pub max_point: String,
+}
+
+/// Compares the world positions of every joint and End Site, frame by frame.
+pub fn position_error(original: &Motion, rebuilt: &Motion, skeleton: &Skeleton) -> PositionError {
+    let names = kinematics::point_names(skeleton);
+    let (mut total, mut max, mut max_frame, mut max_point) = (0.0, 0.0, 0, 0);
+    let mut points = 0usize;
+    for (n, (a, b)) in original.rows().zip(rebuilt.rows()).enumerate() {
+        let (pa, pb): (Pose, Pose) = (kinematics::pose(skeleton, a), kinematics::pose(skeleton, b));
+        points = pa.len();
+        for (k, (x, y)) in pa.iter().zip(&pb).enumerate() {
+            let d2 = x.distance_squared(*y);
+            total += d2;
+            if d2.sqrt() > max {
+                (max, max_frame, max_point) = (d2.sqrt(), n, k);
+            }
+        }
+    }
+    let frames = original.frames().max(1) as f64;
+    PositionError {
+        rmse: (total / (frames * points.max(1) as f64)).sqrt(),
+        mean_sum_sq: total / frames,
+        max,
+        max_frame,
+        max_point: names.get(max_point).cloned().unwrap_or_default(),
+    }
+}
 
 /// The full-length motion interpolated from `keys` (sorted, first and last frame included).
 pub fn reconstruct(motion: &Motion, keys: &[usize]) -> Motion {
@@ -60,6 +197,35 @@ mod tests {
         assert_eq!(r.values(), &[0.0, 1.0, 2.0]);
         assert_eq!(squared_error(&m, &[0, 2]), 16.0);
         assert_eq!(squared_error(&m, &[0, 1, 2]), 0.0);
+    }
+
+    #[test]
+    fn slerp_takes_the_short_way_round() {
+        use crate::skeleton::Joint;
+        // One joint turning about Z from 170 to -170 degrees: the short way passes 180.
+        let joint = Joint {
+            name: "j".into(),
+            parent: None,
+            offset: [0.0; 3],
+            channels: vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation],
+            first_column: 0,
+            end_site: None,
+            line: 0,
+        };
+        let s = Skeleton {
+            joints: vec![joint],
+        };
+        let m = Motion::from_rows(3, 3, vec![170.0, 0.0, 0.0, 0.0, 0.0, 0.0, -170.0, 0.0, 0.0]);
+        let lin = reconstruct_with(&m, &s, &[0, 2], Interpolation::Linear);
+        assert_eq!(lin.frame(1)[0], 0.0);
+        let sl = reconstruct_with(&m, &s, &[0, 2], Interpolation::Slerp);
+        let z = sl.frame(1)[0];
+        // 180 or -180 (the same rotation), chosen near the linear value 0 -> +-180.
+        assert!((z.abs() - 180.0).abs() < 1e-9, "{z}");
+        assert!(sl.frame(1)[1].abs() < 1e-9 && sl.frame(1)[2].abs() < 1e-9);
+        // Keys are copied exactly.
+        assert_eq!(sl.frame(0), m.frame(0));
+        assert_eq!(sl.frame(2), m.frame(2));
     }
 
     #[test]

@@ -14,6 +14,7 @@ pub mod compare;
 pub mod error;
 pub mod extract;
 pub mod interpolate;
+pub mod kinematics;
 pub mod method;
 pub mod motion;
 pub mod objective;

@@ -8,7 +8,7 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 
 use crate::bvh::Clip;
-use crate::interpolate::squared_error;
+use crate::interpolate::{Interpolation, position_error, reconstruct_with, squared_error};
 use crate::method::Selection;
 use crate::objective::Objective;
 
@@ -39,6 +39,12 @@ pub struct Report {
     pub error_max: f64,
     /// f (eq. 9).
     pub fitness: f64,
+    /// How frames between keys are rebuilt for the position figures.
+    pub interp: String,
+    /// RMS joint displacement over all frames and points (joints and End Sites), file units.
+    pub position_rmse: f64,
+    /// The largest single joint displacement.
+    pub position_max: PositionMax,
     /// Fitness evaluations of whole key sets by the method (the pack's;
     /// refinement moves are not counted).
     pub evaluations: u64,
@@ -54,6 +60,17 @@ pub struct Report {
     pub elapsed_ms: f64,
     /// gwo-keys version.
     pub version: String,
+}
+
+/// Where the reconstruction strays furthest from the original.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PositionMax {
+    /// Displacement, file units.
+    pub distance: f64,
+    /// Frame where it happens.
+    pub frame: usize,
+    /// Joint (or `<joint> End Site`) that moves furthest.
+    pub joint: String,
 }
 
 /// The quality figures of a key set, measured directly.
@@ -99,8 +116,11 @@ impl Report {
         params: Map<String, Value>,
         selection: &Selection,
         elapsed_ms: f64,
+        interp: Interpolation,
     ) -> Self {
         let m = measure(clip, objective, &selection.keys);
+        let rebuilt = reconstruct_with(&clip.motion, &clip.skeleton, &selection.keys, interp);
+        let pos = position_error(&clip.motion, &rebuilt, &clip.skeleton);
         let frames = clip.motion.frames();
         Report {
             file: clip.path.display().to_string(),
@@ -115,6 +135,13 @@ impl Report {
             error: m.error,
             error_max: m.error_max,
             fitness: m.fitness,
+            interp: interp.name().to_string(),
+            position_rmse: pos.rmse,
+            position_max: PositionMax {
+                distance: pos.max,
+                frame: pos.max_frame,
+                joint: pos.max_point,
+            },
             evaluations: selection.evaluations,
             optimal_fitness: None,
             optimality_gap: None,

@@ -397,3 +397,136 @@ fn argument_errors_are_one_line() {
         "error: the following required arguments were not provided: <INPUT> (see --help)\n"
     );
 }
+
+#[test]
+fn reconstruct_rebuilds_the_clip_from_extracted_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let keys = dir.path().join("k.json");
+    let recon = dir.path().join("r.bvh");
+    let poses = dir.path().join("keys.bvh");
+    let wave = fixture("wave.bvh");
+    let w = wave.to_str().unwrap();
+    gwo_keys()
+        .args([
+            "extract",
+            w,
+            "-o",
+            keys.to_str().unwrap(),
+            "--write-keys",
+            poses.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let report: Value = serde_json::from_slice(&std::fs::read(&keys).unwrap()).unwrap();
+    let key_list: Vec<usize> = serde_json::from_value(report["keyframes"].clone()).unwrap();
+    // The key-pose BVH holds exactly the key rows, in order.
+    let original = gwo_keys::bvh::load(&wave).unwrap();
+    let key_clip = gwo_keys::bvh::load(&poses).unwrap();
+    assert_eq!(key_clip.motion.frames(), key_list.len());
+    for (row, &k) in key_clip.motion.rows().zip(&key_list) {
+        assert_eq!(row, original.motion.frame(k));
+    }
+    for interp in ["linear", "slerp"] {
+        gwo_keys()
+            .args([
+                "reconstruct",
+                w,
+                "--keys",
+                keys.to_str().unwrap(),
+                "--interp",
+                interp,
+                "-o",
+                recon.to_str().unwrap(),
+            ])
+            .assert()
+            .success()
+            .stdout("");
+        let rebuilt = gwo_keys::bvh::load(&recon).unwrap();
+        assert_eq!(rebuilt.motion.frames(), 300);
+        assert_eq!(rebuilt.frame_time, original.frame_time);
+        assert_eq!(
+            rebuilt.skeleton.joints.len(),
+            original.skeleton.joints.len()
+        );
+        for &k in &key_list {
+            assert_eq!(
+                rebuilt.motion.frame(k),
+                original.motion.frame(k),
+                "{interp}: key {k}"
+            );
+        }
+        if interp == "linear" {
+            // Its channel error is the report's E.
+            let e = common::naive_error(&common::rows_of(&original.motion), &key_list);
+            let mut d = 0.0;
+            for (a, b) in original.motion.rows().zip(rebuilt.motion.rows()) {
+                d += a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>();
+            }
+            assert!((d / 300.0 - e).abs() <= 1e-9 * e);
+            assert!((report["error"].as_f64().unwrap() - e).abs() <= 1e-9 * e);
+        }
+    }
+}
+
+#[test]
+fn reconstruct_rejects_keys_that_do_not_fit_the_clip() {
+    let dir = tempfile::tempdir().unwrap();
+    let keys = dir.path().join("k.json");
+    std::fs::write(&keys, "[0, 5, 3, 299]").unwrap();
+    let out = gwo_keys()
+        .args([
+            "reconstruct",
+            fixture("wave.bvh").to_str().unwrap(),
+            "--keys",
+            keys.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.ends_with(
+            "k.json: keyframes must be increasing, from 0 to 299 (the clip's last frame)\n"
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn info_gives_world_positions_of_a_frame() {
+    let out = gwo_keys()
+        .args([
+            "info",
+            "--json",
+            "--frame",
+            "0",
+            fixture("root_only.bvh").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["positions"]["Prop"], serde_json::json!([0.0, 0.0, 0.0]));
+    let out = gwo_keys()
+        .args([
+            "info",
+            "--json",
+            "--frame",
+            "2",
+            fixture("root_only.bvh").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["positions"]["Prop"], serde_json::json!([2.0, 1.0, 0.0]));
+    gwo_keys()
+        .args([
+            "info",
+            "--json",
+            "--frame",
+            "5",
+            fixture("root_only.bvh").to_str().unwrap(),
+        ])
+        .assert()
+        .code(2)
+        .stderr("error: --frame must be below 5 (the clip's frame count), got 5\n");
+}

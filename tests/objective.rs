@@ -85,6 +85,7 @@ fn every_reported_number_is_recomputable_from_the_keys() {
                 method,
                 weight: 0.3,
                 gap: true,
+                interp: gwo_keys::interpolate::Interpolation::Linear,
             };
             let r = extract(&clip, &config).unwrap();
             assert_eq!(r.frames, n);

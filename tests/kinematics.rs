@@ -1,0 +1,210 @@
+//! Forward kinematics against an independent matrix implementation, bone
+//! lengths on the real clips, BVH write/read round trips, reconstruction, and
+//! the position figures of the report.
+
+mod common;
+
+use common::{VALID_FIXTURES, fixture, shared_mocap};
+use gwo_keys::bvh::{self, Clip};
+use gwo_keys::interpolate::{Interpolation, position_error, reconstruct_with};
+use gwo_keys::kinematics::{bones, pose};
+use gwo_keys::skeleton::Channel;
+
+type M3 = [[f64; 3]; 3];
+
+fn mul(a: &M3, b: &M3) -> M3 {
+    let mut c = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    c
+}
+
+fn apply(a: &M3, v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+}
+
+fn axis(channel: Channel, degrees: f64) -> M3 {
+    let (s, c) = degrees.to_radians().sin_cos();
+    match channel {
+        Channel::Xrotation => [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]],
+        Channel::Yrotation => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
+        _ => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
+    }
+}
+
+/// World positions by rotation matrices, written without the library's quaternions.
+fn naive_pose(clip: &Clip, frame: usize) -> Vec<[f64; 3]> {
+    let row = clip.motion.frame(frame);
+    let id: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut world: Vec<(M3, [f64; 3])> = Vec::new();
+    for joint in &clip.skeleton.joints {
+        let mut t = joint.offset;
+        let mut r = id;
+        for (k, &c) in joint.channels.iter().enumerate() {
+            let v = row[joint.first_column + k];
+            match c {
+                Channel::Xposition => t[0] = v,
+                Channel::Yposition => t[1] = v,
+                Channel::Zposition => t[2] = v,
+                rot => r = mul(&r, &axis(rot, v)),
+            }
+        }
+        world.push(match joint.parent {
+            None => (r, t),
+            Some(p) => {
+                let (pr, pt) = world[p];
+                let moved = apply(&pr, t);
+                (
+                    mul(&pr, &r),
+                    [pt[0] + moved[0], pt[1] + moved[1], pt[2] + moved[2]],
+                )
+            }
+        });
+    }
+    let mut points: Vec<[f64; 3]> = world.iter().map(|w| w.1).collect();
+    for (joint, (r, t)) in clip.skeleton.joints.iter().zip(&world) {
+        if let Some(e) = joint.end_site {
+            let m = apply(r, e);
+            points.push([t[0] + m[0], t[1] + m[1], t[2] + m[2]]);
+        }
+    }
+    points
+}
+
+fn assert_fk_matches_naive(clip: &Clip, frames: impl Iterator<Item = usize>) {
+    for f in frames {
+        let ours = pose(&clip.skeleton, clip.motion.frame(f));
+        let theirs = naive_pose(clip, f);
+        assert_eq!(ours.len(), theirs.len());
+        for (k, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+            let d = ((a.x - b[0]).powi(2) + (a.y - b[1]).powi(2) + (a.z - b[2]).powi(2)).sqrt();
+            let scale = 1.0 + b.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            assert!(
+                d <= 1e-9 * scale,
+                "{} frame {f} point {k}: {a:?} vs {b:?}",
+                clip.path.display()
+            );
+        }
+    }
+}
+
+#[test]
+fn fk_matches_matrices_on_fixtures() {
+    for name in VALID_FIXTURES {
+        let clip = bvh::load(&fixture(name)).unwrap();
+        assert_fk_matches_naive(&clip, 0..clip.motion.frames());
+    }
+}
+
+/// Writes `clip` and reads it back.
+fn round_trip(clip: &Clip, motion: &gwo_keys::motion::Motion) -> Clip {
+    let text = bvh::to_bvh_string(&clip.skeleton, motion, clip.frame_time);
+    bvh::parse(text.as_bytes(), &clip.path).unwrap()
+}
+
+#[test]
+fn fixtures_round_trip_and_all_keys_reconstruct_the_input() {
+    for name in VALID_FIXTURES {
+        let clip = bvh::load(&fixture(name)).unwrap();
+        let back = round_trip(&clip, &clip.motion);
+        assert_eq!(back.motion, clip.motion, "{name}");
+        assert_eq!(back.frame_time, clip.frame_time, "{name}");
+        let all: Vec<usize> = (0..clip.motion.frames()).collect();
+        for interp in [Interpolation::Linear, Interpolation::Slerp] {
+            let rebuilt = reconstruct_with(&clip.motion, &clip.skeleton, &all, interp);
+            assert_eq!(rebuilt, clip.motion, "{name} {interp:?}");
+            let e = position_error(&clip.motion, &rebuilt, &clip.skeleton);
+            assert_eq!((e.rmse, e.max), (0.0, 0.0));
+        }
+    }
+}
+
+#[test]
+fn exact_keys_of_the_piecewise_fixture_leave_no_position_error() {
+    let clip = bvh::load(&fixture("piecewise_linear.bvh")).unwrap();
+    let keys = [0, 17, 40, 41, 77, 103, 119];
+    let rebuilt = reconstruct_with(&clip.motion, &clip.skeleton, &keys, Interpolation::Linear);
+    let e = position_error(&clip.motion, &rebuilt, &clip.skeleton);
+    assert!(e.max < 1e-9, "{e:?}");
+    // With two keys the error is real and its maximum is where the naive FK says.
+    let rebuilt = reconstruct_with(
+        &clip.motion,
+        &clip.skeleton,
+        &[0, 119],
+        Interpolation::Linear,
+    );
+    let e = position_error(&clip.motion, &rebuilt, &clip.skeleton);
+    let rebuilt_clip = Clip {
+        motion: rebuilt,
+        ..clip.clone()
+    };
+    let (mut total, mut max, mut count) = (0.0f64, 0.0f64, 0usize);
+    for f in 0..clip.motion.frames() {
+        for (a, b) in naive_pose(&clip, f)
+            .iter()
+            .zip(naive_pose(&rebuilt_clip, f))
+        {
+            let d2: f64 = (0..3).map(|k| (a[k] - b[k]).powi(2)).sum();
+            total += d2;
+            max = max.max(d2.sqrt());
+            count += 1;
+        }
+    }
+    assert!((e.rmse - (total / count as f64).sqrt()).abs() <= 1e-9 * e.rmse);
+    assert!((e.max - max).abs() <= 1e-9 * max);
+}
+
+#[test]
+fn real_clips_fk_bones_round_trip() {
+    let Some(dir) = shared_mocap("real_clips_fk_bones_round_trip") else {
+        return;
+    };
+    for path in common::bvh_files(&dir) {
+        let clip = bvh::load(&path).unwrap();
+        let n = clip.motion.frames();
+        assert_fk_matches_naive(&clip, [0, n / 3, n - 1].into_iter());
+        // Bone lengths stay constant, except bones whose child joint has position
+        // channels: those are the length of the channel translation, frame by frame.
+        let joints = &clip.skeleton.joints;
+        let first = pose(&clip.skeleton, clip.motion.frame(0));
+        for f in 0..n {
+            let p = pose(&clip.skeleton, clip.motion.frame(f));
+            for &(a, b) in &bones(&clip.skeleton) {
+                let len = p[a].distance(p[b]);
+                let moving =
+                    b < joints.len() && joints[b].channels.iter().any(|c| !c.is_rotation());
+                let expected = if moving {
+                    let j = &joints[b];
+                    let row = clip.motion.frame(f);
+                    let mut t = j.offset;
+                    for (k, c) in j.channels.iter().enumerate() {
+                        match c {
+                            Channel::Xposition => t[0] = row[j.first_column + k],
+                            Channel::Yposition => t[1] = row[j.first_column + k],
+                            Channel::Zposition => t[2] = row[j.first_column + k],
+                            _ => {}
+                        }
+                    }
+                    (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt()
+                } else {
+                    first[a].distance(first[b])
+                };
+                assert!(
+                    (len - expected).abs() <= 1e-9 * expected.max(1e-9),
+                    "{} frame {f} bone {a}-{b}: {len} vs {expected}",
+                    path.display()
+                );
+            }
+        }
+        let back = round_trip(&clip, &clip.motion);
+        assert_eq!(back.motion, clip.motion, "{}", path.display());
+        let all: Vec<usize> = (0..n).collect();
+        assert_eq!(
+            reconstruct_with(&clip.motion, &clip.skeleton, &all, Interpolation::Slerp),
+            clip.motion
+        );
+    }
+}
