@@ -9,6 +9,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::batch;
 use crate::bvh::{self, Clip};
 use crate::compare::{self, CompareConfig};
 use crate::error::{Error, Result};
@@ -147,10 +148,35 @@ enum RefineArg {
 
 #[derive(Debug, Args)]
 struct ExtractArgs {
-    /// BVH file to read.
-    input: PathBuf,
+    /// BVH files or, with -r, folders. One file prints one JSON object; more give JSON Lines.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
 
-    /// Write the JSON here (atomically) instead of stdout.
+    /// Extract every .bvh below the folders given.
+    #[arg(short, long)]
+    recursive: bool,
+
+    /// Write one <name>.keys.json per clip below this folder, mirroring the input tree.
+    #[arg(long, value_name = "DIR", conflicts_with = "output")]
+    out_dir: Option<PathBuf>,
+
+    /// Skip clips already recorded in the output (-o file, or --out-dir files).
+    #[arg(long)]
+    resume: bool,
+
+    /// Only shard I of N of the sorted clip list (every N-th clip from the I-th), for cluster array jobs.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+
+    /// Clips processed in parallel (0 = one per core).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    jobs: usize,
+
+    /// No progress bar or summary; only errors on stderr.
+    #[arg(short, long)]
+    quiet: bool,
+
+    /// Write the JSON (Lines) here, atomically, instead of stdout.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
 
@@ -303,17 +329,26 @@ struct InfoArgs {
     frame: Option<usize>,
 }
 
-/// Runs a parsed command line.
-pub fn run(cli: Cli) -> Result<()> {
+/// Exit status when some clips of a batch failed.
+pub const EXIT_SOME_FAILED: u8 = 3;
+/// Exit status when a batch was stopped by SIGINT or SIGTERM.
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+/// Runs a parsed command line; returns the exit status of a run that did not fail outright.
+pub fn run(cli: Cli) -> Result<u8> {
+    let threads = match &cli.command {
+        Command::Extract(args) if args.jobs > 0 => args.jobs,
+        _ => cli.threads,
+    };
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cli.threads)
+        .num_threads(threads)
         .build()
         .map_err(|e| Error::Config(format!("--threads: {e}")))?;
     pool.install(|| match cli.command {
         Command::Extract(args) => run_extract(args),
-        Command::Info(args) => run_info(args),
-        Command::Compare(args) => run_compare(args),
-        Command::Reconstruct(args) => run_reconstruct(args),
+        Command::Info(args) => run_info(args).map(|()| 0),
+        Command::Compare(args) => run_compare(args).map(|()| 0),
+        Command::Reconstruct(args) => run_reconstruct(args).map(|()| 0),
     })
 }
 
@@ -543,9 +578,116 @@ fn run_reconstruct(args: ReconstructArgs) -> Result<()> {
     emit(args.output.as_ref(), text.as_bytes())
 }
 
-fn run_extract(args: ExtractArgs) -> Result<()> {
+/// Shows a progress bar on a terminal.
+struct Bar {
+    bar: indicatif::ProgressBar,
+    frames: std::sync::atomic::AtomicUsize,
+    start: std::time::Instant,
+}
+
+impl batch::Progress for Bar {
+    fn clip_done(&self, frames: usize, failed: usize) {
+        let total = self
+            .frames
+            .fetch_add(frames, std::sync::atomic::Ordering::SeqCst)
+            + frames;
+        let rate = total as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
+        self.bar
+            .set_message(format!("{rate:.0} frames/s, {failed} failed"));
+        self.bar.inc(1);
+    }
+}
+
+fn run_batch(args: ExtractArgs) -> Result<u8> {
+    use std::io::IsTerminal;
     let config = extract_config(&args)?;
-    let clip = bvh::load(&args.input)?;
+    if args.write_keys.is_some() {
+        return Err(Error::Config(
+            "--write-keys takes a single input file".into(),
+        ));
+    }
+    let mut inputs = batch::discover(&args.inputs, args.recursive)?;
+    if let Some(text) = &args.shard {
+        let (i, n) = batch::parse_shard(text)?;
+        inputs = batch::shard(inputs, i, n);
+    }
+    let destination = match (&args.output, &args.out_dir) {
+        (Some(file), _) => {
+            let target = std::fs::canonicalize(file).ok();
+            let partial = std::fs::canonicalize(batch::partial_path(file)).ok();
+            for input in &inputs {
+                let canon = std::fs::canonicalize(&input.path).ok();
+                if canon.is_some() && (canon == target || canon == partial) {
+                    return Err(Error::Config(format!(
+                        "-o {} is one of the inputs; refusing to overwrite it",
+                        file.display()
+                    )));
+                }
+            }
+            batch::Destination::JsonLines(file.clone())
+        }
+        (None, Some(dir)) => batch::Destination::Folder(dir.clone()),
+        (None, None) => batch::Destination::Stdout,
+    };
+    static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    // A second handler cannot be installed in one process; the first one stays.
+    let _ = ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::SeqCst));
+    let terminal = std::io::stderr().is_terminal() && !args.quiet;
+    let bar = Bar {
+        bar: if terminal {
+            let b = indicatif::ProgressBar::new(inputs.len() as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:30} {pos}/{len} clips, {msg}, ETA {eta}",
+                )
+                .expect("valid template"),
+            );
+            b
+        } else {
+            indicatif::ProgressBar::hidden()
+        },
+        frames: Default::default(),
+        start: std::time::Instant::now(),
+    };
+    let summary = batch::run(&inputs, &config, &destination, args.resume, &STOP, &bar)?;
+    bar.bar.finish_and_clear();
+    if summary.interrupted {
+        eprintln!(
+            "gwo-keys: interrupted after {} clips; finished records are kept, rerun with --resume",
+            summary.ok + summary.failed
+        );
+        return Ok(EXIT_INTERRUPTED);
+    }
+    if terminal || (summary.failed > 0 && !args.quiet) {
+        eprintln!(
+            "gwo-keys: {} clips ok, {} failed, {} skipped, {} frames in {:.2} s ({:.0} frames/s)",
+            summary.ok,
+            summary.failed,
+            summary.skipped,
+            summary.frames,
+            summary.seconds,
+            summary.frames as f64 / summary.seconds.max(1e-9)
+        );
+    }
+    Ok(if summary.failed > 0 {
+        EXIT_SOME_FAILED
+    } else {
+        0
+    })
+}
+
+fn run_extract(args: ExtractArgs) -> Result<u8> {
+    let single = args.inputs.len() == 1
+        && !args.inputs[0].is_dir()
+        && !args.recursive
+        && args.out_dir.is_none()
+        && !args.resume
+        && args.shard.is_none();
+    if !single {
+        return run_batch(args);
+    }
+    let config = extract_config(&args)?;
+    let clip = bvh::load(&args.inputs[0])?;
     let report = extract(&clip, &config)?;
     if let Some(path) = &args.write_keys {
         let poses = key_poses(&clip, &report.keyframes);
@@ -556,7 +698,7 @@ fn run_extract(args: ExtractArgs) -> Result<()> {
     }
     let mut json = serde_json::to_string(&report).expect("reports serialise");
     json.push('\n');
-    emit(args.output.as_ref(), json.as_bytes())
+    emit(args.output.as_ref(), json.as_bytes()).map(|()| 0)
 }
 
 fn run_info(args: InfoArgs) -> Result<()> {

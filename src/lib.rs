@@ -8,6 +8,7 @@
 //! `src/main.rs` is a thin layer over [`cli`].
 #![deny(missing_docs)]
 
+pub mod batch;
 pub mod bvh;
 pub mod cli;
 pub mod compare;

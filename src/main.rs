@@ -30,7 +30,7 @@ fn main() -> ExitCode {
         }
     };
     match gwo_keys::cli::run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => ExitCode::from(code),
         Err(err) => {
             eprintln!("error: {err}");
             ExitCode::from(if err.is_bad_input() { 2 } else { 1 })

@@ -1,0 +1,314 @@
+//! Batch extraction: folders, failure records and exit codes, shards,
+//! ordering, and resuming after a killed or stopped run.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use assert_cmd::Command;
+use common::fixture;
+use serde_json::Value;
+
+fn gwo_keys() -> Command {
+    Command::cargo_bin("gwo-keys").expect("binary built")
+}
+
+/// A folder with good clips (some in a subfolder), a malformed one and a non-BVH file.
+fn mixed_folder() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    for name in ["wave.bvh", "six_channels.bvh", "piecewise_linear.bvh"] {
+        std::fs::copy(fixture(name), dir.path().join(name)).unwrap();
+    }
+    std::fs::copy(fixture("root_only.bvh"), sub.join("root_only.bvh")).unwrap();
+    std::fs::copy(fixture("bad/short_row.bvh"), sub.join("short_row.bvh")).unwrap();
+    std::fs::write(sub.join("readme.txt"), "not a clip").unwrap();
+    dir
+}
+
+/// JSON Lines without their timings.
+fn records(text: &str) -> Vec<Value> {
+    text.lines()
+        .map(|l| {
+            let mut v: Value = serde_json::from_str(l).unwrap();
+            v.as_object_mut().unwrap().remove("elapsed_ms");
+            v
+        })
+        .collect()
+}
+
+#[test]
+fn folder_gives_good_records_one_error_record_and_exit_3() {
+    let dir = mixed_folder();
+    let out = dir.path().join("keys.jsonl");
+    let run = gwo_keys()
+        .args([
+            "extract",
+            "-r",
+            dir.path().to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(3));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let recs = records(&text);
+    let files: Vec<String> = recs
+        .iter()
+        .map(|r| r["file"].as_str().unwrap().to_string())
+        .collect();
+    let root = dir.path().display().to_string();
+    assert_eq!(
+        files,
+        [
+            "piecewise_linear.bvh",
+            "six_channels.bvh",
+            "sub/root_only.bvh",
+            "sub/short_row.bvh",
+            "wave.bvh"
+        ]
+        .map(|f| format!("{root}/{f}"))
+    );
+    let bad = &recs[3];
+    assert_eq!(
+        bad.as_object().unwrap().keys().collect::<Vec<_>>(),
+        ["error", "file"]
+    );
+    assert_eq!(
+        bad["error"],
+        format!("{root}/sub/short_row.bvh:20: expected 9 values, found 8")
+    );
+    assert!(text.starts_with("{\"file\":"));
+    // Each good record is the single-file extract output.
+    let single = gwo_keys().args(["extract", &files[4]]).output().unwrap();
+    assert_eq!(
+        records(std::str::from_utf8(&single.stdout).unwrap())[0],
+        recs[4]
+    );
+    // The summary names the failure; nothing is left but the output.
+    assert!(String::from_utf8_lossy(&run.stderr).contains("4 clips ok, 1 failed"));
+    assert!(!out.with_file_name("keys.jsonl.partial").exists());
+}
+
+#[test]
+fn output_order_does_not_depend_on_jobs() {
+    let dir = mixed_folder();
+    let run = |jobs: &str| {
+        let out = gwo_keys()
+            .args([
+                "extract",
+                "-r",
+                dir.path().to_str().unwrap(),
+                "--jobs",
+                jobs,
+            ])
+            .output()
+            .unwrap();
+        records(std::str::from_utf8(&out.stdout).unwrap())
+    };
+    assert_eq!(run("1"), run("2"));
+}
+
+#[test]
+fn shards_partition_the_sorted_list() {
+    let dir = mixed_folder();
+    let all: Vec<String> = {
+        let out = gwo_keys()
+            .args(["extract", "-r", dir.path().to_str().unwrap()])
+            .output()
+            .unwrap();
+        records(std::str::from_utf8(&out.stdout).unwrap())
+            .iter()
+            .map(|r| r["file"].to_string())
+            .collect()
+    };
+    for n in 1..=5 {
+        let mut union: Vec<String> = Vec::new();
+        for i in 1..=n {
+            let out = gwo_keys()
+                .args([
+                    "extract",
+                    "-r",
+                    dir.path().to_str().unwrap(),
+                    "--shard",
+                    &format!("{i}/{n}"),
+                ])
+                .output()
+                .unwrap();
+            union.extend(
+                records(std::str::from_utf8(&out.stdout).unwrap())
+                    .iter()
+                    .map(|r| r["file"].to_string()),
+            );
+        }
+        union.sort();
+        let mut expected = all.clone();
+        expected.sort();
+        assert_eq!(
+            union, expected,
+            "n = {n}: union is everything, with no overlap"
+        );
+    }
+    gwo_keys()
+        .args([
+            "extract",
+            "-r",
+            dir.path().to_str().unwrap(),
+            "--shard",
+            "4/3",
+        ])
+        .assert()
+        .code(2)
+        .stderr("error: --shard must be I/N with 1 <= I <= N, got '4/3'\n");
+}
+
+#[test]
+fn out_dir_mirrors_the_tree_and_resume_skips_done_clips() {
+    let dir = mixed_folder();
+    let keys = dir.path().join("keys");
+    let src = dir.path().to_str().unwrap().to_string();
+    gwo_keys()
+        .args(["extract", "-r", &src, "--out-dir", keys.to_str().unwrap()])
+        .assert()
+        .code(3);
+    for f in [
+        "wave.keys.json",
+        "six_channels.keys.json",
+        "sub/root_only.keys.json",
+        "sub/short_row.keys.json",
+    ] {
+        assert!(keys.join(f).exists(), "{f}");
+    }
+    let rerun = gwo_keys()
+        .args([
+            "extract",
+            "-r",
+            &src,
+            "--out-dir",
+            keys.to_str().unwrap(),
+            "--resume",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(rerun.status.code(), Some(0));
+    assert!(rerun.stderr.is_empty());
+}
+
+#[test]
+fn refuses_to_write_onto_an_input() {
+    let dir = mixed_folder();
+    let target = dir.path().join("wave.bvh");
+    gwo_keys()
+        .args([
+            "extract",
+            "-r",
+            dir.path().to_str().unwrap(),
+            "-o",
+            target.to_str().unwrap(),
+        ])
+        .assert()
+        .code(2)
+        .stderr(format!(
+            "error: -o {} is one of the inputs; refusing to overwrite it\n",
+            target.display()
+        ));
+}
+
+/// Forty slow clips: enough for a run to be caught in the middle.
+fn slow_folder() -> (tempfile::TempDir, Vec<&'static str>) {
+    let dir = tempfile::tempdir().unwrap();
+    for k in 0..40 {
+        std::fs::copy(
+            fixture("wave.bvh"),
+            dir.path().join(format!("clip{k:02}.bvh")),
+        )
+        .unwrap();
+    }
+    (dir, vec!["--iterations", "400", "--jobs", "1"])
+}
+
+fn lines_in(path: &Path) -> usize {
+    std::fs::read_to_string(path)
+        .map(|t| t.matches('\n').count())
+        .unwrap_or(0)
+}
+
+fn spawn_until_some_records(args: &[String], partial: &Path) -> std::process::Child {
+    let bin: PathBuf = assert_cmd::cargo::cargo_bin("gwo-keys");
+    let child = std::process::Command::new(bin)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while lines_in(partial) < 3 && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child
+}
+
+#[test]
+fn resume_after_a_kill_gives_the_uninterrupted_output() {
+    let (dir, slow) = slow_folder();
+    let src = dir.path().to_str().unwrap().to_string();
+    let whole = dir.path().join("whole.jsonl");
+    let mut args: Vec<String> = ["extract", "-r", &src].map(String::from).to_vec();
+    args.extend(slow.iter().map(|s| s.to_string()));
+    gwo_keys()
+        .args(&args)
+        .args(["-o", whole.to_str().unwrap()])
+        .assert()
+        .success();
+
+    let out = dir.path().join("out.jsonl");
+    let partial = dir.path().join("out.jsonl.partial");
+    let mut killed = args.clone();
+    killed.extend(["-o".to_string(), out.display().to_string()]);
+    let mut child = spawn_until_some_records(&killed, &partial);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let kept = lines_in(&partial);
+    assert!(kept >= 3 && kept < 40, "killed run kept {kept} records");
+    assert!(
+        !out.exists(),
+        "an unfinished run must not produce the final file"
+    );
+    let mut resumed = killed.clone();
+    resumed.push("--resume".into());
+    let rerun = gwo_keys().args(&resumed).output().unwrap();
+    assert!(rerun.status.success());
+    assert!(!partial.exists());
+    assert_eq!(
+        records(&std::fs::read_to_string(&out).unwrap()),
+        records(&std::fs::read_to_string(&whole).unwrap())
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_stops_cleanly_keeping_whole_records() {
+    let (dir, slow) = slow_folder();
+    let src = dir.path().to_str().unwrap().to_string();
+    let out = dir.path().join("out.jsonl");
+    let partial = dir.path().join("out.jsonl.partial");
+    let mut args: Vec<String> = ["extract", "-r", &src, "-o"].map(String::from).to_vec();
+    args.push(out.display().to_string());
+    args.extend(slow.iter().map(|s| s.to_string()));
+    let mut child = spawn_until_some_records(&args, &partial);
+    let status = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let code = child.wait().unwrap().code();
+    assert_eq!(code, Some(130));
+    let text = std::fs::read_to_string(&partial).unwrap();
+    assert!(text.ends_with('\n'));
+    assert!(records(&text).len() < 40);
+}
