@@ -274,7 +274,7 @@ fn resume_after_a_kill_gives_the_uninterrupted_output() {
     child.kill().unwrap();
     child.wait().unwrap();
     let kept = lines_in(&partial);
-    assert!(kept >= 3 && kept < 40, "killed run kept {kept} records");
+    assert!((3..40).contains(&kept), "killed run kept {kept} records");
     assert!(
         !out.exists(),
         "an unfinished run must not produce the final file"

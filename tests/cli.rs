@@ -394,7 +394,7 @@ fn argument_errors_are_one_line() {
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(
         String::from_utf8(out.stderr).unwrap(),
-        "error: the following required arguments were not provided: <INPUT> (see --help)\n"
+        "error: the following required arguments were not provided: <INPUTS>... (see --help)\n"
     );
 }
 
