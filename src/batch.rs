@@ -57,6 +57,8 @@ pub struct Summary {
     pub seconds: f64,
     /// True when a stop signal ended the batch early.
     pub interrupted: bool,
+    /// Outputs that could not be written (their clips count as failed).
+    pub write_errors: Vec<String>,
 }
 
 /// Every `.bvh` file named or found below the named folders (with `recursive`), sorted and deduplicated.
@@ -76,7 +78,9 @@ pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
                 for entry in entries {
                     let entry = entry.map_err(|e| Error::read(&dir, &e))?;
                     let p = entry.path();
-                    if p.is_dir() {
+                    let kind = entry.file_type().map_err(|e| Error::read(&p, &e))?;
+                    if kind.is_dir() {
+                        // Symbolic links to folders are not followed, so a loop cannot recur.
                         stack.push(p);
                     } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("bvh")) {
                         out.push(Input {
@@ -137,74 +141,145 @@ pub fn folder_path(root: &Path, input: &Input) -> PathBuf {
 }
 
 /// The one-line record of one clip: the extract report, or the error.
+/// A panic inside the method is caught and recorded as an internal error,
+/// so one clip cannot end the batch.
 pub fn record(input: &Input, config: &ExtractConfig) -> (String, Option<usize>) {
-    let result = bvh::load(&input.path).and_then(|clip| {
-        let frames = clip.motion.frames();
-        extract(&clip, config).map(|r| (r, frames))
+    let run = || {
+        bvh::load(&input.path).and_then(|clip| {
+            let frames = clip.motion.frames();
+            extract(&clip, config).map(|r| (r, frames))
+        })
+    };
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)).unwrap_or_else(|_| {
+        Err(Error::format(
+            &input.path,
+            None,
+            "internal error: the method panicked (please report it)",
+        ))
     });
     match result {
         Ok((report, frames)) => (
             serde_json::to_string(&report).expect("reports serialise"),
             Some(frames),
         ),
-        Err(e) => {
-            #[derive(serde::Serialize)]
-            struct Failure {
-                file: String,
-                error: String,
-            }
-            let failure = Failure {
-                file: input.path.display().to_string(),
-                error: e.to_string(),
-            };
-            (
-                serde_json::to_string(&failure).expect("failures serialise"),
-                None,
-            )
-        }
+        Err(e) => (
+            failure_line(&input.path.display().to_string(), &e.to_string()),
+            None,
+        ),
     }
 }
 
-/// The `file` of every complete record in a JSON Lines file; a trailing partial line is dropped.
-fn recorded(path: &Path) -> Result<(HashSet<String>, Vec<u8>)> {
+fn failure_line(file: &str, error: &str) -> String {
+    #[derive(serde::Serialize)]
+    struct Failure<'a> {
+        file: &'a str,
+        error: &'a str,
+    }
+    serde_json::to_string(&Failure { file, error }).expect("failures serialise")
+}
+
+/// A path made comparable however it was spelled (`data/x.bvh`, `./data/x.bvh`, absolute).
+fn identity(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// What complete records of a JSON Lines file say: clips recorded (by
+/// identity), how many of them failed, and the byte length of the complete
+/// lines (a trailing partial line is not counted).
+struct Recorded {
+    done: HashSet<PathBuf>,
+    failed: usize,
+    complete_len: u64,
+}
+
+fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Ok((HashSet::new(), Vec::new()));
-        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(Error::read(path, &e)),
     };
     let complete = match bytes.iter().rposition(|&b| b == b'\n') {
         Some(end) => &bytes[..=end],
         None => &[][..],
     };
-    let mut files = HashSet::new();
-    for line in complete.split(|&b| b == b'\n').filter(|l| !l.is_empty()) {
+    let mut rec = Recorded {
+        done: HashSet::new(),
+        failed: 0,
+        complete_len: complete.len() as u64,
+    };
+    for (k, line) in complete
+        .split(|&b| b == b'\n')
+        .filter(|l| !l.is_empty())
+        .enumerate()
+    {
         let v: serde_json::Value = serde_json::from_slice(line).map_err(|e| {
-            Error::format(path, None, format!("not a gwo-keys JSON Lines file ({e})"))
+            Error::format(
+                path,
+                Some(k + 1),
+                format!("not a gwo-keys JSON Lines record ({e})"),
+            )
         })?;
         if let Some(f) = v.get("file").and_then(|f| f.as_str()) {
-            files.insert(f.to_string());
+            rec.done.insert(identity(Path::new(f)));
+        }
+        if v.get("error").is_some_and(serde_json::Value::is_string) {
+            rec.failed += 1;
         }
     }
-    Ok((files, complete.to_vec()))
+    Ok(Some(rec))
 }
-
-/// Clips already done, where new records go, and (partial, final) paths to rename at the end.
-type Opened = (
-    HashSet<String>,
-    Box<dyn Write + Send>,
-    Option<(PathBuf, PathBuf)>,
-);
 
 /// Observes progress (a progress bar, or nothing).
 pub trait Progress: Sync {
+    /// The batch is about to run `clips` clips.
+    fn start(&self, clips: usize);
     /// One clip finished; `failed` counts failures so far.
     fn clip_done(&self, frames: usize, failed: usize);
 }
 
 impl Progress for () {
+    fn start(&self, _: usize) {}
     fn clip_done(&self, _: usize, _: usize) {}
+}
+
+/// Where the writer puts lines.
+enum Sink {
+    Stdout(std::io::Stdout),
+    File(std::fs::File, PathBuf),
+    /// Folder outputs are written by the workers.
+    Nowhere,
+}
+
+impl Sink {
+    fn put(&mut self, line: &str) -> Result<()> {
+        let (w, name): (&mut dyn Write, PathBuf) = match self {
+            Sink::Stdout(s) => (s, PathBuf::from("<stdout>")),
+            Sink::File(f, p) => (f, p.clone()),
+            Sink::Nowhere => return Ok(()),
+        };
+        w.write_all(line.as_bytes())
+            .and_then(|()| w.write_all(b"\n"))
+            .and_then(|()| w.flush())
+            .map_err(|e| Error::write(&name, &e))
+    }
+}
+
+/// Refuses `--out-dir` layouts where two clips would write the same file.
+pub fn check_folder_collisions(root: &Path, inputs: &[Input]) -> Result<()> {
+    let mut seen: std::collections::HashMap<String, &Path> = std::collections::HashMap::new();
+    for input in inputs {
+        let target = folder_path(root, input);
+        let key = target.to_string_lossy().to_lowercase();
+        if let Some(other) = seen.insert(key, &input.path) {
+            return Err(Error::Config(format!(
+                "--out-dir: {} and {} would both write {}",
+                other.display(),
+                input.path.display(),
+                target.display()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Runs `inputs`, writing records to `destination` in input order, until done or `stop` is set.
@@ -217,50 +292,86 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<Summary> {
     let start = Instant::now();
-    let mut summary = Summary::default();
-    // What is done already, and where new records go.
-    let (done, mut sink, partial): Opened = match destination {
-        Destination::Stdout => (HashSet::new(), Box::new(std::io::stdout()), None),
+    let mut earlier_failed = 0;
+    let mut done: HashSet<PathBuf> = HashSet::new();
+    let mut finish: Option<(PathBuf, PathBuf)> = None;
+    let mut sink = match destination {
+        Destination::Stdout => {
+            if resume {
+                return Err(Error::Config(
+                    "--resume needs -o FILE or --out-dir DIR".into(),
+                ));
+            }
+            Sink::Stdout(std::io::stdout())
+        }
         Destination::Folder(root) => {
-            let done = if resume {
-                inputs
-                    .iter()
-                    .filter(|i| folder_path(root, i).exists())
-                    .map(|i| i.path.display().to_string())
-                    .collect()
-            } else {
-                HashSet::new()
-            };
-            (done, Box::new(std::io::sink()), None)
+            check_folder_collisions(root, inputs)?;
+            if resume {
+                for input in inputs {
+                    let path = folder_path(root, input);
+                    if let Some(rec) = read_recorded(&path)?
+                        && rec.complete_len > 0
+                    {
+                        done.insert(identity(&input.path));
+                        earlier_failed += rec.failed;
+                    }
+                }
+            }
+            Sink::Nowhere
         }
         Destination::JsonLines(out) => {
             let partial = partial_path(out);
-            let (done, kept) = if resume {
-                let (from_partial, kept) = recorded(&partial)?;
-                if kept.is_empty() {
-                    recorded(out)?
-                } else {
-                    (from_partial, kept)
+            let mut file = if resume {
+                match (read_recorded(&partial)?, read_recorded(out)?) {
+                    (Some(rec), _) => {
+                        // Carry on in place: cut a half-written last line, then append.
+                        let f = std::fs::OpenOptions::new()
+                            .write(true)
+                            .open(&partial)
+                            .map_err(|e| Error::write(&partial, &e))?;
+                        f.set_len(rec.complete_len)
+                            .map_err(|e| Error::write(&partial, &e))?;
+                        (done, earlier_failed) = (rec.done, rec.failed);
+                        f
+                    }
+                    (None, Some(rec)) => {
+                        // Resume from a finished file: copy its records; it stays intact until the rename.
+                        let bytes = std::fs::read(out).map_err(|e| Error::read(out, &e))?;
+                        let mut f = std::fs::File::create(&partial)
+                            .map_err(|e| Error::write(&partial, &e))?;
+                        f.write_all(&bytes[..rec.complete_len as usize])
+                            .map_err(|e| Error::write(&partial, &e))?;
+                        (done, earlier_failed) = (rec.done, rec.failed);
+                        f
+                    }
+                    (None, None) => {
+                        std::fs::File::create(&partial).map_err(|e| Error::write(&partial, &e))?
+                    }
                 }
             } else {
-                (HashSet::new(), Vec::new())
+                std::fs::File::create(&partial).map_err(|e| Error::write(&partial, &e))?
             };
-            let mut file =
-                std::fs::File::create(&partial).map_err(|e| Error::write(&partial, &e))?;
-            file.write_all(&kept)
+            use std::io::Seek;
+            file.seek(std::io::SeekFrom::End(0))
                 .map_err(|e| Error::write(&partial, &e))?;
-            (done, Box::new(file), Some((partial, out.clone())))
+            finish = Some((partial.clone(), out.clone()));
+            Sink::File(file, partial)
         }
     };
     let todo: Vec<&Input> = inputs
         .iter()
-        .filter(|i| !done.contains(&i.path.display().to_string()))
+        .filter(|i| !done.contains(&identity(&i.path)))
         .collect();
-    summary.skipped = inputs.len() - todo.len();
+    let skipped = inputs.len() - todo.len();
+    progress.start(todo.len());
     let failed = AtomicUsize::new(0);
+    let abort = AtomicBool::new(false);
+    let write_errors = std::sync::Mutex::new(Vec::<String>::new());
     let (send, receive) = mpsc::channel::<(usize, Option<(String, Option<usize>)>)>();
-    let write_error: std::result::Result<(), Error> = std::thread::scope(|scope| {
-        let writer = scope.spawn(move || -> std::result::Result<Summary, Error> {
+    let outcome: Result<Summary> = std::thread::scope(|scope| {
+        let sink = &mut sink;
+        let abort = &abort;
+        let writer = scope.spawn(move || -> Result<Summary> {
             let mut pending: BTreeMap<usize, Option<(String, Option<usize>)>> = BTreeMap::new();
             let mut next = 0;
             let mut s = Summary::default();
@@ -271,13 +382,9 @@ pub fn run(
                         s.interrupted = true;
                         return Ok(s);
                     };
-                    if let Destination::Folder(_) = destination {
-                        // Folder records are written by the workers.
-                    } else {
-                        sink.write_all(line.as_bytes())
-                            .and_then(|()| sink.write_all(b"\n"))
-                            .and_then(|()| sink.flush())
-                            .map_err(|e| Error::write(Path::new("<output>"), &e))?;
+                    if let Err(e) = sink.put(&line) {
+                        abort.store(true, Ordering::SeqCst);
+                        return Err(e);
                     }
                     match frames {
                         Some(f) => {
@@ -294,11 +401,11 @@ pub fn run(
         todo.par_iter()
             .enumerate()
             .for_each_with(send, |send, (k, input)| {
-                if stop.load(Ordering::SeqCst) {
+                if stop.load(Ordering::SeqCst) || abort.load(Ordering::SeqCst) {
                     let _ = send.send((k, None));
                     return;
                 }
-                let (line, frames) = record(input, config);
+                let (mut line, mut frames) = record(input, config);
                 if let Destination::Folder(root) = destination {
                     let path = folder_path(root, input);
                     let written = path
@@ -307,11 +414,12 @@ pub fn run(
                         .map_err(|e| Error::write(&path, &e))
                         .and_then(|()| write_atomic(&path, format!("{line}\n").as_bytes()));
                     if let Err(e) = written {
-                        // Keep going: the failure is recorded for this clip.
-                        let _ = send.send((k, Some((e.to_string(), None))));
-                        failed.fetch_add(1, Ordering::SeqCst);
-                        progress.clip_done(0, failed.load(Ordering::SeqCst));
-                        return;
+                        write_errors
+                            .lock()
+                            .expect("no panics while locked")
+                            .push(e.to_string());
+                        line = failure_line(&input.path.display().to_string(), &e.to_string());
+                        frames = None;
                     }
                 }
                 if frames.is_none() {
@@ -320,23 +428,22 @@ pub fn run(
                 progress.clip_done(frames.unwrap_or(0), failed.load(Ordering::SeqCst));
                 let _ = send.send((k, Some((line, frames))));
             });
-        match writer.join().expect("writer thread does not panic") {
-            Ok(s) => {
-                summary = Summary {
-                    skipped: summary.skipped,
-                    ..s
-                };
-                Ok(())
-            }
-            Err(e) => Err(e),
-        }
+        writer.join().expect("the writer thread does not panic")
     });
-    write_error?;
-    if let Some((partial, out)) = partial
+    let mut summary = outcome?;
+    let complete = summary.ok + summary.failed == todo.len();
+    if let Sink::File(file, partial) = &sink {
+        file.sync_all().map_err(|e| Error::write(partial, &e))?;
+    }
+    if let Some((partial, out)) = finish
+        && complete
         && !summary.interrupted
     {
         std::fs::rename(&partial, &out).map_err(|e| Error::write(&out, &e))?;
     }
+    summary.skipped = skipped;
+    summary.failed += earlier_failed;
+    summary.write_errors = write_errors.into_inner().expect("no panics while locked");
     summary.seconds = start.elapsed().as_secs_f64();
     Ok(summary)
 }

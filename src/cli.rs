@@ -343,7 +343,7 @@ pub fn run(cli: Cli) -> Result<u8> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| Error::Config(format!("--threads: {e}")))?;
+        .map_err(|e| Error::Config(format!("--threads/--jobs: {e}")))?;
     pool.install(|| match cli.command {
         Command::Extract(args) => run_extract(args),
         Command::Info(args) => run_info(args).map(|()| 0),
@@ -586,6 +586,10 @@ struct Bar {
 }
 
 impl batch::Progress for Bar {
+    fn start(&self, clips: usize) {
+        self.bar.set_length(clips as u64);
+    }
+
     fn clip_done(&self, frames: usize, failed: usize) {
         let total = self
             .frames
@@ -651,6 +655,9 @@ fn run_batch(args: ExtractArgs) -> Result<u8> {
     };
     let summary = batch::run(&inputs, &config, &destination, args.resume, &STOP, &bar)?;
     bar.bar.finish_and_clear();
+    for e in &summary.write_errors {
+        eprintln!("error: {e}");
+    }
     if summary.interrupted {
         eprintln!(
             "gwo-keys: interrupted after {} clips; finished records are kept, rerun with --resume",
@@ -687,7 +694,19 @@ fn run_extract(args: ExtractArgs) -> Result<u8> {
         return run_batch(args);
     }
     let config = extract_config(&args)?;
-    let clip = bvh::load(&args.inputs[0])?;
+    let input = &args.inputs[0];
+    for out in args.output.iter().chain(&args.write_keys) {
+        if std::fs::canonicalize(out)
+            .ok()
+            .is_some_and(|o| std::fs::canonicalize(input).ok() == Some(o))
+        {
+            return Err(Error::Config(format!(
+                "{} is the input; refusing to overwrite it",
+                out.display()
+            )));
+        }
+    }
+    let clip = bvh::load(input)?;
     let report = extract(&clip, &config)?;
     if let Some(path) = &args.write_keys {
         let poses = key_poses(&clip, &report.keyframes);

@@ -195,8 +195,86 @@ fn out_dir_mirrors_the_tree_and_resume_skips_done_clips() {
         ])
         .output()
         .unwrap();
-    assert_eq!(rerun.status.code(), Some(0));
+    // Nothing is redone, and the earlier failure still sets the exit status.
+    assert_eq!(rerun.status.code(), Some(3));
     assert!(rerun.stderr.is_empty());
+    // Two clips that would write the same file are refused up front.
+    let other = tempfile::tempdir().unwrap();
+    std::fs::copy(fixture("wave.bvh"), other.path().join("wave.bvh")).unwrap();
+    let a = dir.path().join("wave.bvh");
+    let b = other.path().join("wave.bvh");
+    let out = gwo_keys()
+        .args([
+            "extract",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "--out-dir",
+            keys.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("would both write"));
+}
+
+#[test]
+fn resume_recognises_clips_however_their_path_is_spelled() {
+    let dir = mixed_folder();
+    let out = dir.path().join("keys.jsonl");
+    let src = dir.path().to_str().unwrap().to_string();
+    gwo_keys()
+        .args(["extract", "-r", &src, "-o", out.to_str().unwrap()])
+        .assert()
+        .code(3);
+    let before = std::fs::read_to_string(&out).unwrap();
+    // The same folder by a relative path, from its parent.
+    let name = dir
+        .path()
+        .file_name()
+        .unwrap()
+        .to_str()
+        .unwrap()
+        .to_string();
+    gwo_keys()
+        .current_dir(dir.path().parent().unwrap())
+        .args([
+            "extract",
+            "-r",
+            &format!("./{name}"),
+            "-o",
+            out.to_str().unwrap(),
+            "--resume",
+        ])
+        .assert()
+        .code(3);
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        before,
+        "nothing redone or appended"
+    );
+}
+
+#[test]
+fn single_file_mode_refuses_to_overwrite_its_input() {
+    let dir = mixed_folder();
+    let clip = dir.path().join("wave.bvh");
+    let before = std::fs::read(&clip).unwrap();
+    for flag in ["-o", "--write-keys"] {
+        gwo_keys()
+            .args([
+                "extract",
+                clip.to_str().unwrap(),
+                flag,
+                clip.to_str().unwrap(),
+            ])
+            .assert()
+            .code(2)
+            .stderr(format!(
+                "error: {} is the input; refusing to overwrite it\n",
+                clip.display()
+            ));
+    }
+    assert_eq!(std::fs::read(&clip).unwrap(), before);
 }
 
 #[test]
@@ -282,7 +360,11 @@ fn resume_after_a_kill_gives_the_uninterrupted_output() {
     let mut resumed = killed.clone();
     resumed.push("--resume".into());
     let rerun = gwo_keys().args(&resumed).output().unwrap();
-    assert!(rerun.status.success());
+    assert!(
+        rerun.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rerun.stderr)
+    );
     assert!(!partial.exists());
     assert_eq!(
         records(&std::fs::read_to_string(&out).unwrap()),
