@@ -129,7 +129,7 @@ impl Ga {
         let mut evaluations = pop.len() as u64;
         let mut best = best_of(&pop);
         if self.refine == Refine::Alpha {
-            self.refine_best(objective, &mut best, 0);
+            refine::improve_best(objective, &mut best, 0);
         }
         let rate = self
             .mutation_rate
@@ -171,12 +171,12 @@ impl Ga {
             if candidate.0 < best.0 {
                 best = candidate;
                 if self.refine == Refine::Alpha {
-                    self.refine_best(objective, &mut best, 0);
+                    refine::improve_best(objective, &mut best, 0);
                 }
             }
         }
         if self.refine != Refine::None {
-            self.refine_best(objective, &mut best, self.refine_window);
+            refine::improve_best(objective, &mut best, self.refine_window);
         }
         Selection {
             keys: best.1,
@@ -196,14 +196,6 @@ impl Ga {
             }
         }
         winner
-    }
-
-    fn refine_best(&self, objective: &Objective, best: &mut (f64, Vec<usize>), window: usize) {
-        let keys = refine::polish(objective, &best.1, window);
-        let f = objective.fitness(&keys);
-        if f < best.0 {
-            *best = (f, keys);
-        }
     }
 }
 

@@ -122,7 +122,7 @@ impl Pso {
         let mut best = (f64::INFINITY, Vec::new());
         self.absorb(&mut swarm, &mut best);
         if self.refine == Refine::Alpha {
-            self.refine_best(objective, &mut best, 0);
+            refine::improve_best(objective, &mut best, 0);
         }
         for _ in 0..self.iterations {
             let global = to_bits(n, &best.1);
@@ -163,11 +163,11 @@ impl Pso {
             let before = best.0;
             self.absorb(&mut swarm, &mut best);
             if self.refine == Refine::Alpha && best.0 < before {
-                self.refine_best(objective, &mut best, 0);
+                refine::improve_best(objective, &mut best, 0);
             }
         }
         if self.refine != Refine::None {
-            self.refine_best(objective, &mut best, self.refine_window);
+            refine::improve_best(objective, &mut best, self.refine_window);
         }
         Selection {
             keys: best.1,
@@ -187,14 +187,6 @@ impl Pso {
             if p.fitness < best.0 {
                 *best = (p.fitness, p.keys.clone());
             }
-        }
-    }
-
-    fn refine_best(&self, objective: &Objective, best: &mut (f64, Vec<usize>), window: usize) {
-        let keys = refine::polish(objective, &best.1, window);
-        let f = objective.fitness(&keys);
-        if f < best.0 {
-            *best = (f, keys);
         }
     }
 }

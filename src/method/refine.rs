@@ -18,6 +18,15 @@ use crate::segment::SegmentCosts;
 /// Largest number of refinement rounds per call.
 const ROUNDS: usize = 100;
 
+/// Replaces `best` (fitness, keys) by its refinement when that is better.
+pub(crate) fn improve_best(objective: &Objective, best: &mut (f64, Vec<usize>), window: usize) {
+    let keys = polish(objective, &best.1, window);
+    let f = objective.fitness(&keys);
+    if f < best.0 {
+        *best = (f, keys);
+    }
+}
+
 /// `keys` refined for `objective` with windows of `window` segments (below 2: single-key moves only).
 pub(crate) fn polish(objective: &Objective, keys: &[usize], window: usize) -> Vec<usize> {
     let mut keys = keys.to_vec();
