@@ -25,6 +25,7 @@ use crate::method::saliency::Saliency;
 use crate::method::simplify::Simplify;
 use crate::method::uniform::Uniform;
 use crate::motion::Motion;
+use crate::objective::Metric;
 use crate::output::write_atomic;
 use crate::table;
 
@@ -50,6 +51,14 @@ enum Command {
     Compare(CompareArgs),
     /// Rebuild a full-length BVH from a clip and its keys (as written by extract).
     Reconstruct(ReconstructArgs),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum MetricArg {
+    /// Squared channel-space interpolation error (the paper's E).
+    Channels,
+    /// Squared joint-position error, world space, file units.
+    Positions,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -200,9 +209,18 @@ struct ExtractArgs {
     #[arg(long)]
     gap: bool,
 
-    /// How frames between keys are rebuilt for position_rmse and position_max.
+    /// How frames between keys are rebuilt: for position_rmse/position_max, and for --metric positions.
     #[arg(long, value_enum, default_value_t = InterpArg::Linear)]
     interp: InterpArg,
+
+    /// Error to minimise: channel space (the paper's E) or joint positions after forward kinematics.
+    #[arg(long, value_enum, default_value_t = MetricArg::Channels)]
+    metric: MetricArg,
+
+    /// With --metric positions: longest allowed distance between consecutive keys, in frames
+    /// (every method, and the exact solver, works within it; cost grows as N x G^2).
+    #[arg(long, default_value_t = 64, value_name = "G")]
+    max_gap: usize,
 
     /// Also write a BVH holding only the key poses, in order (frame indices are in the JSON).
     #[arg(long, value_name = "FILE")]
@@ -472,6 +490,20 @@ fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
         weight,
         gap: args.gap,
         interp: args.interp.interpolation(),
+        metric: match args.metric {
+            MetricArg::Channels => Metric::Channels,
+            MetricArg::Positions => {
+                if args.max_gap < 2 {
+                    return Err(Error::Config(format!(
+                        "--max-gap must be at least 2, got {}",
+                        args.max_gap
+                    )));
+                }
+                Metric::Positions {
+                    max_gap: args.max_gap,
+                }
+            }
+        },
     };
     config.validate()?;
     Ok(config)

@@ -16,7 +16,7 @@ use crate::method::saliency::Saliency;
 use crate::method::simplify::Simplify;
 use crate::method::uniform::Uniform;
 use crate::method::{Problem, Selector};
-use crate::objective::Objective;
+use crate::objective::{Metric, Objective};
 use crate::report::{Report, measure};
 
 /// A validated method choice.
@@ -68,8 +68,10 @@ pub struct ExtractConfig {
     pub weight: f64,
     /// Also compute the exact optimum and the gap to it.
     pub gap: bool,
-    /// How frames between keys are rebuilt for the position figures.
+    /// How frames between keys are rebuilt for the position figures (and the positions metric).
     pub interp: Interpolation,
+    /// The error the methods minimise.
+    pub metric: Metric,
 }
 
 impl ExtractConfig {
@@ -94,7 +96,13 @@ impl ExtractConfig {
 /// Runs the configured method on `clip` and reports the keys.
 pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
     config.validate()?;
-    let objective = Objective::new(&clip.motion, config.weight);
+    let objective = Objective::build(
+        &clip.motion,
+        &clip.skeleton,
+        config.weight,
+        config.metric,
+        config.interp,
+    );
     let selector = config.method.selector();
     let start = Instant::now();
     let problem = Problem::with_skeleton(&clip.motion, &clip.skeleton, &objective);
@@ -110,6 +118,13 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         config.interp,
     );
     report.warnings.extend(selection.notes.iter().cloned());
+    if let Metric::Positions { max_gap } = config.metric
+        && selection.keys.windows(2).any(|w| w[1] - w[0] >= max_gap)
+    {
+        report.warnings.push(format!(
+            "a gap between keys reached --max-gap {max_gap}; a larger gap may fit better"
+        ));
+    }
     if config.gap {
         let optimum = match &config.method {
             // Already the optimum: no need to solve again.

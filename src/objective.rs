@@ -13,8 +13,64 @@
 //! terms are sums over segments, `f` is `key_weight * keys + segment_weight *
 //! sum of segment costs`, which is what the optimizers and the exact solver use.
 
+use crate::interpolate::Interpolation;
 use crate::motion::Motion;
+use crate::positions::PositionCosts;
 use crate::segment::SegmentCosts;
+use crate::skeleton::Skeleton;
+
+/// The error measure, as segment costs (sums over a segment's interior frames).
+#[derive(Debug, Clone)]
+pub enum Costs {
+    /// Squared channel-space interpolation error (the paper's E).
+    Channels(SegmentCosts),
+    /// Squared joint-position error after forward kinematics.
+    Positions(PositionCosts),
+}
+
+impl Costs {
+    /// Cost of the interior of segment i..j (i < j).
+    #[inline]
+    pub fn cost(&self, i: usize, j: usize) -> f64 {
+        match self {
+            Costs::Channels(c) => c.cost(i, j),
+            Costs::Positions(p) => p.cost(i, j),
+        }
+    }
+
+    /// Number of frames N.
+    pub fn frames(&self) -> usize {
+        match self {
+            Costs::Channels(c) => c.frames(),
+            Costs::Positions(p) => p.frames(),
+        }
+    }
+
+    /// Sum of segment costs over consecutive keys.
+    pub fn total(&self, keys: &[usize]) -> f64 {
+        keys.windows(2).map(|w| self.cost(w[0], w[1])).sum()
+    }
+
+    /// The metric's name in reports.
+    pub fn metric(&self) -> &'static str {
+        match self {
+            Costs::Channels(_) => "channels",
+            Costs::Positions(_) => "positions",
+        }
+    }
+}
+
+/// Which error the objective measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    /// Channel space, the paper's E.
+    Channels,
+    /// Joint positions after forward kinematics, segments of at most `max_gap` frames.
+    Positions {
+        /// Longest allowed distance between consecutive keys.
+        max_gap: usize,
+    },
+}
 
 /// Emax below this fraction of the clip's variance is rounding noise: the
 /// clip is exactly two keys' worth of motion.
@@ -34,7 +90,7 @@ pub struct Score {
 /// Scores key sets of one clip for one weight `l`.
 #[derive(Debug, Clone)]
 pub struct Objective {
-    costs: SegmentCosts,
+    costs: Costs,
     weight: f64,
     error_max: f64,
     /// Emax is (numerically) zero, so the error term is dropped.
@@ -53,7 +109,44 @@ impl Objective {
         };
         let linear = error_max <= NEGLIGIBLE_EMAX * costs.variance();
         Objective {
-            costs,
+            costs: Costs::Channels(costs),
+            weight,
+            error_max,
+            linear,
+        }
+    }
+
+    /// The objective for `metric`; `interp` matters for positions only.
+    pub fn build(
+        motion: &Motion,
+        skeleton: &Skeleton,
+        weight: f64,
+        metric: Metric,
+        interp: Interpolation,
+    ) -> Self {
+        match metric {
+            Metric::Channels => Objective::new(motion, weight),
+            Metric::Positions { max_gap } => {
+                Objective::positions(motion, skeleton, weight, interp, max_gap)
+            }
+        }
+    }
+
+    /// The objective on joint positions (`--metric positions`): segments of at
+    /// most `max_gap` frames, rebuilt with `interp`. Emax is measured over the
+    /// whole clip whatever the gap.
+    pub fn positions(
+        motion: &Motion,
+        skeleton: &Skeleton,
+        weight: f64,
+        interp: Interpolation,
+        max_gap: usize,
+    ) -> Self {
+        let costs = PositionCosts::new(motion, skeleton, interp, max_gap);
+        let error_max = costs.ends_cost() / motion.frames().max(1) as f64;
+        let linear = error_max <= NEGLIGIBLE_EMAX * costs.variance();
+        Objective {
+            costs: Costs::Positions(costs),
             weight,
             error_max,
             linear,
@@ -82,7 +175,7 @@ impl Objective {
     }
 
     /// The segment cost oracle.
-    pub fn costs(&self) -> &SegmentCosts {
+    pub fn costs(&self) -> &Costs {
         &self.costs
     }
 

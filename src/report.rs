@@ -10,7 +10,7 @@ use serde_json::{Map, Value};
 use crate::bvh::Clip;
 use crate::interpolate::{Interpolation, position_error, reconstruct_with, squared_error};
 use crate::method::Selection;
-use crate::objective::Objective;
+use crate::objective::{Costs, Objective};
 
 /// One file's keyframes and their quality.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -39,7 +39,12 @@ pub struct Report {
     pub error_max: f64,
     /// f (eq. 9).
     pub fitness: f64,
-    /// How frames between keys are rebuilt for the position figures.
+    /// The error E measures: `channels` (the paper) or `positions`.
+    pub metric: String,
+    /// With `positions`: the longest allowed distance between consecutive keys.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_gap: Option<usize>,
+    /// How frames between keys are rebuilt for the position figures (and the positions metric).
     pub interp: String,
     /// RMS joint displacement over all frames and points (joints and End Sites), file units.
     pub position_rmse: f64,
@@ -84,13 +89,21 @@ pub struct Measured {
     pub fitness: f64,
 }
 
-/// Measures `keys` on the clip's motion by direct interpolation.
+/// Measures `keys` on the clip's motion by direct interpolation, in the
+/// objective's metric (channels, or joint positions rebuilt as it rebuilds them).
 pub fn measure(clip: &Clip, objective: &Objective, keys: &[usize]) -> Measured {
     let motion = &clip.motion;
     let n = motion.frames();
-    let error = squared_error(motion, keys) / n as f64;
+    let summed = |keys: &[usize]| match objective.costs() {
+        Costs::Channels(_) => squared_error(motion, keys),
+        Costs::Positions(p) => {
+            let rebuilt = reconstruct_with(motion, &clip.skeleton, keys, p.interp());
+            position_error(motion, &rebuilt, &clip.skeleton).mean_sum_sq * n as f64
+        }
+    };
+    let error = summed(keys) / n as f64;
     let error_max = if n >= 2 {
-        squared_error(motion, &[0, n - 1]) / n as f64
+        summed(&[0, n - 1]) / n as f64
     } else {
         0.0
     };
@@ -135,6 +148,11 @@ impl Report {
             error: m.error,
             error_max: m.error_max,
             fitness: m.fitness,
+            metric: objective.costs().metric().to_string(),
+            max_gap: match objective.costs() {
+                Costs::Positions(p) => Some(p.max_gap()),
+                Costs::Channels(_) => None,
+            },
             interp: interp.name().to_string(),
             position_rmse: pos.rmse,
             position_max: PositionMax {

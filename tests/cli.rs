@@ -530,3 +530,32 @@ fn info_gives_world_positions_of_a_frame() {
         .code(2)
         .stderr("error: --frame must be below 5 (the clip's frame count), got 5\n");
 }
+
+#[test]
+fn positions_metric_is_reported_and_its_gap_limit_is_named() {
+    let path = fixture("wave.bvh");
+    let v = extract_json(&[
+        path.to_str().unwrap(),
+        "--metric",
+        "positions",
+        "--max-gap",
+        "12",
+        "--method",
+        "optimal",
+    ]);
+    assert_eq!(v["metric"], "positions");
+    assert_eq!(v["max_gap"], 12);
+    let keys: Vec<u64> = serde_json::from_value(v["keyframes"].clone()).unwrap();
+    assert!(keys.windows(2).all(|w| w[1] - w[0] <= 12));
+    let warnings = v["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w == "a gap between keys reached --max-gap 12; a larger gap may fit better"),
+        "{warnings:?}"
+    );
+    // The channel metric reports no gap.
+    let c = extract_json(&[path.to_str().unwrap()]);
+    assert_eq!(c["metric"], "channels");
+    assert!(c.get("max_gap").is_none());
+}

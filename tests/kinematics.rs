@@ -208,3 +208,109 @@ fn real_clips_fk_bones_round_trip() {
         );
     }
 }
+
+mod positions_metric {
+    use super::*;
+    use gwo_keys::method::gwo::Gwo;
+    use gwo_keys::method::optimal;
+    use gwo_keys::method::{Problem, Selector};
+    use gwo_keys::objective::{Metric, Objective};
+
+    /// Naive positions E of `keys`: rebuild every frame, then FK with rotation matrices.
+    fn naive_positions_error(clip: &Clip, keys: &[usize], interp: Interpolation) -> f64 {
+        let rebuilt = Clip {
+            motion: reconstruct_with(&clip.motion, &clip.skeleton, keys, interp),
+            ..clip.clone()
+        };
+        let n = clip.motion.frames();
+        let mut total = 0.0;
+        for f in 0..n {
+            for (a, b) in naive_pose(clip, f).iter().zip(naive_pose(&rebuilt, f)) {
+                total += (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>();
+            }
+        }
+        total / n as f64
+    }
+
+    /// The first `frames` frames of a fixture.
+    fn short(name: &str, frames: usize) -> Clip {
+        let clip = bvh::load(&fixture(name)).unwrap();
+        let c = clip.motion.channels();
+        let values = clip.motion.values()[..frames * c].to_vec();
+        Clip {
+            motion: gwo_keys::motion::Motion::from_rows(frames, c, values),
+            ..clip
+        }
+    }
+
+    #[test]
+    fn table_costs_match_the_naive_rebuild() {
+        let clip = bvh::load(&fixture("six_channels.bvh")).unwrap();
+        for interp in [Interpolation::Linear, Interpolation::Slerp] {
+            let obj = Objective::build(
+                &clip.motion,
+                &clip.skeleton,
+                0.3,
+                Metric::Positions { max_gap: 20 },
+                interp,
+            );
+            for keys in [
+                vec![0, 7, 20, 33, 40, 59],
+                vec![0, 1, 2, 19, 39, 59],
+                (0..60).step_by(3).chain([59]).collect(),
+            ] {
+                let naive = naive_positions_error(&clip, &keys, interp);
+                let fast = obj.error(&keys);
+                assert!(
+                    (fast - naive).abs() <= 1e-9 * naive.max(1e-12),
+                    "{interp:?} {keys:?}: {fast} vs {naive}"
+                );
+            }
+            // Gaps beyond the limit are not allowed.
+            assert!(obj.error(&[0, 30, 59]).is_infinite());
+            let n = clip.motion.frames();
+            assert!(
+                (obj.error_max() - naive_positions_error(&clip, &[0, n - 1], interp)).abs()
+                    <= 1e-9 * obj.error_max()
+            );
+        }
+    }
+
+    #[test]
+    fn exact_positions_solver_equals_brute_force_and_gwo_never_beats_it() {
+        for (name, frames) in [("six_channels.bvh", 12), ("wave.bvh", 13)] {
+            let clip = short(name, frames);
+            for interp in [Interpolation::Linear, Interpolation::Slerp] {
+                let obj = Objective::build(
+                    &clip.motion,
+                    &clip.skeleton,
+                    0.3,
+                    Metric::Positions { max_gap: frames },
+                    interp,
+                );
+                let emax = naive_positions_error(&clip, &[0, frames - 1], interp);
+                let fitness = |keys: &[usize]| {
+                    0.3 * naive_positions_error(&clip, keys, interp) / emax
+                        + 0.7 * keys.len() as f64 / frames as f64
+                };
+                let best = common::all_key_sets(frames)
+                    .iter()
+                    .map(|k| fitness(k))
+                    .fold(f64::INFINITY, f64::min);
+                let exact = optimal::minimum_fitness_keys(&obj);
+                assert!(
+                    (fitness(&exact) - best).abs() <= 1e-9 * best,
+                    "{name} {interp:?}"
+                );
+                let problem = Problem::with_skeleton(&clip.motion, &clip.skeleton, &obj);
+                let gwo = Gwo {
+                    iterations: 20,
+                    ..Gwo::default()
+                }
+                .select(&problem)
+                .unwrap();
+                assert!(fitness(&gwo.keys) >= best * (1.0 - 1e-9));
+            }
+        }
+    }
+}

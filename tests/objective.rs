@@ -86,6 +86,7 @@ fn every_reported_number_is_recomputable_from_the_keys() {
                 weight: 0.3,
                 gap: true,
                 interp: gwo_keys::interpolate::Interpolation::Linear,
+                metric: gwo_keys::objective::Metric::Channels,
             };
             let r = extract(&clip, &config).unwrap();
             assert_eq!(r.frames, n);

@@ -17,8 +17,7 @@ use serde_json::{Map, Value, json};
 
 use super::{Problem, Selection, Selector, trivial_keys};
 use crate::error::{Error, Result};
-use crate::objective::Objective;
-use crate::segment::SegmentCosts;
+use crate::objective::{Costs, Objective};
 
 /// Rows of segment costs computed together.
 const BLOCK: usize = 64;
@@ -221,7 +220,7 @@ pub fn minimum_errors_up_to(objective: &Objective, max_count: usize) -> Vec<f64>
 }
 
 /// Writes cost(i, j) for i < j into row `j - start` (stride `n`) for j in start..end.
-fn fill_rows(costs: &SegmentCosts, start: usize, end: usize, n: usize, block: &mut [f64]) {
+fn fill_rows(costs: &Costs, start: usize, end: usize, n: usize, block: &mut [f64]) {
     block
         .par_chunks_mut(n)
         .take(end - start)
@@ -235,7 +234,7 @@ fn fill_rows(costs: &SegmentCosts, start: usize, end: usize, n: usize, block: &m
 }
 
 /// All segment costs, row j (holding i = 0..j) starting at j(j-1)/2.
-fn cost_triangle(costs: &SegmentCosts) -> Vec<f64> {
+fn cost_triangle(costs: &Costs) -> Vec<f64> {
     let n = costs.frames();
     let mut rows: Vec<Vec<f64>> = (0..n)
         .into_par_iter()

@@ -12,8 +12,7 @@
 //! Passes repeat until neither kind improves: the result is a local optimum
 //! under both. Deterministic; no random numbers.
 
-use crate::objective::Objective;
-use crate::segment::SegmentCosts;
+use crate::objective::{Costs, Objective};
 
 /// Largest number of refinement rounds per call.
 const ROUNDS: usize = 100;
@@ -51,7 +50,7 @@ const TOLERANCE: f64 = 1e-12;
 
 /// Refines sorted key sets of one clip.
 pub(crate) struct Refiner<'a> {
-    costs: &'a SegmentCosts,
+    costs: &'a Costs,
     key_weight: f64,
     segment_weight: f64,
     window: usize,
@@ -64,7 +63,7 @@ pub(crate) struct Refiner<'a> {
 
 impl<'a> Refiner<'a> {
     pub(crate) fn new(
-        costs: &'a SegmentCosts,
+        costs: &'a Costs,
         key_weight: f64,
         segment_weight: f64,
         window: usize,
