@@ -144,7 +144,8 @@ impl Objective {
     ) -> Self {
         let costs = PositionCosts::new(motion, skeleton, interp, max_gap);
         let error_max = costs.ends_cost() / motion.frames().max(1) as f64;
-        let linear = error_max <= NEGLIGIBLE_EMAX * costs.variance();
+        // A clip whose points never move has no error to speak of, whatever rounding left.
+        let linear = costs.variance() == 0.0 || error_max <= NEGLIGIBLE_EMAX * costs.variance();
         Objective {
             costs: Costs::Positions(costs),
             weight,
@@ -218,9 +219,22 @@ impl Objective {
         }
     }
 
-    /// Fitness only, the quantity the optimizers compare.
+    /// Fitness only, the quantity the optimizers compare. Infinite when a
+    /// segment is not allowed (longer than the positions metric's gap).
     pub fn fitness(&self, keys: &[usize]) -> f64 {
-        self.key_weight() * keys.len() as f64 + self.segment_weight() * self.costs.total(keys)
+        self.key_weight() * keys.len() as f64
+            + weighted(self.segment_weight(), self.costs.total(keys))
+    }
+}
+
+/// `weight * cost`, keeping a forbidden (infinite) cost infinite even when
+/// the weight is 0 (a static clip), where the product would be NaN.
+#[inline]
+pub fn weighted(weight: f64, cost: f64) -> f64 {
+    if cost.is_infinite() {
+        f64::INFINITY
+    } else {
+        weight * cost
     }
 }
 

@@ -206,7 +206,8 @@ impl Context<'_> {
         for n in i + 1..j {
             let t = (n - i) as f64 / (j - i) as f64;
             for (k, joint) in self.skeleton.joints.iter().enumerate() {
-                s.local_pos[k] = ta[k].lerp(tb[k], t);
+                // a + t (b - a): exact when both keys agree, unlike a (1 - t) + b t.
+                s.local_pos[k] = ta[k] + (tb[k] - ta[k]) * t;
                 s.local_rot[k] = match self.interp {
                     Interpolation::Slerp => {
                         let b = if ra[k].dot(rb[k]) < 0.0 {
@@ -258,5 +259,26 @@ impl Context<'_> {
                 .sum::<f64>();
         }
         total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_segment_up_to_the_gap_is_tabulated() {
+        let clip = crate::bvh::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/static.bvh"
+        )))
+        .unwrap();
+        let costs = PositionCosts::new(&clip.motion, &clip.skeleton, Interpolation::Linear, 5);
+        for i in 0..20 {
+            for j in i + 1..20 {
+                let c = costs.cost(i, j);
+                assert_eq!(c.is_finite(), j - i <= 5, "{i}..{j}: {c}");
+            }
+        }
     }
 }

@@ -559,3 +559,31 @@ fn positions_metric_is_reported_and_its_gap_limit_is_named() {
     assert_eq!(c["metric"], "channels");
     assert!(c.get("max_gap").is_none());
 }
+
+#[test]
+fn static_clip_under_the_positions_gap_limit_needs_the_fewest_keys_that_fit() {
+    // Emax is 0, so only the key count and the gap limit matter: 20 frames, gaps <= 5.
+    for method in ["gwo", "optimal", "pso", "ga"] {
+        let v = extract_json(&[
+            fixture("static.bvh").to_str().unwrap(),
+            "--metric",
+            "positions",
+            "--max-gap",
+            "5",
+            "--method",
+            method,
+        ]);
+        let keys: Vec<u64> = serde_json::from_value(v["keyframes"].clone()).unwrap();
+        assert!(
+            keys.windows(2).all(|w| w[1] - w[0] <= 5),
+            "{method}: {keys:?}"
+        );
+        // Five keys is the least that fits; the exact solver must find it.
+        if method == "optimal" {
+            assert_eq!(keys.len(), 5, "{keys:?}");
+        } else {
+            assert!(keys.len() >= 5, "{method}: {keys:?}");
+        }
+        assert!(v["fitness"].as_f64().unwrap().is_finite());
+    }
+}

@@ -17,7 +17,7 @@ use serde_json::{Map, Value, json};
 
 use super::{Problem, Selection, Selector, trivial_keys};
 use crate::error::{Error, Result};
-use crate::objective::{Costs, Objective};
+use crate::objective::{Costs, Objective, weighted};
 
 /// Rows of segment costs computed together.
 const BLOCK: usize = 64;
@@ -75,7 +75,7 @@ pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
             let row = &block[(j - start) * n..(j - start) * n + j];
             let (mut value, mut from) = (f64::INFINITY, 0);
             for (i, cost) in row.iter().enumerate() {
-                let candidate = best[i] + segment_weight * cost;
+                let candidate = best[i] + weighted(segment_weight, *cost);
                 if candidate < value {
                     value = candidate;
                     from = i;

@@ -12,7 +12,7 @@
 //! Passes repeat until neither kind improves: the result is a local optimum
 //! under both. Deterministic; no random numbers.
 
-use crate::objective::{Costs, Objective};
+use crate::objective::{Costs, Objective, weighted};
 
 /// Largest number of refinement rounds per call.
 const ROUNDS: usize = 100;
@@ -101,7 +101,7 @@ impl<'a> Refiner<'a> {
     /// Fitness of segment a..b plus the key at b.
     #[inline]
     fn link(&self, a: usize, b: usize) -> f64 {
-        self.segment_weight * self.costs.cost(a, b) + self.key_weight
+        weighted(self.segment_weight, self.costs.cost(a, b)) + self.key_weight
     }
 
     /// Best split of a..b by one key: (position, fitness of a..q..b without the key at b).
@@ -111,7 +111,7 @@ impl<'a> Refiner<'a> {
             if Some(q) == skip {
                 continue;
             }
-            let v = self.link(a, q) + self.segment_weight * self.costs.cost(q, b);
+            let v = self.link(a, q) + weighted(self.segment_weight, self.costs.cost(q, b));
             if best.is_none_or(|(_, bv)| v < bv) {
                 best = Some((q, v));
             }
@@ -131,8 +131,8 @@ impl<'a> Refiner<'a> {
         let mut p = 1;
         while p + 1 < keys.len() {
             let (a, k, b) = (keys[p - 1], keys[p], keys[p + 1]);
-            let current = self.link(a, k) + self.segment_weight * self.costs.cost(k, b);
-            let dropped = self.segment_weight * self.costs.cost(a, b);
+            let current = self.link(a, k) + weighted(self.segment_weight, self.costs.cost(k, b));
+            let dropped = weighted(self.segment_weight, self.costs.cost(a, b));
             let moved = self
                 .best_split(a, b, Some(k))
                 .filter(|&(_, v)| v < current - self.slack);
@@ -153,7 +153,7 @@ impl<'a> Refiner<'a> {
         let mut p = 0;
         while p + 1 < keys.len() {
             let (a, b) = (keys[p], keys[p + 1]);
-            let whole = self.segment_weight * self.costs.cost(a, b);
+            let whole = weighted(self.segment_weight, self.costs.cost(a, b));
             if let Some((q, v)) = self.best_split(a, b, None)
                 && v < whole - self.slack
             {
@@ -215,7 +215,8 @@ impl<'a> Refiner<'a> {
         for j in 1..=span {
             let (mut value, mut from) = (f64::INFINITY, 0);
             for i in 0..j {
-                let v = self.best[i] + self.segment_weight * self.costs.cost(lo + i, lo + j);
+                let v =
+                    self.best[i] + weighted(self.segment_weight, self.costs.cost(lo + i, lo + j));
                 if v < value {
                     value = v;
                     from = i;
