@@ -96,6 +96,14 @@ impl ExtractConfig {
 /// Runs the configured method on `clip` and reports the keys.
 pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
     config.validate()?;
+    if let Metric::Positions { max_gap } = config.metric
+        && clip.motion.frames().saturating_mul(max_gap) > crate::positions::TABLE_LIMIT
+    {
+        return Err(crate::Error::Config(format!(
+            "--max-gap {max_gap} on {} frames needs more than 1 GiB for the positions table; use a smaller gap",
+            clip.motion.frames()
+        )));
+    }
     let objective = Objective::build(
         &clip.motion,
         &clip.skeleton,
@@ -118,12 +126,22 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         config.interp,
     );
     report.warnings.extend(selection.notes.iter().cloned());
-    if let Metric::Positions { max_gap } = config.metric
-        && selection.keys.windows(2).any(|w| w[1] - w[0] >= max_gap)
-    {
-        report.warnings.push(format!(
-            "a gap between keys reached --max-gap {max_gap}; a larger gap may fit better"
-        ));
+    if let Metric::Positions { max_gap } = config.metric {
+        let widest = selection
+            .keys
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .max()
+            .unwrap_or(0);
+        if widest > max_gap {
+            report.warnings.push(format!(
+                "keys are {widest} frames apart, more than --max-gap {max_gap} allows; the method found no key set within it"
+            ));
+        } else if widest == max_gap {
+            report.warnings.push(format!(
+                "a gap between keys reached --max-gap {max_gap}; a larger gap may fit better"
+            ));
+        }
     }
     if config.gap {
         let optimum = match &config.method {

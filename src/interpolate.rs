@@ -35,6 +35,12 @@ impl Interpolation {
     }
 }
 
+/// Whether slerp applies to a joint: its rotation channels name all three
+/// axes once. Other joints are interpolated linearly by both routes.
+pub(crate) fn slerps(channels: &[Channel]) -> bool {
+    euler_order(channels).is_some()
+}
+
 /// The Euler order of a joint whose rotation channels name all three axes once.
 fn euler_order(channels: &[Channel]) -> Option<(EulerRot, [usize; 3])> {
     let rot: Vec<(usize, Channel)> = channels

@@ -17,6 +17,9 @@ use crate::kinematics;
 use crate::motion::Motion;
 use crate::skeleton::{Channel, Skeleton};
 
+/// Largest table (entries) the positions metric builds: 1 GiB of f64.
+pub const TABLE_LIMIT: usize = 1 << 27;
+
 /// Banded table of joint-position segment costs.
 #[derive(Debug, Clone)]
 pub struct PositionCosts {
@@ -86,7 +89,13 @@ impl PositionCosts {
             / n.max(1) as f64;
         let width = gap.saturating_sub(1).max(1);
         let mut table = vec![f64::INFINITY; n * width];
+        let slerp_joint = skeleton
+            .joints
+            .iter()
+            .map(|j| crate::interpolate::slerps(&j.channels))
+            .collect();
         let ctx = Context {
+            slerp_joint,
             motion,
             skeleton,
             interp,
@@ -161,6 +170,8 @@ impl PositionCosts {
 }
 
 struct Context<'a> {
+    /// Per joint: slerped (three distinct rotation axes) or interpolated linearly, as `reconstruct_with` does.
+    slerp_joint: Vec<bool>,
     motion: &'a Motion,
     skeleton: &'a Skeleton,
     interp: Interpolation,
@@ -208,8 +219,9 @@ impl Context<'_> {
             for (k, joint) in self.skeleton.joints.iter().enumerate() {
                 // a + t (b - a): exact when both keys agree, unlike a (1 - t) + b t.
                 s.local_pos[k] = ta[k] + (tb[k] - ta[k]) * t;
-                s.local_rot[k] = match self.interp {
-                    Interpolation::Slerp => {
+                let slerp = self.interp == Interpolation::Slerp && self.slerp_joint[k];
+                s.local_rot[k] = match slerp {
+                    true => {
                         let b = if ra[k].dot(rb[k]) < 0.0 {
                             -rb[k]
                         } else {
@@ -217,7 +229,7 @@ impl Context<'_> {
                         };
                         ra[k].slerp(b, t)
                     }
-                    Interpolation::Linear => {
+                    false => {
                         let mut q = DQuat::IDENTITY;
                         for (c, channel) in joint.channels.iter().enumerate() {
                             let col = joint.first_column + c;

@@ -107,10 +107,11 @@ pub fn measure(clip: &Clip, objective: &Objective, keys: &[usize]) -> Measured {
     } else {
         0.0
     };
-    let normalised = if error_max > 0.0 {
-        error / error_max
-    } else {
+    // The same rule as the objective: a (numerically) zero Emax drops the error term.
+    let normalised = if objective.is_linear() {
         0.0
+    } else {
+        error / error_max
     };
     let weight = objective.weight();
     Measured {

@@ -587,3 +587,12 @@ fn static_clip_under_the_positions_gap_limit_needs_the_fewest_keys_that_fit() {
         assert!(v["fitness"].as_f64().unwrap().is_finite());
     }
 }
+
+#[test]
+fn positions_count_that_cannot_respect_the_gap_is_refused() {
+    gwo_keys()
+        .args(["extract", fixture("wave.bvh").to_str().unwrap(), "--metric", "positions", "--method", "optimal", "--count", "3"])
+        .assert()
+        .code(2)
+        .stderr("error: --count 3 cannot keep every gap between keys within --max-gap (use more keys or a larger gap)\n");
+}

@@ -314,3 +314,76 @@ mod positions_metric {
         }
     }
 }
+
+mod positions_consistency {
+    use super::*;
+    use gwo_keys::motion::Motion;
+    use gwo_keys::objective::{Metric, Objective};
+    use gwo_keys::report::measure;
+    use gwo_keys::skeleton::{Joint, Skeleton};
+
+    /// A root and a one-axis "knee" swinging across 180 degrees.
+    fn knee() -> Clip {
+        let joint = |name: &str, parent, channels: Vec<Channel>, first| Joint {
+            name: name.into(),
+            parent,
+            offset: [0.0, 1.0, 0.0],
+            channels,
+            first_column: first,
+            end_site: Some([0.0, 1.0, 0.0]),
+            line: 0,
+        };
+        let skeleton = Skeleton {
+            joints: vec![
+                joint(
+                    "root",
+                    None,
+                    vec![
+                        Channel::Xposition,
+                        Channel::Zrotation,
+                        Channel::Xrotation,
+                        Channel::Yrotation,
+                    ],
+                    0,
+                ),
+                joint("knee", Some(0), vec![Channel::Zrotation], 4),
+            ],
+        };
+        let values: Vec<f64> = (0..9)
+            .flat_map(|n| {
+                let t = n as f64;
+                [t * 0.5, 10.0 * t, 5.0, -3.0 * t, 170.0 + 5.0 * t]
+            })
+            .collect();
+        Clip {
+            path: "knee.bvh".into(),
+            skeleton,
+            motion: Motion::from_rows(9, 5, values),
+            frame_time: 0.1,
+            header_frames: 9,
+            warnings: vec![],
+        }
+    }
+
+    #[test]
+    fn table_and_report_agree_for_joints_with_fewer_than_three_axes() {
+        let clip = knee();
+        for interp in [Interpolation::Linear, Interpolation::Slerp] {
+            let obj = Objective::build(
+                &clip.motion,
+                &clip.skeleton,
+                0.3,
+                Metric::Positions { max_gap: 8 },
+                interp,
+            );
+            for keys in [vec![0, 8], vec![0, 3, 8], vec![0, 1, 5, 8]] {
+                let reported = measure(&clip, &obj, &keys).error;
+                let optimized = obj.error(&keys);
+                assert!(
+                    (reported - optimized).abs() <= 1e-9 * reported.max(1e-12),
+                    "{interp:?} {keys:?}: {reported} vs {optimized}"
+                );
+            }
+        }
+    }
+}

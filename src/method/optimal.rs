@@ -159,6 +159,11 @@ pub fn minimum_error_keys(objective: &Objective, count: usize) -> Result<Vec<usi
         best = next;
         parents.push(parent);
     }
+    if !best[n - 1].is_finite() {
+        return Err(Error::Config(format!(
+            "--count {count} cannot keep every gap between keys within --max-gap (use more keys or a larger gap)"
+        )));
+    }
     let mut keys = vec![n - 1];
     let mut j = n - 1;
     for parent in parents.iter().rev() {

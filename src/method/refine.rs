@@ -154,6 +154,15 @@ impl<'a> Refiner<'a> {
         while p + 1 < keys.len() {
             let (a, b) = (keys[p], keys[p + 1]);
             let whole = weighted(self.segment_weight, self.costs.cost(a, b));
+            if whole.is_infinite() && b - a >= 2 {
+                // A segment longer than the metric allows: split it in the middle
+                // until every part is allowed, whatever that costs in keys.
+                let q = a + (b - a) / 2;
+                keys.insert(p + 1, q);
+                self.mark(&[a, q, b]);
+                changed = true;
+                continue;
+            }
             if let Some((q, v)) = self.best_split(a, b, None)
                 && v < whole - self.slack
             {
