@@ -51,6 +51,53 @@ enum Command {
     Compare(CompareArgs),
     /// Rebuild a full-length BVH from a clip and its keys (as written by extract).
     Reconstruct(ReconstructArgs),
+    /// Draw the key poses as stick figures above a timeline of error and speed, as SVG.
+    Plot(PlotArgs),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ViewArg {
+    /// Side or front, whichever holds more of the root's travel.
+    Auto,
+    /// Looking along X (Z right, Y up).
+    Side,
+    /// Looking along Z (X right, Y up).
+    Front,
+    /// Looking down Y (X right, Z up).
+    Top,
+}
+
+impl ViewArg {
+    fn view(self) -> crate::plot::View {
+        match self {
+            ViewArg::Auto => crate::plot::View::Auto,
+            ViewArg::Side => crate::plot::View::Side,
+            ViewArg::Front => crate::plot::View::Front,
+            ViewArg::Top => crate::plot::View::Top,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+struct PlotArgs {
+    /// BVH file the keys belong to.
+    input: PathBuf,
+
+    /// Keys: a JSON report from extract (its `keyframes`) or a JSON array of frame indices.
+    #[arg(long, value_name = "FILE")]
+    keys: PathBuf,
+
+    /// Write the SVG here (atomically) instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+
+    /// Plane of the stick figures.
+    #[arg(long, value_enum, default_value_t = ViewArg::Auto)]
+    view: ViewArg,
+
+    /// How frames between keys are rebuilt for the error curve.
+    #[arg(long, value_enum, default_value_t = InterpArg::Linear)]
+    interp: InterpArg,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -225,6 +272,14 @@ struct ExtractArgs {
     /// Also write a BVH holding only the key poses, in order (frame indices are in the JSON).
     #[arg(long, value_name = "FILE")]
     write_keys: Option<PathBuf>,
+
+    /// Also draw the key poses and a timeline to this SVG file (as `gwo-keys plot`).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+
+    /// With --plot: plane of the stick figures.
+    #[arg(long, value_enum, default_value_t = ViewArg::Auto)]
+    view: ViewArg,
 }
 
 /// Knobs of the optimizers (GWO, and PSO/GA where they apply).
@@ -329,6 +384,10 @@ struct CompareArgs {
     #[arg(long)]
     plain: bool,
 
+    /// Also draw every method's keys on one timeline per file, to this SVG file.
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+
     #[command(flatten)]
     search: SearchArgs,
 }
@@ -367,6 +426,7 @@ pub fn run(cli: Cli) -> Result<u8> {
         Command::Info(args) => run_info(args).map(|()| 0),
         Command::Compare(args) => run_compare(args).map(|()| 0),
         Command::Reconstruct(args) => run_reconstruct(args).map(|()| 0),
+        Command::Plot(args) => run_plot(args).map(|()| 0),
     })
 }
 
@@ -552,6 +612,24 @@ fn run_compare(args: CompareArgs) -> Result<()> {
         .map(|p| bvh::load(p))
         .collect::<Result<Vec<Clip>>>()?;
     let comparison = compare::compare(&clips, &config)?;
+    if let Some(path) = &args.plot {
+        let mut svg = String::new();
+        for file in &comparison.files {
+            let rows: Vec<(String, Vec<usize>)> = file
+                .methods
+                .iter()
+                .map(|m| (m.method.clone(), m.runs[0].keyframes.clone()))
+                .collect();
+            let title = format!("{}: keys of every method (seed 0)", file.file);
+            svg.push_str(&crate::plot::methods_timeline(&title, file.frames, &rows)?);
+        }
+        if comparison.files.len() > 1 {
+            return Err(Error::Config(
+                "compare --plot takes a single input file".into(),
+            ));
+        }
+        write_atomic(path, svg.as_bytes())?;
+    }
     let text = match args.format {
         FormatArg::Markdown => table::markdown(&comparison),
         FormatArg::Csv => table::csv(&comparison),
@@ -595,6 +673,14 @@ fn read_keys(path: &std::path::Path, frames: usize) -> Result<Vec<usize>> {
         )));
     }
     Ok(keys)
+}
+
+fn run_plot(args: PlotArgs) -> Result<()> {
+    let clip = bvh::load(&args.input)?;
+    let keys = read_keys(&args.keys, clip.motion.frames())?;
+    let svg =
+        crate::plot::keyframe_sheet(&clip, &keys, args.interp.interpolation(), args.view.view())?;
+    emit(args.output.as_ref(), svg.as_bytes())
 }
 
 fn run_reconstruct(args: ReconstructArgs) -> Result<()> {
@@ -740,6 +826,11 @@ fn run_extract(args: ExtractArgs) -> Result<u8> {
     }
     let clip = bvh::load(input)?;
     let report = extract(&clip, &config)?;
+    if let Some(path) = &args.plot {
+        let svg =
+            crate::plot::keyframe_sheet(&clip, &report.keyframes, config.interp, args.view.view())?;
+        write_atomic(path, svg.as_bytes())?;
+    }
     if let Some(path) = &args.write_keys {
         let poses = key_poses(&clip, &report.keyframes);
         write_atomic(

@@ -20,6 +20,7 @@ pub mod method;
 pub mod motion;
 pub mod objective;
 pub mod output;
+pub mod plot;
 pub mod positions;
 pub mod report;
 pub mod segment;

@@ -1,0 +1,309 @@
+//! Pictures of keyframes as SVG: a contact sheet of the key poses as stick
+//! figures (the paper's Figure 1) above a timeline of the per-frame
+//! reconstruction error and pose speed with the keys marked, and, for
+//! `compare`, every method's keys on one timeline (the paper's Figure 2).
+//!
+//! Charts are drawn with plotters' SVG backend. Figures use one scale for the
+//! whole sheet, each centred on its own root, so similar motions give
+//! comparable sheets.
+
+use glam::DVec3;
+use plotters::prelude::*;
+
+use crate::bvh::Clip;
+use crate::error::{Error, Result};
+use crate::interpolate::{Interpolation, reconstruct_with};
+use crate::kinematics;
+
+/// The plane the stick figures are drawn in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// Looking along X: Z to the right, Y up.
+    Side,
+    /// Looking along Z: X to the right, Y up.
+    Front,
+    /// Looking down Y: X to the right, Z up.
+    Top,
+    /// Side or front, whichever holds more of the root's travel.
+    Auto,
+}
+
+impl View {
+    /// The two world axes drawn (right, up), as indices.
+    fn axes(self, clip: &Clip) -> (usize, usize) {
+        match self {
+            View::Side => (2, 1),
+            View::Front => (0, 1),
+            View::Top => (0, 2),
+            View::Auto => {
+                let roots: Vec<DVec3> = clip
+                    .motion
+                    .rows()
+                    .map(|row| kinematics::pose(&clip.skeleton, row)[0])
+                    .collect();
+                let spread = |axis: usize| {
+                    let v: Vec<f64> = roots.iter().map(|p| p[axis]).collect();
+                    let mean = v.iter().sum::<f64>() / v.len() as f64;
+                    v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>()
+                };
+                if spread(2) >= spread(0) {
+                    (2, 1)
+                } else {
+                    (0, 1)
+                }
+            }
+        }
+    }
+}
+
+fn plot_error<E: std::fmt::Debug>(e: E) -> Error {
+    Error::Config(format!("could not draw the plot: {e:?}"))
+}
+
+const CELL_W: u32 = 170;
+const CELL_H: u32 = 210;
+const TIMELINE_H: u32 = 260;
+const COLUMNS: usize = 6;
+
+/// Contact sheet of `keys` above a timeline, as an SVG document.
+pub fn keyframe_sheet(
+    clip: &Clip,
+    keys: &[usize],
+    interp: Interpolation,
+    view: View,
+) -> Result<String> {
+    let rows = keys.len().div_ceil(COLUMNS).max(1);
+    let width = CELL_W * COLUMNS as u32;
+    let height = CELL_H * rows as u32 + TIMELINE_H;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let (sheet, timeline) = root.split_vertically(CELL_H * rows as u32);
+        draw_sheet(&sheet, clip, keys, view, rows)?;
+        draw_timeline(&timeline, clip, keys, interp)?;
+        root.present().map_err(plot_error)?;
+    }
+    Ok(svg)
+}
+
+fn draw_sheet<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    clip: &Clip,
+    keys: &[usize],
+    view: View,
+    rows: usize,
+) -> Result<()> {
+    let (right, up) = view.axes(clip);
+    let poses: Vec<Vec<DVec3>> = keys
+        .iter()
+        .map(|&k| kinematics::pose(&clip.skeleton, clip.motion.frame(k)))
+        .collect();
+    let roots: Vec<DVec3> = clip
+        .motion
+        .rows()
+        .map(|row| kinematics::pose(&clip.skeleton, row)[0])
+        .collect();
+    // One scale for all figures: the widest and tallest extent around each figure's root.
+    let (mut half_w, mut lo, mut hi) = (1e-9f64, f64::INFINITY, f64::NEG_INFINITY);
+    for p in &poses {
+        for q in p {
+            half_w = half_w.max((q[right] - p[0][right]).abs());
+            lo = lo.min(q[up]);
+            hi = hi.max(q[up]);
+        }
+    }
+    let pad = 0.15 * (hi - lo).max(2.0 * half_w).max(1e-9);
+    let (lo, hi) = (lo - pad, hi + pad);
+    // Keep the aspect of the cell: world units per pixel equal on both axes.
+    let span_up = hi - lo;
+    let plot_h = CELL_H as f64 - 30.0;
+    let span_right = (span_up * CELL_W as f64 / plot_h).max(2.0 * (half_w + pad));
+    let cells = area.split_evenly((rows, COLUMNS));
+    let bones = kinematics::bones(&clip.skeleton);
+    for ((cell, pose), &key) in cells.iter().zip(&poses).zip(keys) {
+        let cx = pose[0][right];
+        let (label_area, figure_area) = {
+            let (f, l) = cell.split_vertically(CELL_H - 30);
+            (l, f)
+        };
+        let mut chart = ChartBuilder::on(&figure_area)
+            .margin(4)
+            .build_cartesian_2d((cx - span_right / 2.0)..(cx + span_right / 2.0), lo..hi)
+            .map_err(plot_error)?;
+        // The root's path, faint, behind the figure.
+        chart
+            .draw_series(LineSeries::new(
+                roots.iter().map(|r| (r[right], r[up])),
+                RGBColor(200, 200, 215),
+            ))
+            .map_err(plot_error)?;
+        for &(a, b) in &bones {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(pose[a][right], pose[a][up]), (pose[b][right], pose[b][up])],
+                    ShapeStyle::from(&RGBColor(40, 60, 140)).stroke_width(2),
+                )))
+                .map_err(plot_error)?;
+        }
+        let time = key as f64 * clip.frame_time;
+        label_area
+            .draw(&Text::new(
+                format!("frame {key} \u{b7} {time:.2} s"),
+                (8, 6),
+                ("sans-serif", 13).into_font().color(&BLACK),
+            ))
+            .map_err(plot_error)?;
+    }
+    Ok(())
+}
+
+/// Per-frame error of the reconstruction and pose speed (both scaled to 1).
+fn curves(clip: &Clip, keys: &[usize], interp: Interpolation) -> (Vec<f64>, Vec<f64>) {
+    let rebuilt = reconstruct_with(&clip.motion, &clip.skeleton, keys, interp);
+    let error: Vec<f64> = clip
+        .motion
+        .rows()
+        .zip(rebuilt.rows())
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>())
+        .collect();
+    let n = clip.motion.frames();
+    let speed: Vec<f64> = (0..n)
+        .map(|f| {
+            let (a, b) = (
+                clip.motion.frame(f.saturating_sub(1)),
+                clip.motion.frame((f + 1).min(n - 1)),
+            );
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    // Scale by the 98th percentile, so one jump (a T-pose lead-in) does not flatten the rest.
+    let scale = |v: Vec<f64>| {
+        let mut sorted = v.clone();
+        sorted.sort_by(f64::total_cmp);
+        let m = sorted
+            .get((sorted.len() * 98) / 100)
+            .copied()
+            .unwrap_or(0.0);
+        if m > 0.0 {
+            v.into_iter().map(|x| (x / m).min(1.05)).collect()
+        } else {
+            v
+        }
+    };
+    (scale(error), scale(speed))
+}
+
+fn draw_timeline<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    clip: &Clip,
+    keys: &[usize],
+    interp: Interpolation,
+) -> Result<()> {
+    let n = clip.motion.frames();
+    let (error, speed) = curves(clip, keys, interp);
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            format!("{} keys of {n} frames: reconstruction error and pose speed (each scaled to its 98th percentile)", keys.len()),
+            ("sans-serif", 15),
+        )
+        .margin(12)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(0f64..(n.max(2) - 1) as f64, 0f64..1.05)
+        .map_err(plot_error)?;
+    chart
+        .configure_mesh()
+        .x_desc("frame")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .disable_y_mesh()
+        .draw()
+        .map_err(plot_error)?;
+    for &k in keys {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(k as f64, 0.0), (k as f64, 1.05)],
+                RGBColor(230, 160, 60),
+            )))
+            .map_err(plot_error)?;
+    }
+    chart
+        .draw_series(LineSeries::new(
+            speed.iter().enumerate().map(|(f, &v)| (f as f64, v)),
+            RGBColor(120, 120, 120),
+        ))
+        .map_err(plot_error)?
+        .label("pose speed")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(120, 120, 120)));
+    chart
+        .draw_series(LineSeries::new(
+            error.iter().enumerate().map(|(f, &v)| (f as f64, v)),
+            RED,
+        ))
+        .map_err(plot_error)?
+        .label("reconstruction error")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_error)?;
+    Ok(())
+}
+
+/// One timeline row per method: `(method, keys)` for one clip of `frames` frames.
+pub fn methods_timeline(
+    title: &str,
+    frames: usize,
+    rows: &[(String, Vec<usize>)],
+) -> Result<String> {
+    let height = 80 + 34 * rows.len() as u32;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1020, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 15))
+            .margin(12)
+            .x_label_area_size(30)
+            .y_label_area_size(110)
+            .build_cartesian_2d(0f64..(frames.max(2) - 1) as f64, 0f64..rows.len() as f64)
+            .map_err(plot_error)?;
+        let count = rows.len();
+        chart
+            .configure_mesh()
+            .x_desc("frame")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .disable_y_mesh()
+            .y_labels(count * 2 + 1)
+            .y_label_formatter(&|y| {
+                let slot = (*y - 0.5).round();
+                if (*y - 0.5 - slot).abs() < 1e-6 && slot >= 0.0 && (slot as usize) < count {
+                    let (name, _) = &rows[count - 1 - slot as usize];
+                    name.clone()
+                } else {
+                    String::new()
+                }
+            })
+            .draw()
+            .map_err(plot_error)?;
+        for (r, (_, keys)) in rows.iter().enumerate() {
+            let y = (count - 1 - r) as f64;
+            for &k in keys {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(k as f64, y + 0.15), (k as f64, y + 0.85)],
+                        ShapeStyle::from(&RGBColor(40, 60, 140)).stroke_width(2),
+                    )))
+                    .map_err(plot_error)?;
+            }
+        }
+        root.present().map_err(plot_error)?;
+    }
+    Ok(svg)
+}
