@@ -57,7 +57,7 @@ enum Command {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ViewArg {
-    /// Side or front, whichever holds more of the root's travel.
+    /// The side, front or top plane, whichever holds the most joint motion.
     Auto,
     /// Looking along X (Z right, Y up).
     Side,

@@ -24,7 +24,7 @@ pub enum View {
     Front,
     /// Looking down Y: X to the right, Z up.
     Top,
-    /// Side or front, whichever holds more of the root's travel.
+    /// The side, front or top plane, whichever holds the most joint motion.
     Auto,
 }
 
@@ -36,21 +36,31 @@ impl View {
             View::Front => (0, 1),
             View::Top => (0, 2),
             View::Auto => {
-                let roots: Vec<DVec3> = clip
-                    .motion
-                    .rows()
-                    .map(|row| kinematics::pose(&clip.skeleton, row)[0])
-                    .collect();
-                let spread = |axis: usize| {
-                    let v: Vec<f64> = roots.iter().map(|p| p[axis]).collect();
-                    let mean = v.iter().sum::<f64>() / v.len() as f64;
-                    v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>()
-                };
-                if spread(2) >= spread(0) {
-                    (2, 1)
-                } else {
-                    (0, 1)
+                // The plane holding the most motion of all joints over the clip.
+                let mut sum = [0.0f64; 3];
+                let mut sq = [0.0f64; 3];
+                let mut count = 0.0;
+                for row in clip.motion.rows() {
+                    for p in kinematics::pose(&clip.skeleton, row) {
+                        for a in 0..3 {
+                            sum[a] += p[a];
+                            sq[a] += p[a] * p[a];
+                        }
+                        count += 1.0;
+                    }
                 }
+                let var: Vec<f64> = (0..3)
+                    .map(|a| sq[a] / count - (sum[a] / count).powi(2))
+                    .collect();
+                let planes = [
+                    ((2, 1), var[2] + var[1]),
+                    ((0, 1), var[0] + var[1]),
+                    ((0, 2), var[0] + var[2]),
+                ];
+                planes
+                    .iter()
+                    .fold(planes[0], |best, p| if p.1 > best.1 { *p } else { best })
+                    .0
             }
         }
     }
