@@ -264,10 +264,11 @@ struct ExtractArgs {
     #[arg(long, value_enum, default_value_t = MetricArg::Channels)]
     metric: MetricArg,
 
-    /// With --metric positions: longest allowed distance between consecutive keys, in frames
-    /// (every method, and the exact solver, works within it; cost grows as N x G^2).
-    #[arg(long, default_value_t = 64, value_name = "G")]
-    max_gap: usize,
+    /// Longest allowed distance between consecutive keys, in frames; every method and the exact
+    /// solver work within it. Channels: no limit by default (the exact solver is O(N x G), and
+    /// above 20000 frames needs it). Positions: 64 by default (cost grows as N x G^2).
+    #[arg(long, value_name = "G")]
+    max_gap: Option<usize>,
 
     /// Also write a BVH holding only the key poses, in order (frame indices are in the JSON).
     #[arg(long, value_name = "FILE")]
@@ -545,6 +546,13 @@ fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
         MethodArg::Simplify => Method::Simplify(Simplify { count }),
         MethodArg::Optimal => Method::Optimal(Optimal { weight, count }),
     };
+    if let Some(gap) = args.max_gap
+        && gap < 2
+    {
+        return Err(Error::Config(format!(
+            "--max-gap must be at least 2, got {gap}"
+        )));
+    }
     let config = ExtractConfig {
         method,
         weight,
@@ -553,17 +561,16 @@ fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
         metric: match args.metric {
             MetricArg::Channels => Metric::Channels,
             MetricArg::Positions => {
-                if args.max_gap < 2 {
+                let gap = args.max_gap.unwrap_or(64);
+                if gap > 100_000 {
                     return Err(Error::Config(format!(
-                        "--max-gap must be at least 2, got {}",
-                        args.max_gap
+                        "--max-gap must be at most 100000, got {gap}"
                     )));
                 }
-                Metric::Positions {
-                    max_gap: args.max_gap,
-                }
+                Metric::Positions { max_gap: gap }
             }
         },
+        max_gap: args.max_gap,
     };
     config.validate()?;
     Ok(config)

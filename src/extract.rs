@@ -72,6 +72,8 @@ pub struct ExtractConfig {
     pub interp: Interpolation,
     /// The error the methods minimise.
     pub metric: Metric,
+    /// With the channel metric: longest allowed distance between keys (`None`: no limit).
+    pub max_gap: Option<usize>,
 }
 
 impl ExtractConfig {
@@ -104,13 +106,16 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
             clip.motion.frames()
         )));
     }
-    let objective = Objective::build(
+    let mut objective = Objective::build(
         &clip.motion,
         &clip.skeleton,
         config.weight,
         config.metric,
         config.interp,
     );
+    if let (Metric::Channels, Some(gap)) = (config.metric, config.max_gap) {
+        objective = objective.with_max_gap(gap);
+    }
     let selector = config.method.selector();
     let start = Instant::now();
     let problem = Problem::with_skeleton(&clip.motion, &clip.skeleton, &objective);
@@ -126,7 +131,8 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         config.interp,
     );
     report.warnings.extend(selection.notes.iter().cloned());
-    if let Metric::Positions { max_gap } = config.metric {
+    let max_gap = objective.costs().max_gap();
+    if max_gap != usize::MAX {
         let widest = selection
             .keys
             .windows(2)
@@ -143,11 +149,13 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
             ));
         }
     }
+
     if config.gap {
         let optimum = match &config.method {
             // Already the optimum: no need to solve again.
             Method::Optimal(Optimal { count: None, .. }) => report.fitness,
             _ => {
+                optimal::check_size(&objective)?;
                 let best = optimal::minimum_fitness_keys(&objective);
                 measure(clip, &objective, &best).fitness
             }

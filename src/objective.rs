@@ -51,6 +51,14 @@ impl Costs {
         keys.windows(2).map(|w| self.cost(w[0], w[1])).sum()
     }
 
+    /// Longest allowed segment (`usize::MAX`: no limit).
+    pub fn max_gap(&self) -> usize {
+        match self {
+            Costs::Channels(c) => c.max_gap(),
+            Costs::Positions(p) => p.max_gap(),
+        }
+    }
+
     /// The metric's name in reports.
     pub fn metric(&self) -> &'static str {
         match self {
@@ -130,6 +138,15 @@ impl Objective {
                 Objective::positions(motion, skeleton, weight, interp, max_gap)
             }
         }
+    }
+
+    /// Forbids segments longer than `gap` frames in the channel metric
+    /// (the positions metric has its own gap).
+    pub fn with_max_gap(mut self, gap: usize) -> Self {
+        if let Costs::Channels(c) = self.costs {
+            self.costs = Costs::Channels(c.with_max_gap(gap));
+        }
+        self
     }
 
     /// The objective on joint positions (`--metric positions`): segments of at

@@ -41,7 +41,7 @@ pub struct Report {
     pub fitness: f64,
     /// The error E measures: `channels` (the paper) or `positions`.
     pub metric: String,
-    /// With `positions`: the longest allowed distance between consecutive keys.
+    /// The longest allowed distance between consecutive keys, when limited (`--max-gap`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_gap: Option<usize>,
     /// How frames between keys are rebuilt for the position figures (and the positions metric).
@@ -150,10 +150,7 @@ impl Report {
             error_max: m.error_max,
             fitness: m.fitness,
             metric: objective.costs().metric().to_string(),
-            max_gap: match objective.costs() {
-                Costs::Positions(p) => Some(p.max_gap()),
-                Costs::Channels(_) => None,
-            },
+            max_gap: Some(objective.costs().max_gap()).filter(|&g| g != usize::MAX),
             interp: interp.name().to_string(),
             position_rmse: pos.rmse,
             position_max: PositionMax {

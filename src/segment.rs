@@ -34,6 +34,8 @@ pub struct SegmentCosts {
     sum_sq: Vec<f64>,
     /// Whether this CPU has AVX2 (same arithmetic, four lanes per instruction).
     avx2: bool,
+    /// Longest allowed segment; longer ones cost infinity (`--max-gap`).
+    gap: usize,
     /// cost(i, i + len) for len in 2..=SHORT, at `(len - 2) * frames + i`,
     /// summed frame by frame: dense key sets are mostly short segments, and
     /// short segments of smooth motion cost little, which is where the
@@ -106,6 +108,7 @@ impl SegmentCosts {
             sum_sq,
             avx2: has_avx2(),
             short: Vec::new(),
+            gap: usize::MAX,
         }
         .with_short_table()
     }
@@ -127,6 +130,17 @@ impl SegmentCosts {
         self.frames
     }
 
+    /// Forbids segments longer than `gap` frames (they cost infinity).
+    pub fn with_max_gap(mut self, gap: usize) -> Self {
+        self.gap = gap.max(1);
+        self
+    }
+
+    /// Longest allowed segment (`usize::MAX`: no limit).
+    pub fn max_gap(&self) -> usize {
+        self.gap
+    }
+
     /// Number of channels that vary over the clip (the ones that cost anything).
     pub fn varying_channels(&self) -> usize {
         self.width
@@ -140,6 +154,9 @@ impl SegmentCosts {
         let len = j - i;
         if len < 2 {
             return 0.0;
+        }
+        if len > self.gap {
+            return f64::INFINITY;
         }
         if len <= SHORT {
             return self.short[(len - 2) * self.frames + i];

@@ -596,3 +596,24 @@ fn positions_count_that_cannot_respect_the_gap_is_refused() {
         .code(2)
         .stderr("error: --count 3 cannot keep every gap between keys within --max-gap (use more keys or a larger gap)\n");
 }
+
+#[test]
+fn exact_solver_on_a_long_clip_asks_for_a_gap_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("long.bvh");
+    let mut text = String::from(
+        "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xposition\n}\nMOTION\nFrames: 20001\nFrame Time: 0.01\n",
+    );
+    for n in 0..20001 {
+        text.push_str(&format!("{}\n", ((n as f64) * 0.01).sin()));
+    }
+    std::fs::write(&path, text).unwrap();
+    let p = path.to_str().unwrap();
+    gwo_keys().args(["extract", p, "--method", "optimal"]).assert().code(2).stderr(
+        "error: the exact solver is O(N^2) and this clip has 20001 frames: give --max-gap G (the longest distance between keys, e.g. 1000) for an answer exact within it\n",
+    );
+    let v = extract_json(&[p, "--method", "optimal", "--max-gap", "400"]);
+    assert_eq!(v["max_gap"], 400);
+    let keys: Vec<u64> = serde_json::from_value(v["keyframes"].clone()).unwrap();
+    assert!(keys.windows(2).all(|w| w[1] - w[0] <= 400));
+}

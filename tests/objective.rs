@@ -87,6 +87,7 @@ fn every_reported_number_is_recomputable_from_the_keys() {
                 gap: true,
                 interp: gwo_keys::interpolate::Interpolation::Linear,
                 metric: gwo_keys::objective::Metric::Channels,
+                max_gap: None,
             };
             let r = extract(&clip, &config).unwrap();
             assert_eq!(r.frames, n);
@@ -221,6 +222,20 @@ proptest! {
             pool.install(|| gwo.select(&Problem::new(&m, &obj)).unwrap())
         };
         prop_assert_eq!(on(1), on(2));
+    }
+
+    #[test]
+    fn exact_solver_with_a_gap_limit_equals_brute_force_within_it(m in motion_strategy(), gap in 2usize..6) {
+        let rows = rows_of(&m);
+        let obj = Objective::new(&m, 0.3).with_max_gap(gap);
+        let keys = optimal::minimum_fitness_keys(&obj);
+        prop_assert!(keys.windows(2).all(|w| w[1] - w[0] <= gap));
+        let best = all_key_sets(rows.len())
+            .iter()
+            .filter(|k| k.windows(2).all(|w| w[1] - w[0] <= gap))
+            .map(|k| naive_fitness(&rows, k, 0.3))
+            .fold(f64::INFINITY, f64::min);
+        prop_assert!(rel_diff(naive_fitness(&rows, &keys, 0.3), best) <= 1e-9);
     }
 
     #[test]

@@ -48,6 +48,7 @@ impl Selector for Optimal {
     }
 
     fn select(&self, problem: &Problem<'_>) -> Result<Selection> {
+        check_size(problem.objective)?;
         let keys = match self.count {
             None => minimum_fitness_keys(problem.objective),
             Some(count) => minimum_error_keys(problem.objective, count)?,
@@ -56,7 +57,23 @@ impl Selector for Optimal {
     }
 }
 
+/// Clips above this many frames need a gap limit for the exact solver.
+pub const UNBOUNDED_LIMIT: usize = 20_000;
+
+/// Refuses an O(N^2) solve on a long clip without `--max-gap`.
+pub fn check_size(objective: &Objective) -> Result<()> {
+    let n = objective.frames();
+    if n > UNBOUNDED_LIMIT && objective.costs().max_gap() >= n {
+        return Err(Error::Config(format!(
+            "the exact solver is O(N^2) and this clip has {n} frames: give --max-gap G \
+             (the longest distance between keys, e.g. 1000) for an answer exact within it"
+        )));
+    }
+    Ok(())
+}
+
 /// The key set of least fitness (eq. 9). Ties go to the longer last segment.
+/// Segments longer than the objective's gap are not considered: O(N x gap).
 pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
     let n = objective.frames();
     if let Some(keys) = trivial_keys(n) {
@@ -72,9 +89,10 @@ pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
         let end = (start + BLOCK).min(n);
         fill_rows(objective.costs(), start, end, n, &mut block);
         for j in start..end {
-            let row = &block[(j - start) * n..(j - start) * n + j];
+            let lo = j.saturating_sub(objective.costs().max_gap());
+            let row = &block[(j - start) * n + lo..(j - start) * n + j];
             let (mut value, mut from) = (f64::INFINITY, 0);
-            for (i, cost) in row.iter().enumerate() {
+            for (i, cost) in (lo..).zip(row) {
                 let candidate = best[i] + weighted(segment_weight, *cost);
                 if candidate < value {
                     value = candidate;
@@ -110,6 +128,7 @@ pub fn minimum_error_keys(objective: &Objective, count: usize) -> Result<Vec<usi
         )));
     }
     let costs = objective.costs();
+    let gap = costs.max_gap();
     let triangle = (n * (n - 1) / 2 <= TRIANGLE_LIMIT).then(|| cost_triangle(costs));
     // best[j] after layer k: least error of k+1 keys ending at j.
     let mut best = vec![f64::INFINITY; n];
@@ -124,7 +143,7 @@ pub fn minimum_error_keys(objective: &Objective, count: usize) -> Result<Vec<usi
         let mut parent = vec![0u32; n];
         let relax = |j: usize, row: &[f64]| -> (f64, u32) {
             let (mut value, mut from) = (f64::INFINITY, 0u32);
-            for i in layer - 1..j {
+            for i in (layer - 1).max(j.saturating_sub(gap))..j {
                 let candidate = best[i] + row[i];
                 if candidate < value {
                     value = candidate;
@@ -189,13 +208,14 @@ pub fn minimum_errors_up_to(objective: &Objective, max_count: usize) -> Vec<f64>
         return out;
     }
     let costs = objective.costs();
+    let gap = costs.max_gap();
     let triangle = (n * (n - 1) / 2 <= TRIANGLE_LIMIT).then(|| cost_triangle(costs));
     let mut block = vec![0.0; if triangle.is_some() { 0 } else { BLOCK * n }];
     let mut best = vec![f64::INFINITY; n];
     best[0] = 0.0;
     for layer in 1..max_count {
         let relax = |j: usize, row: &[f64]| -> f64 {
-            (layer - 1..j)
+            ((layer - 1).max(j.saturating_sub(gap))..j)
                 .map(|i| best[i] + row[i])
                 .fold(f64::INFINITY, f64::min)
         };
@@ -232,7 +252,8 @@ fn fill_rows(costs: &Costs, start: usize, end: usize, n: usize, block: &mut [f64
         .enumerate()
         .for_each(|(r, row)| {
             let j = start + r;
-            for (i, slot) in row[..j].iter_mut().enumerate() {
+            let lo = j.saturating_sub(costs.max_gap());
+            for (i, slot) in (lo..).zip(row[lo..j].iter_mut()) {
                 *slot = costs.cost(i, j);
             }
         });
