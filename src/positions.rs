@@ -140,9 +140,9 @@ impl PositionCosts {
         self.interp
     }
 
-    /// Longest segment allowed.
+    /// Longest segment allowed (`usize::MAX` when the limit covers the whole clip).
     pub fn max_gap(&self) -> usize {
-        self.gap
+        if self.gap >= self.frames.saturating_sub(1) { usize::MAX } else { self.gap }
     }
 
     /// Summed squared joint-position error of the interior of `i..j`; infinite beyond the gap.
