@@ -142,7 +142,11 @@ impl PositionCosts {
 
     /// Longest segment allowed (`usize::MAX` when the limit covers the whole clip).
     pub fn max_gap(&self) -> usize {
-        if self.gap >= self.frames.saturating_sub(1) { usize::MAX } else { self.gap }
+        if self.gap >= self.frames.saturating_sub(1) {
+            usize::MAX
+        } else {
+            self.gap
+        }
     }
 
     /// Summed squared joint-position error of the interior of `i..j`; infinite beyond the gap.

@@ -285,7 +285,7 @@ fn every_malformed_fixture_fails_with_its_expected_line() {
         );
         cases += 1;
     }
-    assert!(cases >= 15, "only {cases} malformed cases");
+    assert!(cases >= 40, "only {cases} malformed cases");
 }
 
 #[test]

@@ -93,3 +93,36 @@ fn six_channels_on_every_joint_and_per_joint_rotation_orders() {
     assert_eq!(orders, ["ZXY", "XYZ", "YZX"]);
     assert_eq!(clip.skeleton.joints[2].first_column, 12);
 }
+
+/// A chain of `depth` joints below one root, optionally missing its last brace.
+fn deep(depth: usize, closed: bool) -> String {
+    let mut text = String::from("HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n");
+    for i in 0..depth {
+        text.push_str(&format!("JOINT j{i}\n{{\nOFFSET 0 1 0\n"));
+    }
+    text.push_str(&"}\n".repeat(depth));
+    if closed {
+        text.push_str("}\n");
+    }
+    text.push_str("MOTION\nFrames: 1\nFrame Time: 0.1\n0\n");
+    text
+}
+
+#[test]
+fn hundred_thousand_levels_neither_overflow_nor_hang() {
+    let clip = bvh::parse(
+        deep(100_000, true).as_bytes(),
+        std::path::Path::new("deep.bvh"),
+    )
+    .unwrap();
+    assert_eq!(clip.skeleton.joints.len(), 100_001);
+    let err = bvh::parse(
+        deep(100_000, false).as_bytes(),
+        std::path::Path::new("deep.bvh"),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "deep.bvh:400006: MOTION inside joint 'r' opened at line 2 (missing '}')"
+    );
+}

@@ -72,15 +72,24 @@ pub(crate) fn tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
         .filter(|t| !t.is_empty())
 }
 
-/// Renders a token for an error message, replacing invalid UTF-8 and keeping it short.
+/// Renders a token for a one-line error message: invalid UTF-8 replaced,
+/// control characters escaped (so binary garbage cannot break the line or
+/// the terminal), at most 40 characters.
 pub(crate) fn show(token: &[u8]) -> String {
     let text = String::from_utf8_lossy(token);
-    if text.chars().count() > 40 {
-        let short: String = text.chars().take(40).collect();
-        format!("{short}...")
-    } else {
-        text.into_owned()
+    let mut out = String::new();
+    for (k, c) in text.chars().enumerate() {
+        if k == 40 {
+            out.push_str("...");
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
     }
+    out
 }
 
 #[cfg(test)]
@@ -103,6 +112,13 @@ mod tests {
         let mut lines = Lines::new(b"a\rb\r\rc\r");
         let all: Vec<&[u8]> = std::iter::from_fn(|| lines.next_line()).collect();
         assert_eq!(all, vec![&b"a"[..], b"b", b"", b"c"]);
+    }
+
+    #[test]
+    fn shown_tokens_stay_on_one_line() {
+        assert_eq!(show(b"a\x1b[2Jb\x07"), "a\\u{1b}[2Jb\\u{7}");
+        assert_eq!(show(&[b'x'; 50]), format!("{}...", "x".repeat(40)));
+        assert_eq!(show(b"\xff1"), "\u{fffd}1");
     }
 
     #[test]
