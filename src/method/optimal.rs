@@ -127,53 +127,19 @@ pub fn minimum_error_keys(objective: &Objective, count: usize) -> Result<Vec<usi
              back-pointers (keys x frames must stay below {PARENT_LIMIT})"
         )));
     }
-    let costs = objective.costs();
-    let gap = costs.max_gap();
-    let triangle = (n * (n - 1) / 2 <= TRIANGLE_LIMIT).then(|| cost_triangle(costs));
+    let mut layers = Layers::new(objective.costs());
     // best[j] after layer k: least error of k+1 keys ending at j.
     let mut best = vec![f64::INFINITY; n];
     best[0] = 0.0;
     let mut parents: Vec<Vec<u32>> = Vec::with_capacity(count - 1);
-    let mut block = vec![0.0; if triangle.is_some() { 0 } else { BLOCK * n }];
     for layer in 1..count {
         // Key `layer` sits at j in layer..=n-count+layer so that the rest still fit.
-        let lo = layer;
-        let hi = n - count + layer;
+        let (lo, hi) = (layer, n - count + layer);
         let mut next = vec![f64::INFINITY; n];
         let mut parent = vec![0u32; n];
-        let relax = |j: usize, row: &[f64]| -> (f64, u32) {
-            let (mut value, mut from) = (f64::INFINITY, 0u32);
-            for i in (layer - 1).max(j.saturating_sub(gap))..j {
-                let candidate = best[i] + row[i];
-                if candidate < value {
-                    value = candidate;
-                    from = i as u32;
-                }
-            }
-            (value, from)
-        };
-        match &triangle {
-            Some(tri) => {
-                let results: Vec<(f64, u32)> = (lo..=hi)
-                    .into_par_iter()
-                    .map(|j| relax(j, &tri[j * (j - 1) / 2..j * (j - 1) / 2 + j]))
-                    .collect();
-                for (j, (value, from)) in (lo..=hi).zip(results) {
-                    next[j] = value;
-                    parent[j] = from;
-                }
-            }
-            None => {
-                for start in (lo..=hi).step_by(BLOCK) {
-                    let end = (start + BLOCK).min(hi + 1);
-                    fill_rows(costs, start, end, n, &mut block);
-                    for j in start..end {
-                        let (value, from) = relax(j, &block[(j - start) * n..(j - start) * n + j]);
-                        next[j] = value;
-                        parent[j] = from;
-                    }
-                }
-            }
+        for (j, (value, from)) in (lo..=hi).zip(layers.relax(&best, layer, lo, hi)) {
+            next[j] = value;
+            parent[j] = from;
         }
         best = next;
         parents.push(parent);
@@ -207,41 +173,73 @@ pub fn minimum_errors_up_to(objective: &Objective, max_count: usize) -> Vec<f64>
         }
         return out;
     }
-    let costs = objective.costs();
-    let gap = costs.max_gap();
-    let triangle = (n * (n - 1) / 2 <= TRIANGLE_LIMIT).then(|| cost_triangle(costs));
-    let mut block = vec![0.0; if triangle.is_some() { 0 } else { BLOCK * n }];
+    let mut layers = Layers::new(objective.costs());
     let mut best = vec![f64::INFINITY; n];
     best[0] = 0.0;
     for layer in 1..max_count {
-        let relax = |j: usize, row: &[f64]| -> f64 {
-            ((layer - 1).max(j.saturating_sub(gap))..j)
-                .map(|i| best[i] + row[i])
-                .fold(f64::INFINITY, f64::min)
-        };
         let mut next = vec![f64::INFINITY; n];
-        match &triangle {
-            Some(tri) => {
-                let values: Vec<f64> = (layer..n)
-                    .into_par_iter()
-                    .map(|j| relax(j, &tri[j * (j - 1) / 2..j * (j - 1) / 2 + j]))
-                    .collect();
-                next[layer..].copy_from_slice(&values);
-            }
-            None => {
-                for start in (layer..n).step_by(BLOCK) {
-                    let end = (start + BLOCK).min(n);
-                    fill_rows(costs, start, end, n, &mut block);
-                    for j in start..end {
-                        next[j] = relax(j, &block[(j - start) * n..(j - start) * n + j]);
-                    }
-                }
-            }
+        for (j, (value, _)) in (layer..n).zip(layers.relax(&best, layer, layer, n - 1)) {
+            next[j] = value;
         }
         best = next;
         out[layer + 1] = best[n - 1] / n as f64;
     }
     out
+}
+
+/// The segment costs of the fixed-count recursion, cached as a triangle when
+/// small enough, else recomputed a block of rows at a time for each layer.
+struct Layers<'a> {
+    costs: &'a Costs,
+    triangle: Option<Vec<f64>>,
+    block: Vec<f64>,
+}
+
+impl<'a> Layers<'a> {
+    fn new(costs: &'a Costs) -> Self {
+        let n = costs.frames();
+        let triangle = (n * (n - 1) / 2 <= TRIANGLE_LIMIT).then(|| cost_triangle(costs));
+        let block = vec![0.0; if triangle.is_some() { 0 } else { BLOCK * n }];
+        Layers {
+            costs,
+            triangle,
+            block,
+        }
+    }
+
+    /// For each j in lo..=hi: the least best[i] + cost(i, j) over i >= layer - 1
+    /// within the gap, and that i (the first among equals).
+    fn relax(&mut self, best: &[f64], layer: usize, lo: usize, hi: usize) -> Vec<(f64, u32)> {
+        let (n, gap) = (self.costs.frames(), self.costs.max_gap());
+        let pick = |j: usize, row: &[f64]| -> (f64, u32) {
+            let (mut value, mut from) = (f64::INFINITY, 0u32);
+            for i in (layer - 1).max(j.saturating_sub(gap))..j {
+                let candidate = best[i] + row[i];
+                if candidate < value {
+                    value = candidate;
+                    from = i as u32;
+                }
+            }
+            (value, from)
+        };
+        match &self.triangle {
+            Some(tri) => (lo..=hi)
+                .into_par_iter()
+                .map(|j| pick(j, &tri[j * (j - 1) / 2..j * (j - 1) / 2 + j]))
+                .collect(),
+            None => {
+                let mut out = Vec::with_capacity(hi + 1 - lo);
+                for start in (lo..=hi).step_by(BLOCK) {
+                    let end = (start + BLOCK).min(hi + 1);
+                    fill_rows(self.costs, start, end, n, &mut self.block);
+                    for j in start..end {
+                        out.push(pick(j, &self.block[(j - start) * n..(j - start) * n + j]));
+                    }
+                }
+                out
+            }
+        }
+    }
 }
 
 /// Writes cost(i, j) for i < j into row `j - start` (stride `n`) for j in start..end.
@@ -334,6 +332,26 @@ mod tests {
                 (least - e).abs() <= 1e-9 * e.max(1e-9),
                 "{k}: {least} vs {e}"
             );
+        }
+    }
+
+    #[test]
+    fn cached_and_recomputed_costs_relax_alike() {
+        let obj = Objective::new(&corners(), 0.3).with_max_gap(9);
+        let mut cached = Layers::new(obj.costs());
+        let mut blocks = Layers::new(obj.costs());
+        blocks.triangle = None;
+        blocks.block = vec![0.0; BLOCK * obj.frames()];
+        let mut best = vec![f64::INFINITY; obj.frames()];
+        best[0] = 0.0;
+        for layer in 1..5 {
+            let a = cached.relax(&best, layer, layer, obj.frames() - 1);
+            let b = blocks.relax(&best, layer, layer, obj.frames() - 1);
+            assert_eq!(a, b);
+            best = vec![f64::INFINITY; obj.frames()];
+            for (j, (v, _)) in (layer..).zip(&a) {
+                best[j] = *v;
+            }
         }
     }
 
