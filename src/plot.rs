@@ -13,7 +13,7 @@ use plotters::prelude::*;
 use crate::bvh::Clip;
 use crate::error::{Error, Result};
 use crate::interpolate::{Interpolation, reconstruct_with};
-use crate::kinematics;
+use crate::kinematics::{self, Pose};
 
 /// The plane the stick figures are drawn in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,8 +29,8 @@ pub enum View {
 }
 
 impl View {
-    /// The two world axes drawn (right, up), as indices.
-    fn axes(self, clip: &Clip) -> (usize, usize) {
+    /// The two world axes drawn (right, up), as indices; `poses` holds every frame.
+    fn axes(self, poses: &[Pose]) -> (usize, usize) {
         match self {
             View::Side => (2, 1),
             View::Front => (0, 1),
@@ -40,8 +40,8 @@ impl View {
                 let mut sum = [0.0f64; 3];
                 let mut sq = [0.0f64; 3];
                 let mut count = 0.0;
-                for row in clip.motion.rows() {
-                    for p in kinematics::pose(&clip.skeleton, row) {
+                for pose in poses {
+                    for p in pose {
                         for a in 0..3 {
                             sum[a] += p[a];
                             sq[a] += p[a] * p[a];
@@ -104,20 +104,18 @@ fn draw_sheet<DB: DrawingBackend>(
     view: View,
     rows: usize,
 ) -> Result<()> {
-    let (right, up) = view.axes(clip);
-    let poses: Vec<Vec<DVec3>> = keys
-        .iter()
-        .map(|&k| kinematics::pose(&clip.skeleton, clip.motion.frame(k)))
-        .collect();
-    let roots: Vec<DVec3> = clip
+    let all: Vec<Pose> = clip
         .motion
         .rows()
-        .map(|row| kinematics::pose(&clip.skeleton, row)[0])
+        .map(|row| kinematics::pose(&clip.skeleton, row))
         .collect();
+    let (right, up) = view.axes(&all);
+    let poses: Vec<&Pose> = keys.iter().map(|&k| &all[k]).collect();
+    let roots: Vec<DVec3> = all.iter().map(|p| p[0]).collect();
     // One scale for all figures: the widest and tallest extent around each figure's root.
     let (mut half_w, mut lo, mut hi) = (1e-9f64, f64::INFINITY, f64::NEG_INFINITY);
     for p in &poses {
-        for q in p {
+        for q in p.iter() {
             half_w = half_w.max((q[right] - p[0][right]).abs());
             lo = lo.min(q[up]);
             hi = hi.max(q[up]);

@@ -55,8 +55,11 @@ impl PositionCosts {
         let joints = skeleton.joints.len();
         let mut rotations = Vec::with_capacity(n * joints);
         let mut translations = Vec::with_capacity(n * joints);
+        let mut poses: Vec<Vec<DVec3>> = Vec::with_capacity(n);
         for row in motion.rows() {
-            for (r, t) in kinematics::local_transforms(skeleton, row) {
+            let local = kinematics::local_transforms(skeleton, row);
+            poses.push(kinematics::pose_from_locals(skeleton, &local));
+            for (r, t) in local {
                 rotations.push(r);
                 translations.push(t);
             }
@@ -66,10 +69,6 @@ impl PositionCosts {
             translations,
             joints,
         };
-        let poses: Vec<Vec<DVec3>> = motion
-            .rows()
-            .map(|row| kinematics::pose(skeleton, row))
-            .collect();
         let points = poses.first().map_or(0, Vec::len);
         let mut mean = vec![DVec3::ZERO; points];
         for p in &poses {
