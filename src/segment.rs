@@ -307,11 +307,6 @@ impl SegmentCosts {
             self.sum_sq[self.frames] / self.frames as f64
         }
     }
-
-    /// Sum of segment costs over consecutive keys (sorted, at least one).
-    pub fn total(&self, keys: &[usize]) -> f64 {
-        keys.windows(2).map(|w| self.cost(w[0], w[1])).sum()
-    }
 }
 
 fn has_avx2() -> bool {
