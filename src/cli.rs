@@ -464,19 +464,12 @@ impl SearchArgs {
     }
 
     fn pso(&self, weight: f64) -> Result<Pso> {
-        let g = self.gwo(weight)?;
         Ok(Pso {
-            particles: g.wolves,
-            iterations: g.iterations,
-            weight,
-            seed: g.seed,
             inertia: self.inertia,
             c1: self.c1,
             c2: self.c2,
             vmax: self.vmax,
-            init_density: g.init_density,
-            refine: g.refine,
-            refine_window: g.refine_window,
+            ..Pso::like(&self.gwo(weight)?)
         })
     }
 
@@ -496,10 +489,6 @@ impl SearchArgs {
             )));
         }
         Ok(Ga {
-            population: g.wolves,
-            generations: g.iterations,
-            weight,
-            seed: g.seed,
             crossover: match self.crossover {
                 CrossoverArg::Uniform => Crossover::Uniform,
                 CrossoverArg::OnePoint => Crossover::OnePoint,
@@ -508,9 +497,7 @@ impl SearchArgs {
             mutation_rate: self.mutation_rate,
             tournament: self.tournament,
             elitism: self.elitism,
-            init_density: g.init_density,
-            refine: g.refine,
-            refine_window: g.refine_window,
+            ..Ga::like(&g)
         })
     }
 }

@@ -173,33 +173,15 @@ pub struct Comparison {
 
 impl CompareConfig {
     fn optimizer(&self, name: &str, seed: u64) -> Option<Method> {
-        let g = &self.gwo;
+        let g = Gwo {
+            seed,
+            weight: self.weight,
+            ..self.gwo.clone()
+        };
         Some(match name {
-            "gwo" => Method::Gwo(Gwo {
-                seed,
-                weight: self.weight,
-                ..g.clone()
-            }),
-            "pso" => Method::Pso(Pso {
-                particles: g.wolves,
-                iterations: g.iterations,
-                seed,
-                weight: self.weight,
-                init_density: g.init_density,
-                refine: g.refine,
-                refine_window: g.refine_window,
-                ..Pso::default()
-            }),
-            "ga" => Method::Ga(Ga {
-                population: g.wolves,
-                generations: g.iterations,
-                seed,
-                weight: self.weight,
-                init_density: g.init_density,
-                refine: g.refine,
-                refine_window: g.refine_window,
-                ..Ga::default()
-            }),
+            "pso" => Method::Pso(Pso::like(&g)),
+            "ga" => Method::Ga(Ga::like(&g)),
+            "gwo" => Method::Gwo(g),
             _ => return None,
         })
     }

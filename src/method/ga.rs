@@ -10,9 +10,9 @@
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::gwo::{InitDensity, Refine};
+use super::gwo::{Gwo, InitDensity, Refine};
 use super::random::Uniforms;
-use super::{Problem, Selection, Selector, refine, trivial_keys};
+use super::{Problem, Selection, Selector, refine, search_params, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
 
@@ -90,6 +90,22 @@ impl Ga {
             init_density: InitDensity::Fixed(0.5),
             refine: Refine::None,
             refine_window: 0,
+            ..Ga::default()
+        }
+    }
+
+    /// A population the size of `gwo`'s pack, with its iterations (as
+    /// generations), seed, weight and improvements, and this module's
+    /// defaults for the rest.
+    pub fn like(gwo: &Gwo) -> Self {
+        Ga {
+            population: gwo.wolves,
+            generations: gwo.iterations,
+            weight: gwo.weight,
+            seed: gwo.seed,
+            init_density: gwo.init_density,
+            refine: gwo.refine,
+            refine_window: gwo.refine_window,
             ..Ga::default()
         }
     }
@@ -288,18 +304,21 @@ impl Selector for Ga {
 
     fn params(&self) -> Map<String, Value> {
         let mut p = Map::new();
-        p.insert("seed".into(), json!(self.seed));
         p.insert("population".into(), json!(self.population));
         p.insert("generations".into(), json!(self.generations));
-        p.insert("weight".into(), json!(self.weight));
         p.insert("crossover".into(), json!(self.crossover.name()));
         p.insert("crossover_rate".into(), json!(self.crossover_rate));
         p.insert("mutation_rate".into(), json!(self.mutation_rate));
         p.insert("tournament".into(), json!(self.tournament));
         p.insert("elitism".into(), json!(self.elitism));
-        p.insert("init_density".into(), json!(self.init_density.to_string()));
-        p.insert("refine".into(), json!(self.refine.name()));
-        p.insert("refine_window".into(), json!(self.refine_window));
+        search_params(
+            &mut p,
+            self.seed,
+            self.weight,
+            self.init_density,
+            self.refine,
+            self.refine_window,
+        );
         p
     }
 

@@ -100,6 +100,23 @@ pub trait Selector: Sync {
     fn select(&self, problem: &Problem<'_>) -> Result<Selection>;
 }
 
+/// Records the knobs GWO, PSO and GA share under `params`.
+pub(crate) fn search_params(
+    params: &mut serde_json::Map<String, serde_json::Value>,
+    seed: u64,
+    weight: f64,
+    init_density: gwo::InitDensity,
+    refine: gwo::Refine,
+    refine_window: usize,
+) {
+    use serde_json::json;
+    params.insert("seed".into(), json!(seed));
+    params.insert("weight".into(), json!(weight));
+    params.insert("init_density".into(), json!(init_density.to_string()));
+    params.insert("refine".into(), json!(refine.name()));
+    params.insert("refine_window".into(), json!(refine_window));
+}
+
 /// The trivial answers every method shares: N = 1 gives [0], N = 2 gives [0, 1].
 pub(crate) fn trivial_keys(frames: usize) -> Option<Vec<usize>> {
     match frames {

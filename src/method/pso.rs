@@ -11,9 +11,9 @@
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::gwo::{InitDensity, Refine};
+use super::gwo::{Gwo, InitDensity, Refine};
 use super::random::Uniforms;
-use super::{Problem, Selection, Selector, refine, trivial_keys};
+use super::{Problem, Selection, Selector, refine, search_params, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
 
@@ -69,6 +69,21 @@ impl Pso {
             init_density: InitDensity::Fixed(0.5),
             refine: Refine::None,
             refine_window: 0,
+            ..Pso::default()
+        }
+    }
+
+    /// A swarm the size of `gwo`'s pack, with its iterations, seed, weight
+    /// and improvements, and this module's defaults for the rest.
+    pub fn like(gwo: &Gwo) -> Self {
+        Pso {
+            particles: gwo.wolves,
+            iterations: gwo.iterations,
+            weight: gwo.weight,
+            seed: gwo.seed,
+            init_density: gwo.init_density,
+            refine: gwo.refine,
+            refine_window: gwo.refine_window,
             ..Pso::default()
         }
     }
@@ -216,17 +231,20 @@ impl Selector for Pso {
 
     fn params(&self) -> Map<String, Value> {
         let mut p = Map::new();
-        p.insert("seed".into(), json!(self.seed));
         p.insert("particles".into(), json!(self.particles));
         p.insert("iterations".into(), json!(self.iterations));
-        p.insert("weight".into(), json!(self.weight));
         p.insert("inertia".into(), json!(self.inertia));
         p.insert("c1".into(), json!(self.c1));
         p.insert("c2".into(), json!(self.c2));
         p.insert("vmax".into(), json!(self.vmax));
-        p.insert("init_density".into(), json!(self.init_density.to_string()));
-        p.insert("refine".into(), json!(self.refine.name()));
-        p.insert("refine_window".into(), json!(self.refine_window));
+        search_params(
+            &mut p,
+            self.seed,
+            self.weight,
+            self.init_density,
+            self.refine,
+            self.refine_window,
+        );
         p
     }
 

@@ -22,7 +22,7 @@ use serde_json::{Map, Value, json};
 
 use super::random::Uniforms;
 use super::refine;
-use super::{Problem, Selection, Selector, trivial_keys};
+use super::{Problem, Selection, Selector, search_params, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
 
@@ -190,14 +190,17 @@ impl Selector for Gwo {
 
     fn params(&self) -> Map<String, Value> {
         let mut params = Map::new();
-        params.insert("seed".into(), json!(self.seed));
         params.insert("variant".into(), json!(self.variant.name()));
         params.insert("wolves".into(), json!(self.wolves));
         params.insert("iterations".into(), json!(self.iterations));
-        params.insert("weight".into(), json!(self.weight));
-        params.insert("init_density".into(), json!(self.init_density.to_string()));
-        params.insert("refine".into(), json!(self.refine.name()));
-        params.insert("refine_window".into(), json!(self.refine_window));
+        search_params(
+            &mut params,
+            self.seed,
+            self.weight,
+            self.init_density,
+            self.refine,
+            self.refine_window,
+        );
         params
     }
 
