@@ -44,24 +44,33 @@ fn keys_of(report: &serde_json::Value) -> Vec<usize> {
     serde_json::from_value(report["keyframes"].clone()).unwrap()
 }
 
-#[test]
-fn extract_plot_draws_one_labelled_figure_per_key() {
+/// `extract CLIP --plot`: the report and the SVG.
+fn extract_with_plot(clip: &std::path::Path) -> (serde_json::Value, String) {
     let dir = tempfile::tempdir().unwrap();
-    let svg_path = dir.path().join("wave.svg");
+    let svg_path = dir.path().join("plot.svg");
     let out = Command::cargo_bin("gwo-keys")
         .unwrap()
         .args([
             "extract",
-            fixture("wave.bvh").to_str().unwrap(),
+            clip.to_str().unwrap(),
             "--plot",
             svg_path.to_str().unwrap(),
         ])
         .output()
         .unwrap();
-    assert!(out.status.success());
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = serde_json::from_slice(&out.stdout).unwrap();
+    (report, std::fs::read_to_string(&svg_path).unwrap())
+}
+
+#[test]
+fn extract_plot_draws_one_labelled_figure_per_key() {
+    let (report, svg) = extract_with_plot(&fixture("wave.bvh"));
     let keys = keys_of(&report);
-    let svg = std::fs::read_to_string(&svg_path).unwrap();
     let expected: Vec<String> = keys
         .iter()
         .map(|&k| format!("frame {k} \u{b7} {:.2} s", k as f64 / 30.0))
@@ -141,21 +150,7 @@ fn real_clips_render() {
         "cmu_05_02_dance_pirouette.bvh",
         "cmu_10_01_kick_ball_daz.bvh",
     ] {
-        let tmp = tempfile::tempdir().unwrap();
-        let svg_path = tmp.path().join("p.svg");
-        let out = Command::cargo_bin("gwo-keys")
-            .unwrap()
-            .args([
-                "extract",
-                dir.join(name).to_str().unwrap(),
-                "--plot",
-                svg_path.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        assert!(out.status.success());
-        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        let svg = std::fs::read_to_string(&svg_path).unwrap();
+        let (report, svg) = extract_with_plot(&dir.join(name));
         assert_eq!(labels(&svg).len(), keys_of(&report).len(), "{name}");
         let (_, _, inked) = render(&svg, name.trim_end_matches(".bvh"));
         assert!(inked > 1000, "{name}");
