@@ -43,7 +43,7 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Extract keyframes from a BVH file and print them as JSON.
+    /// Extract keyframes from BVH files: one file gives a JSON object, several (or -r folders) JSON Lines.
     Extract(ExtractArgs),
     /// Show a BVH file's joints, channels, frames, frame time and warnings.
     Info(InfoArgs),
