@@ -548,13 +548,16 @@ fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
         metric: match args.metric {
             MetricArg::Channels => Metric::Channels,
             MetricArg::Positions => {
-                let gap = args.max_gap.unwrap_or(64);
-                if gap > 100_000 {
+                if let Some(gap) = args.max_gap
+                    && gap > 100_000
+                {
                     return Err(Error::Config(format!(
                         "--max-gap must be at most 100000, got {gap}"
                     )));
                 }
-                Metric::Positions { max_gap: gap }
+                Metric::Positions {
+                    max_gap: args.max_gap,
+                }
             }
         },
         max_gap: args.max_gap,

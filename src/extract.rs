@@ -17,6 +17,7 @@ use crate::method::simplify::Simplify;
 use crate::method::uniform::Uniform;
 use crate::method::{Problem, Selector};
 use crate::objective::{Metric, Objective};
+use crate::positions::DEFAULT_SEARCH_GAP;
 use crate::report::{Report, measure};
 
 /// A validated method choice.
@@ -77,6 +78,21 @@ pub struct ExtractConfig {
 }
 
 impl ExtractConfig {
+    /// The metric the method searches: with `--metric positions` and no
+    /// `--max-gap`, only the exact solver of the fitness goes unlimited; the
+    /// others search gaps of up to [`DEFAULT_SEARCH_GAP`] frames.
+    pub fn search_metric(&self) -> Metric {
+        match (self.metric, &self.method) {
+            (Metric::Positions { max_gap: None }, Method::Optimal(Optimal { count: None, .. })) => {
+                self.metric
+            }
+            (Metric::Positions { max_gap: None }, _) => Metric::Positions {
+                max_gap: Some(DEFAULT_SEARCH_GAP),
+            },
+            (metric, _) => metric,
+        }
+    }
+
     /// Checks the settings; errors name the flag.
     pub fn validate(&self) -> Result<()> {
         if !(0.0..=1.0).contains(&self.weight) {
@@ -98,7 +114,10 @@ impl ExtractConfig {
 /// Runs the configured method on `clip` and reports the keys.
 pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
     config.validate()?;
-    if let Metric::Positions { max_gap } = config.metric
+    let metric = config.search_metric();
+    if let Metric::Positions {
+        max_gap: Some(max_gap),
+    } = metric
         && clip.motion.frames().saturating_mul(max_gap) > crate::positions::TABLE_LIMIT
     {
         return Err(crate::Error::Config(format!(
@@ -110,7 +129,7 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         &clip.motion,
         &clip.skeleton,
         config.weight,
-        config.metric,
+        metric,
         config.interp,
     );
     if let (Metric::Channels, Some(gap)) = (config.metric, config.max_gap) {
@@ -143,9 +162,14 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
             report.warnings.push(format!(
                 "keys are {widest} frames apart, more than --max-gap {max_gap} allows; the method found no key set within it"
             ));
-        } else if widest == max_gap {
+        } else if widest == max_gap && config.max_gap.is_some() {
             report.warnings.push(format!(
                 "a gap between keys reached --max-gap {max_gap}; a larger gap may fit better"
+            ));
+        } else if widest == max_gap {
+            report.warnings.push(format!(
+                "a gap between keys reached {max_gap} frames, the longest this method searches \
+                 with --metric positions; --max-gap G raises it (--method optimal needs no limit)"
             ));
         }
     }
@@ -155,9 +179,27 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
             // Already the optimum: no need to solve again.
             Method::Optimal(Optimal { count: None, .. }) => report.fitness,
             _ => {
-                optimal::check_size(&objective)?;
-                let best = optimal::minimum_fitness_keys(&objective);
-                measure(clip, &objective, &best).fitness
+                // The optimum without the heuristics' search limit, unless the user set one.
+                let unlimited;
+                let exact = match (config.metric, metric) {
+                    (
+                        Metric::Positions { max_gap: None },
+                        Metric::Positions { max_gap: Some(_) },
+                    ) => {
+                        unlimited = Objective::build(
+                            &clip.motion,
+                            &clip.skeleton,
+                            config.weight,
+                            config.metric,
+                            config.interp,
+                        );
+                        &unlimited
+                    }
+                    _ => &objective,
+                };
+                optimal::check_size(exact)?;
+                let best = optimal::minimum_fitness_keys(exact);
+                measure(clip, exact, &best).fitness
             }
         };
         report.set_optimum(optimum);

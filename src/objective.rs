@@ -73,10 +73,11 @@ impl Costs {
 pub enum Metric {
     /// Channel space, the paper's E.
     Channels,
-    /// Joint positions after forward kinematics, segments of at most `max_gap` frames.
+    /// Joint positions after forward kinematics.
     Positions {
-        /// Longest allowed distance between consecutive keys.
-        max_gap: usize,
+        /// Longest allowed distance between consecutive keys (`None`: any;
+        /// only the exact solver searches that form efficiently).
+        max_gap: Option<usize>,
     },
 }
 
@@ -150,14 +151,14 @@ impl Objective {
     }
 
     /// The objective on joint positions (`--metric positions`): segments of at
-    /// most `max_gap` frames, rebuilt with `interp`. Emax is measured over the
-    /// whole clip whatever the gap.
+    /// most `max_gap` frames (any with `None`), rebuilt with `interp`. Emax is
+    /// measured over the whole clip whatever the gap.
     pub fn positions(
         motion: &Motion,
         skeleton: &Skeleton,
         weight: f64,
         interp: Interpolation,
-        max_gap: usize,
+        max_gap: Option<usize>,
     ) -> Self {
         let costs = PositionCosts::new(motion, skeleton, interp, max_gap);
         let error_max = costs.ends_cost() / motion.frames().max(1) as f64;

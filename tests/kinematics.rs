@@ -251,7 +251,7 @@ mod positions_metric {
                 &clip.motion,
                 &clip.skeleton,
                 0.3,
-                Metric::Positions { max_gap: 20 },
+                Metric::Positions { max_gap: Some(20) },
                 interp,
             );
             for keys in [
@@ -280,12 +280,15 @@ mod positions_metric {
     fn exact_positions_solver_equals_brute_force_and_gwo_never_beats_it() {
         for (name, frames) in [("six_channels.bvh", 12), ("wave.bvh", 13)] {
             let clip = short(name, frames);
-            for interp in [Interpolation::Linear, Interpolation::Slerp] {
+            let forms = [Interpolation::Linear, Interpolation::Slerp]
+                .into_iter()
+                .flat_map(|interp| [(interp, Some(frames)), (interp, None)]);
+            for (interp, max_gap) in forms {
                 let obj = Objective::build(
                     &clip.motion,
                     &clip.skeleton,
                     0.3,
-                    Metric::Positions { max_gap: frames },
+                    Metric::Positions { max_gap },
                     interp,
                 );
                 let emax = naive_positions_error(&clip, &[0, frames - 1], interp);
@@ -300,7 +303,7 @@ mod positions_metric {
                 let exact = optimal::minimum_fitness_keys(&obj);
                 assert!(
                     (fitness(&exact) - best).abs() <= 1e-9 * best,
-                    "{name} {interp:?}"
+                    "{name} {interp:?} {max_gap:?}"
                 );
                 let problem = Problem::with_skeleton(&clip.motion, &clip.skeleton, &obj);
                 let gwo = Gwo {
@@ -311,6 +314,30 @@ mod positions_metric {
                 .unwrap();
                 assert!(fitness(&gwo.keys) >= best * (1.0 - 1e-9));
             }
+        }
+    }
+
+    #[test]
+    fn unlimited_positions_solver_equals_the_full_table() {
+        // 90 frames: long enough that the pruned solver refutes most segments
+        // part-way, short enough to tabulate every segment as the reference.
+        let clip = short("wave.bvh", 90);
+        for interp in [Interpolation::Linear, Interpolation::Slerp] {
+            let build = |max_gap| {
+                Objective::build(
+                    &clip.motion,
+                    &clip.skeleton,
+                    0.3,
+                    Metric::Positions { max_gap },
+                    interp,
+                )
+            };
+            let (full, open) = (build(Some(90)), build(None));
+            let reference = optimal::minimum_fitness_keys(&full);
+            let pruned = optimal::minimum_fitness_keys(&open);
+            let (a, b) = (full.fitness(&reference), full.fitness(&pruned));
+            assert!((a - b).abs() <= 1e-12 * a, "{interp:?}: {a} vs {b}");
+            assert!(reference.len() > 2, "{reference:?}");
         }
     }
 }
@@ -373,7 +400,7 @@ mod positions_consistency {
                 &clip.motion,
                 &clip.skeleton,
                 0.3,
-                Metric::Positions { max_gap: 8 },
+                Metric::Positions { max_gap: Some(8) },
                 interp,
             );
             for keys in [vec![0, 8], vec![0, 3, 8], vec![0, 1, 5, 8]] {

@@ -198,6 +198,42 @@ fn default_gwo_is_within_bounds_of_the_optimum_on_every_clip() {
     }
 }
 
+#[test]
+fn unlimited_positions_optimum_is_not_beaten_by_the_banded_solver() {
+    use gwo_keys::interpolate::Interpolation;
+    use gwo_keys::objective::Metric;
+    let Some(dir) = shared_mocap("unlimited_positions_optimum_is_not_beaten_by_the_banded_solver")
+    else {
+        return;
+    };
+    let clip = bvh::load(&dir.join("cmu_02_01_walk.bvh")).unwrap();
+    for interp in [Interpolation::Linear, Interpolation::Slerp] {
+        let build = |max_gap| {
+            Objective::build(
+                &clip.motion,
+                &clip.skeleton,
+                0.3,
+                Metric::Positions { max_gap },
+                interp,
+            )
+        };
+        let unlimited = build(None);
+        let keys = optimal::minimum_fitness_keys(&unlimited);
+        let widest = keys.windows(2).map(|w| w[1] - w[0]).max().unwrap();
+        // Within its own widest gap the banded solver sees every segment the
+        // answer uses, and with twice that gap many more: neither may do better.
+        for gap in [widest, 2 * widest] {
+            let banded = build(Some(gap));
+            let other = optimal::minimum_fitness_keys(&banded);
+            let (f, g) = (banded.fitness(&keys), banded.fitness(&other));
+            assert!(f <= g * (1.0 + 1e-12), "{interp:?} gap {gap}: {f} vs {g}");
+            if gap == widest {
+                assert!(rel_diff(f, g) < 1e-12, "{interp:?}: {f} vs {g}");
+            }
+        }
+    }
+}
+
 /// The ablation table of README.md ("Quality and speed"): run with
 /// `cargo test --release --test real_data -- --ignored --nocapture gap_table`.
 #[test]

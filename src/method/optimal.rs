@@ -12,12 +12,16 @@
 //! fixed-count form the whole triangle is cached when it is small enough, and
 //! the back-pointers take (count - 1) x N u32s, which is bounded.
 
+use std::sync::atomic::AtomicU64;
+use std::sync::atomic::Ordering::Relaxed;
+
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
 use super::{Problem, Selection, Selector, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::{Costs, Objective, weighted};
+use crate::positions::PositionCosts;
 
 /// Rows of segment costs computed together.
 const BLOCK: usize = 64;
@@ -60,10 +64,24 @@ impl Selector for Optimal {
 /// Clips above this many frames need a gap limit for the exact solver.
 pub const UNBOUNDED_LIMIT: usize = 20_000;
 
+/// Clips above this many frames need a gap limit for the exact solver with `--metric positions`.
+pub const UNBOUNDED_POSITIONS_LIMIT: usize = 5_000;
+
 /// Refuses an O(N^2) solve on a long clip without `--max-gap`.
 pub fn check_size(objective: &Objective) -> Result<()> {
     let n = objective.frames();
-    if n > UNBOUNDED_LIMIT && objective.costs().max_gap() >= n {
+    let unlimited = objective.costs().max_gap() >= n;
+    if let Costs::Positions(_) = objective.costs()
+        && unlimited
+        && n > UNBOUNDED_POSITIONS_LIMIT
+    {
+        return Err(Error::Config(format!(
+            "the exact solver with --metric positions rebuilds frames for every pair of frames and \
+             this clip has {n} frames (at most {UNBOUNDED_POSITIONS_LIMIT}): give --max-gap G for an \
+             answer exact within it"
+        )));
+    }
+    if n > UNBOUNDED_LIMIT && unlimited {
         return Err(Error::Config(format!(
             "the exact solver is O(N^2) and this clip has {n} frames: give --max-gap G \
              (the longest distance between keys, e.g. 1000) for an answer exact within it"
@@ -81,6 +99,12 @@ pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
     }
     let key_weight = objective.key_weight();
     let segment_weight = objective.segment_weight();
+    if let Costs::Positions(p) = objective.costs()
+        && p.max_gap() == usize::MAX
+        && segment_weight > 0.0
+    {
+        return pruned_fitness_keys(p, key_weight, segment_weight);
+    }
     let mut best = vec![f64::INFINITY; n];
     let mut parent = vec![0usize; n];
     best[0] = key_weight;
@@ -104,6 +128,93 @@ pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
         }
     }
     backtrack(&parent, n - 1)
+}
+
+/// Start frames scanned per parallel task of the pruned solver.
+const PRUNED_CHUNK: usize = 32;
+
+/// [`minimum_fitness_keys`] over segments of any length whose costs are
+/// evaluated frame by frame (the unlimited positions metric): the best key
+/// set ending at j is found from j - 1 down to 0, and each candidate segment
+/// i..j is only evaluated as far as it can still beat the best so far at j.
+/// The first candidate, i = j - 1, costs nothing to evaluate, so the bound is
+/// tight from the start. Exact: a refuted candidate's partial sum already
+/// exceeds the best, and every partial sum is a lower bound of its cost.
+/// Ties go to the longer last segment, as in [`minimum_fitness_keys`]; the
+/// answer does not depend on how the start frames are split between threads.
+fn pruned_fitness_keys(costs: &PositionCosts, key_weight: f64, segment_weight: f64) -> Vec<usize> {
+    let n = costs.frames();
+    let mut best = vec![f64::INFINITY; n];
+    let mut parent = vec![0usize; n];
+    best[0] = key_weight;
+    let mut work = costs.workspace();
+    for j in 1..n {
+        // Seed the bound with the candidate that is usually best: the last
+        // key before j - 1 in the best set ending at j - 1.
+        let (mut seed, mut seed_from) = (best[j - 1], j - 1);
+        let guess = parent[j - 1];
+        if j >= 2
+            && let Some(c) = costs.bounded_cost(guess, j, f64::INFINITY, &mut work)
+        {
+            let candidate = best[guess] + segment_weight * c;
+            if candidate <= seed {
+                (seed, seed_from) = (candidate, guess);
+            }
+        }
+        // The best value found so far by any thread: only ever a true
+        // candidate's value, so never below the optimum, and a candidate
+        // that ties the optimum is never refuted by it.
+        let shared = AtomicU64::new(seed.to_bits());
+        let starts: Vec<usize> = (0..j - 1).rev().filter(|&i| i != seed_from).collect();
+        let (value, from) = starts
+            .par_chunks(PRUNED_CHUNK)
+            .map_init(
+                || costs.workspace(),
+                |work, chunk| {
+                    let (mut value, mut from) = (f64::INFINITY, usize::MAX);
+                    for &i in chunk {
+                        let known = f64::from_bits(shared.load(Relaxed)).min(value);
+                        if best[i] > known {
+                            continue;
+                        }
+                        // The most cost i..j may have and still tie the best so far.
+                        let bound = (known - best[i]) / segment_weight * (1.0 + 1e-12);
+                        if let Some(c) = costs.bounded_cost(i, j, bound, work) {
+                            let candidate = best[i] + segment_weight * c;
+                            if candidate <= value {
+                                (value, from) = (candidate, i);
+                                shared.fetch_min_f64(candidate);
+                            }
+                        }
+                    }
+                    (value, from)
+                },
+            )
+            .reduce(|| (seed, seed_from), better);
+        best[j] = value + key_weight;
+        parent[j] = from;
+    }
+    backtrack(&parent, n - 1)
+}
+
+/// The lower value, or the earlier frame between equals.
+fn better(a: (f64, usize), b: (f64, usize)) -> (f64, usize) {
+    match a.0.total_cmp(&b.0) {
+        std::cmp::Ordering::Less => a,
+        std::cmp::Ordering::Greater => b,
+        std::cmp::Ordering::Equal => (a.0, a.1.min(b.1)),
+    }
+}
+
+/// Lowers a non-negative f64 stored as bits (its bits order as the values do).
+trait FetchMinF64 {
+    fn fetch_min_f64(&self, value: f64);
+}
+
+impl FetchMinF64 for AtomicU64 {
+    fn fetch_min_f64(&self, value: f64) {
+        self.fetch_min(value.to_bits(), Relaxed);
+    }
 }
 
 /// The least-error key set with exactly `count` keys (first and last included).
