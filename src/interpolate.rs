@@ -126,27 +126,69 @@ pub struct PositionError {
 
 /// Compares the world positions of every joint and End Site, frame by frame.
 pub fn position_error(original: &Motion, rebuilt: &Motion, skeleton: &Skeleton) -> PositionError {
-    let names = kinematics::point_names(skeleton);
-    let (mut total, mut max, mut max_frame, mut max_point) = (0.0, 0.0, 0, 0);
-    let mut points = 0usize;
+    let mut acc = PositionAccumulator::default();
     for (n, (a, b)) in original.rows().zip(rebuilt.rows()).enumerate() {
-        let (pa, pb): (Pose, Pose) = (kinematics::pose(skeleton, a), kinematics::pose(skeleton, b));
-        points = pa.len();
+        acc.add(skeleton, n, a, b);
+    }
+    acc.finish(skeleton, original.frames())
+}
+
+/// [`position_error`] of the motion rebuilt from `keys` with `interp`. The
+/// linear rebuild is streamed frame by frame, so no second full-length
+/// motion is held (slerp rebuilds it first).
+pub fn keyed_position_error(
+    motion: &Motion,
+    skeleton: &Skeleton,
+    keys: &[usize],
+    interp: Interpolation,
+) -> PositionError {
+    if interp == Interpolation::Slerp {
+        let rebuilt = reconstruct_with(motion, skeleton, keys, interp);
+        return position_error(motion, &rebuilt, skeleton);
+    }
+    let mut acc = PositionAccumulator::default();
+    for_each_interpolated(motion, keys, |n, row| {
+        acc.add(skeleton, n, motion.frame(n), row)
+    });
+    acc.finish(skeleton, motion.frames())
+}
+
+/// Running sums of [`position_error`].
+#[derive(Default)]
+struct PositionAccumulator {
+    total: f64,
+    max: f64,
+    max_frame: usize,
+    max_point: usize,
+    points: usize,
+}
+
+impl PositionAccumulator {
+    fn add(&mut self, skeleton: &Skeleton, n: usize, original: &[f64], rebuilt: &[f64]) {
+        let (pa, pb): (Pose, Pose) = (
+            kinematics::pose(skeleton, original),
+            kinematics::pose(skeleton, rebuilt),
+        );
+        self.points = pa.len();
         for (k, (x, y)) in pa.iter().zip(&pb).enumerate() {
             let d2 = x.distance_squared(*y);
-            total += d2;
-            if d2.sqrt() > max {
-                (max, max_frame, max_point) = (d2.sqrt(), n, k);
+            self.total += d2;
+            if d2.sqrt() > self.max {
+                (self.max, self.max_frame, self.max_point) = (d2.sqrt(), n, k);
             }
         }
     }
-    let frames = original.frames().max(1) as f64;
-    PositionError {
-        rmse: (total / (frames * points.max(1) as f64)).sqrt(),
-        mean_sum_sq: total / frames,
-        max,
-        max_frame,
-        max_point: names.get(max_point).cloned().unwrap_or_default(),
+
+    fn finish(self, skeleton: &Skeleton, frames: usize) -> PositionError {
+        let names = kinematics::point_names(skeleton);
+        let frames = frames.max(1) as f64;
+        PositionError {
+            rmse: (self.total / (frames * self.points.max(1) as f64)).sqrt(),
+            mean_sum_sq: self.total / frames,
+            max: self.max,
+            max_frame: self.max_frame,
+            max_point: names.get(self.max_point).cloned().unwrap_or_default(),
+        }
     }
 }
 

@@ -8,7 +8,7 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 
 use crate::bvh::Clip;
-use crate::interpolate::{Interpolation, position_error, reconstruct_with, squared_error};
+use crate::interpolate::{Interpolation, keyed_position_error, squared_error};
 use crate::method::Selection;
 use crate::objective::{Costs, Objective};
 
@@ -97,8 +97,7 @@ pub fn measure(clip: &Clip, objective: &Objective, keys: &[usize]) -> Measured {
     let summed = |keys: &[usize]| match objective.costs() {
         Costs::Channels(_) => squared_error(motion, keys),
         Costs::Positions(p) => {
-            let rebuilt = reconstruct_with(motion, &clip.skeleton, keys, p.interp());
-            position_error(motion, &rebuilt, &clip.skeleton).mean_sum_sq * n as f64
+            keyed_position_error(motion, &clip.skeleton, keys, p.interp()).mean_sum_sq * n as f64
         }
     };
     let error = summed(keys) / n as f64;
@@ -133,8 +132,7 @@ impl Report {
         interp: Interpolation,
     ) -> Self {
         let m = measure(clip, objective, &selection.keys);
-        let rebuilt = reconstruct_with(&clip.motion, &clip.skeleton, &selection.keys, interp);
-        let pos = position_error(&clip.motion, &rebuilt, &clip.skeleton);
+        let pos = keyed_position_error(&clip.motion, &clip.skeleton, &selection.keys, interp);
         let frames = clip.motion.frames();
         Report {
             file: clip.path.display().to_string(),

@@ -14,6 +14,11 @@
 //! and U, W and sum |F|^2 are differences of prefix sums of F, n*F and |F|^2.
 //! Channels that never change are dropped (they add nothing to any segment),
 //! and the rest are centred on their mean to keep the prefix sums small.
+//!
+//! The per-channel prefix sums are kept at even rows only: an odd row is the
+//! even row before it plus one frame, the same addition that built it, so the
+//! values are bit-identical and memory is two half-size arrays beside the
+//! centred motion (what lets a 100,000-frame clip fit in 300 MB).
 
 use crate::motion::Motion;
 
@@ -26,10 +31,12 @@ pub struct SegmentCosts {
     centred: Vec<f64>,
     /// |F(n)|^2 of the centred values.
     norms: Vec<f64>,
-    /// Prefix sums: row k holds sum_{n<k} F(n).
+    /// Prefix sums at even rows: row r holds sum_{n<2r} F(n).
     sum: Vec<f64>,
-    /// Prefix sums: row k holds sum_{n<k} n F(n).
+    /// Prefix sums at even rows: row r holds sum_{n<2r} n F(n).
     moment: Vec<f64>,
+    /// A row of zeros: the correction an even prefix row needs.
+    zeros: Vec<f64>,
     /// Prefix sums of |F(n)|^2.
     sum_sq: Vec<f64>,
     /// Whether this CPU has AVX2 (same arithmetic, four lanes per instruction).
@@ -81,21 +88,28 @@ impl SegmentCosts {
             }
         }
         let mut norms = Vec::with_capacity(frames);
-        let mut sum = vec![0.0; (frames + 1) * width];
-        let mut moment = vec![0.0; (frames + 1) * width];
+        let rows = frames / 2 + 1;
+        let mut sum = vec![0.0; rows * width];
+        let mut moment = vec![0.0; rows * width];
         let mut sum_sq = vec![0.0; frames + 1];
+        // The running prefix row k (sum over n < k), kept at even k.
+        let mut run = vec![0.0; width];
+        let mut run_m = vec![0.0; width];
         for n in 0..frames {
             let f = &centred[n * width..(n + 1) * width];
             let norm: f64 = f.iter().map(|v| v * v).sum();
             norms.push(norm);
             sum_sq[n + 1] = sum_sq[n] + norm;
-            let (done, next) = sum.split_at_mut((n + 1) * width);
-            let (done_m, next_m) = moment.split_at_mut((n + 1) * width);
-            let prev = &done[n * width..];
-            let prev_m = &done_m[n * width..];
             for k in 0..width {
-                next[k] = prev[k] + f[k];
-                next_m[k] = prev_m[k] + n as f64 * f[k];
+                run[k] += f[k];
+                run_m[k] += n as f64 * f[k];
+            }
+            // Prefix row n + 1 is complete; keep it when even.
+            let row = n + 1;
+            if row.is_multiple_of(2) {
+                let r = row / 2;
+                sum[r * width..(r + 1) * width].copy_from_slice(&run);
+                moment[r * width..(r + 1) * width].copy_from_slice(&run_m);
             }
         }
         SegmentCosts {
@@ -105,6 +119,7 @@ impl SegmentCosts {
             norms,
             sum,
             moment,
+            zeros: vec![0.0; width],
             sum_sq,
             avx2: has_avx2(),
             short: Vec::new(),
@@ -164,6 +179,23 @@ impl SegmentCosts {
         self.cost_computed(i, j)
     }
 
+    /// Prefix row k as (even sum row, even moment row, frame to add, its index):
+    /// sum_{n<k} F(n) = sum + frame and sum_{n<k} n F(n) = moment + index * frame.
+    #[inline(always)]
+    fn prefix(&self, k: usize) -> (&[f64], &[f64], &[f64], f64) {
+        let w = self.width;
+        let r = k / 2;
+        let (s, m) = (
+            &self.sum[r * w..(r + 1) * w],
+            &self.moment[r * w..(r + 1) * w],
+        );
+        if k.is_multiple_of(2) {
+            (s, m, &self.zeros, 0.0)
+        } else {
+            (s, m, &self.centred[(k - 1) * w..k * w], (k - 1) as f64)
+        }
+    }
+
     #[inline]
     fn cost_computed(&self, i: usize, j: usize) -> f64 {
         #[cfg(target_arch = "x86_64")]
@@ -188,14 +220,23 @@ impl SegmentCosts {
         let w = self.width;
         let a = self.centred[i * w..(i + 1) * w].as_ptr();
         let b = self.centred[j * w..(j + 1) * w].as_ptr();
-        let s_lo = self.sum[(i + 1) * w..(i + 2) * w].as_ptr();
-        let s_hi = self.sum[j * w..(j + 1) * w].as_ptr();
-        let m_lo = self.moment[(i + 1) * w..(i + 2) * w].as_ptr();
-        let m_hi = self.moment[j * w..(j + 1) * w].as_ptr();
+        let (s_lo, m_lo, f_lo, n_lo) = self.prefix(i + 1);
+        let (s_hi, m_hi, f_hi, n_hi) = self.prefix(j);
+        let (s_lo, m_lo, f_lo) = (s_lo.as_ptr(), m_lo.as_ptr(), f_lo.as_ptr());
+        let (s_hi, m_hi, f_hi) = (s_hi.as_ptr(), m_hi.as_ptr(), f_hi.as_ptr());
         // SAFETY: every pointer addresses `w` valid f64s (the slices above),
         // `w` is a multiple of LANES = 8, and unaligned loads are used.
         unsafe {
             let fi = _mm256_set1_pd(i as f64);
+            let (nl, nh) = (_mm256_set1_pd(n_lo), _mm256_set1_pd(n_hi));
+            // Prefix row: even row plus the odd row's frame (times its index).
+            let row = |s: *const f64, m: *const f64, f: *const f64, n: __m256d, k: usize| {
+                let fv = _mm256_loadu_pd(f.add(k));
+                (
+                    _mm256_add_pd(_mm256_loadu_pd(s.add(k)), fv),
+                    _mm256_add_pd(_mm256_loadu_pd(m.add(k)), _mm256_mul_pd(n, fv)),
+                )
+            };
             let zero = _mm256_setzero_pd();
             let (mut au0, mut au1, mut dw0, mut dw1, mut ab0, mut ab1) =
                 (zero, zero, zero, zero, zero, zero);
@@ -204,10 +245,10 @@ impl SegmentCosts {
                 let half = |k: usize, au: &mut __m256d, dw: &mut __m256d, ab: &mut __m256d| {
                     let av = _mm256_loadu_pd(a.add(k));
                     let bv = _mm256_loadu_pd(b.add(k));
-                    let u =
-                        _mm256_sub_pd(_mm256_loadu_pd(s_hi.add(k)), _mm256_loadu_pd(s_lo.add(k)));
-                    let m =
-                        _mm256_sub_pd(_mm256_loadu_pd(m_hi.add(k)), _mm256_loadu_pd(m_lo.add(k)));
+                    let (sh, mh) = row(s_hi, m_hi, f_hi, nh, k);
+                    let (sl, ml) = row(s_lo, m_lo, f_lo, nl, k);
+                    let u = _mm256_sub_pd(sh, sl);
+                    let m = _mm256_sub_pd(mh, ml);
                     let wv = _mm256_sub_pd(m, _mm256_mul_pd(fi, u));
                     *au = _mm256_add_pd(*au, _mm256_mul_pd(av, u));
                     *dw = _mm256_add_pd(*dw, _mm256_mul_pd(_mm256_sub_pd(bv, av), wv));
@@ -236,23 +277,19 @@ impl SegmentCosts {
         let w = self.width;
         let a = &self.centred[i * w..(i + 1) * w];
         let b = &self.centred[j * w..(j + 1) * w];
-        let s_lo = &self.sum[(i + 1) * w..(i + 2) * w];
-        let s_hi = &self.sum[j * w..(j + 1) * w];
-        let m_lo = &self.moment[(i + 1) * w..(i + 2) * w];
-        let m_hi = &self.moment[j * w..(j + 1) * w];
+        let (s_lo, m_lo, f_lo, n_lo) = self.prefix(i + 1);
+        let (s_hi, m_hi, f_hi, n_hi) = self.prefix(j);
         let fi = i as f64;
         let mut au = [0.0; LANES];
         let mut dw = [0.0; LANES];
         let mut ab = [0.0; LANES];
-        let rows = a
-            .chunks_exact(LANES)
-            .zip(b.chunks_exact(LANES))
-            .zip(s_lo.chunks_exact(LANES).zip(s_hi.chunks_exact(LANES)))
-            .zip(m_lo.chunks_exact(LANES).zip(m_hi.chunks_exact(LANES)));
-        for (((a, b), (s_lo, s_hi)), (m_lo, m_hi)) in rows {
+        for k in (0..w).step_by(LANES) {
+            let a = &a[k..k + LANES];
+            let b = &b[k..k + LANES];
             for l in 0..LANES {
-                let u = s_hi[l] - s_lo[l];
-                let wv = (m_hi[l] - m_lo[l]) - fi * u;
+                let c = k + l;
+                let u = (s_hi[c] + f_hi[c]) - (s_lo[c] + f_lo[c]);
+                let wv = ((m_hi[c] + n_hi * f_hi[c]) - (m_lo[c] + n_lo * f_lo[c])) - fi * u;
                 au[l] += a[l] * u;
                 dw[l] += (b[l] - a[l]) * wv;
                 ab[l] += a[l] * b[l];
@@ -338,6 +375,34 @@ mod tests {
                     costs.cost_computed(i, j).to_bits(),
                     costs.cost_portable(i, j).to_bits()
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn odd_prefix_rows_are_rebuilt_bit_for_bit() {
+        let (frames, channels) = (21, 9);
+        let values: Vec<f64> = (0..frames * channels)
+            .map(|k| ((k * 131 % 97) as f64).ln_1p() * 1.7 - (k % 11) as f64 * 0.3)
+            .collect();
+        let costs = SegmentCosts::new(&Motion::from_rows(frames, channels, values));
+        let w = costs.width;
+        let (mut run, mut run_m) = (vec![0.0f64; w], vec![0.0f64; w]);
+        for k in 0..=frames {
+            let (s, m, f, n) = costs.prefix(k);
+            for c in 0..w {
+                assert_eq!((s[c] + f[c]).to_bits(), run[c].to_bits(), "sum row {k}");
+                assert_eq!(
+                    (m[c] + n * f[c]).to_bits(),
+                    run_m[c].to_bits(),
+                    "moment row {k}"
+                );
+            }
+            if k < frames {
+                for c in 0..w {
+                    run[c] += costs.centred[k * w + c];
+                    run_m[c] += k as f64 * costs.centred[k * w + c];
+                }
             }
         }
     }

@@ -2,7 +2,8 @@
 //! and 100k frames x 96 channels with project code, and times `extract`
 //! (default GWO) and the gap-limited exact solver, with peak memory when
 //! GNU time is installed. Run with
-//! `cargo test --release --test scale -- --ignored --nocapture`.
+//! `cargo test --release --test scale -- --ignored --nocapture`. Set
+//! `GWO_KEYS_SCALE_DIR` to keep the generated clips there (for profiling).
 
 use std::process::Command;
 
@@ -83,13 +84,15 @@ fn timed(args: &[&str]) -> String {
 #[test]
 #[ignore = "prints a report; takes about half a minute"]
 fn scale_report() {
-    let dir = tempfile::tempdir().unwrap();
+    let temp = tempfile::tempdir().unwrap();
+    let kept = std::env::var_os("GWO_KEYS_SCALE_DIR").map(std::path::PathBuf::from);
+    let dir = kept.as_deref().unwrap_or(temp.path());
     println!("| frames | extract (default GWO) | optimal --max-gap 500 |\n|---|---|---|");
     for frames in [10_000, 30_000, 100_000] {
-        let path = dir.path().join(format!("clip{frames}.bvh"));
+        let path = dir.join(format!("clip{frames}.bvh"));
         std::fs::write(&path, clip_text(frames)).unwrap();
         let p = path.to_str().unwrap();
-        let out = dir.path().join("k.json");
+        let out = dir.join("k.json");
         let o = out.to_str().unwrap();
         let gwo = timed(&["extract", p, "-o", o]);
         let exact = timed(&[

@@ -44,6 +44,15 @@ pub(crate) fn polish(objective: &Objective, keys: &[usize], window: usize) -> Ve
 /// already do well.
 const MAX_WINDOW_SPAN: usize = 768;
 
+/// Single-key passes stop once a pass gains less than this fraction of one
+/// key's fitness (they relax long key chains slowly, a frame or two per pass).
+const PASS_GAIN: f64 = 0.05;
+
+/// ... or less than this fraction of the fitness (on long clips one key is
+/// a tiny part of the fitness, and the first rule alone would let the
+/// number of passes grow with the clip).
+const PASS_SHARE: f64 = 1e-3;
+
 /// Changes smaller than this fraction of one key's fitness are not
 /// improvements, so rounding cannot make passes cycle.
 const TOLERANCE: f64 = 1e-12;
@@ -57,6 +66,14 @@ pub(crate) struct Refiner<'a> {
     slack: f64,
     /// Frames whose key changed since the windows around them were solved.
     dirty: Vec<bool>,
+    /// Frames whose key changed since the single-key moves around them were
+    /// last tried (`touched` collects changes for the next pass, `active`
+    /// holds those of the last pass and this one): moves around unchanged
+    /// keys would find nothing new.
+    touched: Vec<bool>,
+    active: Vec<bool>,
+    /// Single-key sweeps so far (odd: left to right).
+    sweeps: usize,
     best: Vec<f64>,
     parent: Vec<usize>,
 }
@@ -75,6 +92,9 @@ impl<'a> Refiner<'a> {
             window,
             slack: TOLERANCE * key_weight,
             dirty: vec![false; costs.frames()],
+            touched: vec![false; costs.frames()],
+            active: vec![false; costs.frames()],
+            sweeps: 0,
             best: Vec::new(),
             parent: Vec::new(),
         }
@@ -83,19 +103,36 @@ impl<'a> Refiner<'a> {
     /// Refines `keys` in place, at most `max_rounds` rounds of (single-key passes, window pass).
     pub(crate) fn refine(&mut self, keys: &mut Vec<usize>, max_rounds: usize) {
         self.dirty.fill(false);
+        self.touched.fill(false);
         for &k in keys.iter() {
             self.dirty[k] = true;
+            self.touched[k] = true;
         }
         for _ in 0..max_rounds {
+            let mut fitness = self.fitness(keys);
             for _ in 0..max_rounds {
                 if !self.single_pass(keys) {
                     break;
                 }
+                let after = self.fitness(keys);
+                // Once a whole pass gains less than a fraction of one key,
+                // more passes only shuffle keys by a frame or two.
+                if fitness.is_finite()
+                    && fitness - after < (PASS_GAIN * self.key_weight).max(PASS_SHARE * after)
+                {
+                    break;
+                }
+                fitness = after;
             }
             if self.window < 2 || !self.window_pass(keys) {
                 break;
             }
         }
+    }
+
+    /// Fitness of a key set.
+    fn fitness(&self, keys: &[usize]) -> f64 {
+        self.key_weight * keys.len() as f64 + weighted(self.segment_weight, self.costs.total(keys))
     }
 
     /// Fitness of segment a..b plus the key at b.
@@ -122,56 +159,111 @@ impl<'a> Refiner<'a> {
     fn mark(&mut self, frames: &[usize]) {
         for &f in frames {
             self.dirty[f] = true;
+            self.touched[f] = true;
+            self.active[f] = true;
         }
     }
 
+    /// The best single-key move for key `k` between kept neighbours `a` and
+    /// `b`: `None` to keep it, `Some(None)` to drop it, `Some(Some(q))` to
+    /// move it to q.
+    fn single_move(&mut self, a: usize, k: usize, b: usize) -> Option<Option<usize>> {
+        if !(self.active[a] || self.active[k] || self.active[b]) {
+            return None;
+        }
+        let current = self.link(a, k) + weighted(self.segment_weight, self.costs.cost(k, b));
+        let dropped = weighted(self.segment_weight, self.costs.cost(a, b));
+        let moved = self
+            .best_split(a, b, Some(k))
+            .filter(|&(_, v)| v < current - self.slack);
+        let best_kept = moved.map_or(current, |(_, v)| v);
+        if dropped < best_kept - self.slack {
+            self.mark(&[a, b]);
+            return Some(None);
+        }
+        let (q, _) = moved?;
+        self.mark(&[a, q, b]);
+        Some(Some(q))
+    }
+
     /// One sweep of single-key moves; returns whether anything changed.
+    /// Each half rebuilds the key list into `out` in one pass (a removal or
+    /// insertion in place would shift the rest: quadratic on long clips).
     fn single_pass(&mut self, keys: &mut Vec<usize>) -> bool {
+        std::mem::swap(&mut self.active, &mut self.touched);
+        self.touched.fill(false);
         let mut changed = false;
-        let mut p = 1;
-        while p + 1 < keys.len() {
-            let (a, k, b) = (keys[p - 1], keys[p], keys[p + 1]);
-            let current = self.link(a, k) + weighted(self.segment_weight, self.costs.cost(k, b));
-            let dropped = weighted(self.segment_weight, self.costs.cost(a, b));
-            let moved = self
-                .best_split(a, b, Some(k))
-                .filter(|&(_, v)| v < current - self.slack);
-            let best_kept = moved.map_or(current, |(_, v)| v);
-            if dropped < best_kept - self.slack {
-                keys.remove(p);
-                self.mark(&[a, b]);
-                changed = true;
+        // Sweep directions alternate, so a change travels the whole clip in
+        // one pass either way (one direction alone relaxes long key chains
+        // slowly: the number of passes would grow with the clip).
+        self.sweeps += 1;
+        let forward = self.sweeps % 2 == 1;
+        let mut out = Vec::with_capacity(keys.len() + 1);
+        let last = keys.len() - 1;
+        out.push(if forward { keys[0] } else { keys[last] });
+        for step in 1..last {
+            // The neighbour already swept is the last key kept so far, as an
+            // in-place sweep would see it.
+            let (a, k, b) = if forward {
+                (*out.last().expect("first key"), keys[step], keys[step + 1])
+            } else {
+                let p = last - step;
+                (keys[p - 1], keys[p], *out.last().expect("last key"))
+            };
+            match self.single_move(a, k, b) {
+                None => out.push(k),
+                Some(moved) => {
+                    changed = true;
+                    out.extend(moved);
+                }
+            }
+        }
+        if keys.len() > 1 {
+            out.push(if forward { keys[last] } else { keys[0] });
+        }
+        if !forward {
+            out.reverse();
+        }
+        std::mem::swap(keys, &mut out);
+        out.clear();
+        out.push(keys[0]);
+        let mut ends = Vec::new();
+        for p in 1..keys.len() {
+            let mut a = keys[p - 1];
+            if !(self.active[a] || self.active[keys[p]]) {
+                out.push(keys[p]);
                 continue;
             }
-            if let Some((q, _)) = moved {
-                keys[p] = q;
-                self.mark(&[a, q, b]);
-                changed = true;
+            ends.push(keys[p]);
+            while let Some(mut b) = ends.pop() {
+                loop {
+                    let whole = weighted(self.segment_weight, self.costs.cost(a, b));
+                    if whole.is_infinite() && b - a >= 2 {
+                        // A segment longer than the metric allows: split it in the
+                        // middle, left half first, until every part is allowed,
+                        // whatever that costs in keys.
+                        let q = a + (b - a) / 2;
+                        self.mark(&[a, q, b]);
+                        changed = true;
+                        ends.push(b);
+                        b = q;
+                        continue;
+                    }
+                    if let Some((q, v)) = self.best_split(a, b, None)
+                        && v < whole - self.slack
+                    {
+                        out.push(q);
+                        self.mark(&[a, q, b]);
+                        changed = true;
+                    }
+                    break;
+                }
+                out.push(b);
+                a = b;
             }
-            p += 1;
         }
-        let mut p = 0;
-        while p + 1 < keys.len() {
-            let (a, b) = (keys[p], keys[p + 1]);
-            let whole = weighted(self.segment_weight, self.costs.cost(a, b));
-            if whole.is_infinite() && b - a >= 2 {
-                // A segment longer than the metric allows: split it in the middle
-                // until every part is allowed, whatever that costs in keys.
-                let q = a + (b - a) / 2;
-                keys.insert(p + 1, q);
-                self.mark(&[a, q, b]);
-                changed = true;
-                continue;
-            }
-            if let Some((q, v)) = self.best_split(a, b, None)
-                && v < whole - self.slack
-            {
-                keys.insert(p + 1, q);
-                self.mark(&[a, q, b]);
-                changed = true;
-            }
-            p += 1;
-        }
+        *keys = out;
+        self.active.fill(false);
         changed
     }
 

@@ -398,7 +398,12 @@ mod tests {
             let sel = gwo.run(&obj, &mut |_, f| history.push(f));
             assert_eq!(history.len(), 40);
             assert!(history.windows(2).all(|w| w[1] <= w[0]));
-            assert_eq!(*history.last().unwrap(), obj.fitness(&sel.keys));
+            // The final refinement may only improve on the last alpha.
+            let last = *history.last().unwrap();
+            match refine {
+                Refine::None => assert_eq!(last, obj.fitness(&sel.keys)),
+                _ => assert!(obj.fitness(&sel.keys) <= last),
+            }
             assert_eq!(sel.evaluations, 30 * 41);
         }
     }
