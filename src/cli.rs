@@ -13,7 +13,7 @@ use crate::batch;
 use crate::bvh::{self, Clip};
 use crate::compare::{self, CompareConfig};
 use crate::error::{Error, Result};
-use crate::extract::{ExtractConfig, Method, extract};
+use crate::extract::{ExtractConfig, Method, Target, extract};
 use crate::interpolate::{Interpolation, reconstruct_with};
 use crate::method::distance_curve::DistanceCurve;
 use crate::method::ga::{Crossover, Ga};
@@ -27,6 +27,7 @@ use crate::method::uniform::Uniform;
 use crate::motion::Motion;
 use crate::objective::Metric;
 use crate::output::write_atomic;
+use crate::prepare::Preparation;
 use crate::table;
 
 /// Keyframe extraction for BVH motion capture (binary Grey Wolf Optimizer and the exact optimum).
@@ -244,10 +245,44 @@ struct ExtractArgs {
     #[arg(long, default_value_t = 0.3, value_name = "L")]
     weight: f64,
 
-    /// Number of keys, for uniform, saliency, quaternion, distance-curve, simplify and
-    /// optimal (exact least error with K keys); without it they use the exact optimum's count.
+    /// Exactly K keys, for every method (optimal: the exact least error with K keys; GWO, PSO
+    /// and GA: their result brought to K keys). Without it, count-driven methods use the exact
+    /// optimum's count.
     #[arg(long, value_name = "K")]
     count: Option<usize>,
+
+    /// round(R x frames) keys, as --count.
+    #[arg(long, value_name = "R")]
+    ratio: Option<f64>,
+
+    /// The fewest keys whose largest per-frame error is at most T (channel error vector length,
+    /// or joint displacement with --metric positions): exact with --method optimal, else the
+    /// smallest count found by bisection at which the method stays within T.
+    #[arg(long, value_name = "T")]
+    tolerance: Option<f64>,
+
+    /// Extract only from frames START to END (both included; either may be left out, as in
+    /// 120: or :300). Indices in the output stay the file's.
+    #[arg(long, value_name = "START:END")]
+    range: Option<String>,
+
+    /// Frames that must be keys, comma-separated (file indices).
+    #[arg(long, value_delimiter = ',', value_name = "F,F,...")]
+    lock: Vec<usize>,
+
+    /// Unwrap rotation channels along time (add multiples of 360 so neighbouring frames differ
+    /// by at most 180) before interpolating and scoring; poses are unchanged.
+    #[arg(long)]
+    unwrap: bool,
+
+    /// Leave out a T-pose lead-in frame 0 (all rotations zero, a sharp jump into frame 1).
+    #[arg(long)]
+    skip_tpose: bool,
+
+    /// Also report the exact least error for every key count from 2 to MAX (default 50), and
+    /// the knee of that curve.
+    #[arg(long, value_name = "MAX", num_args = 0..=1, default_missing_value = "50")]
+    levels: Option<usize>,
 
     #[command(flatten)]
     search: SearchArgs,
@@ -503,29 +538,13 @@ impl SearchArgs {
 }
 
 fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
-    let count = args.count;
     let weight = args.weight;
-    let no_count = |name: &str| -> Result<()> {
-        match count {
-            Some(_) => Err(Error::Config(format!(
-                "--count does not apply to --method {name}, which chooses its own count"
-            ))),
-            None => Ok(()),
-        }
-    };
+    // Counts reach the methods through the target (see `Method::with_count`).
+    let count = None;
     let method = match args.method {
-        MethodArg::Gwo => {
-            no_count("gwo")?;
-            Method::Gwo(args.search.gwo(weight)?)
-        }
-        MethodArg::Pso => {
-            no_count("pso")?;
-            Method::Pso(args.search.pso(weight)?)
-        }
-        MethodArg::Ga => {
-            no_count("ga")?;
-            Method::Ga(args.search.ga(weight)?)
-        }
+        MethodArg::Gwo => Method::Gwo(args.search.gwo(weight)?),
+        MethodArg::Pso => Method::Pso(args.search.pso(weight)?),
+        MethodArg::Ga => Method::Ga(args.search.ga(weight)?),
         MethodArg::Uniform => Method::Uniform(Uniform { count }),
         MethodArg::Saliency => Method::Saliency(Saliency { count }),
         MethodArg::Quaternion => Method::Quaternion(Quaternion { count }),
@@ -533,6 +552,44 @@ fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
         MethodArg::Simplify => Method::Simplify(Simplify { count }),
         MethodArg::Optimal => Method::Optimal(Optimal { weight, count }),
     };
+    let target = match (args.count, args.ratio, args.tolerance) {
+        (Some(k), None, None) => Target::Count(k),
+        (None, Some(r), None) => {
+            if !(r > 0.0 && r <= 1.0) {
+                return Err(Error::Config(format!("--ratio must be in (0, 1], got {r}")));
+            }
+            Target::Ratio(r)
+        }
+        (None, None, Some(t)) => {
+            if !(t >= 0.0 && t.is_finite()) {
+                return Err(Error::Config(format!(
+                    "--tolerance must be a finite number of at least 0, got {t}"
+                )));
+            }
+            Target::Tolerance(t)
+        }
+        (None, None, None) => Target::Fitness,
+        _ => {
+            return Err(Error::Config(
+                "give at most one of --count, --ratio and --tolerance".into(),
+            ));
+        }
+    };
+    let prepare = Preparation {
+        range: match &args.range {
+            Some(text) => crate::prepare::parse_range(text)?,
+            None => (None, None),
+        },
+        skip_tpose: args.skip_tpose,
+        unwrap: args.unwrap,
+    };
+    if let Some(levels) = args.levels
+        && levels < 2
+    {
+        return Err(Error::Config(format!(
+            "--levels must be at least 2, got {levels}"
+        )));
+    }
     if let Some(gap) = args.max_gap
         && gap < 2
     {
@@ -561,6 +618,10 @@ fn extract_config(args: &ExtractArgs) -> Result<ExtractConfig> {
             }
         },
         max_gap: args.max_gap,
+        prepare,
+        locks: args.lock.clone(),
+        target,
+        levels: args.levels,
     };
     config.validate()?;
     Ok(config)

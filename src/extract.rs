@@ -6,19 +6,22 @@ use std::time::Instant;
 use crate::bvh::Clip;
 use crate::error::Result;
 use crate::interpolate::Interpolation;
+use crate::locks::Locks;
 use crate::method::distance_curve::DistanceCurve;
 use crate::method::ga::Ga;
 use crate::method::gwo::Gwo;
 use crate::method::optimal::{self, Optimal};
 use crate::method::pso::Pso;
 use crate::method::quaternion::Quaternion;
+use crate::method::refine;
 use crate::method::saliency::Saliency;
 use crate::method::simplify::Simplify;
 use crate::method::uniform::Uniform;
 use crate::method::{Problem, Selector};
 use crate::objective::{Metric, Objective};
 use crate::positions::DEFAULT_SEARCH_GAP;
-use crate::report::{Report, measure};
+use crate::prepare::{Preparation, Prepared};
+use crate::report::{Level, Report, measure};
 
 /// A validated method choice.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,6 +47,25 @@ pub enum Method {
 }
 
 impl Method {
+    /// The method with `count` keys when it is count-driven (the exact
+    /// solver takes it as its fixed count); optimizers are unchanged (their
+    /// result is brought to the count afterwards).
+    pub fn with_count(&self, count: Option<usize>) -> Method {
+        let Some(k) = count else {
+            return self.clone();
+        };
+        let count = Some(k);
+        match self {
+            Method::Uniform(_) => Method::Uniform(Uniform { count }),
+            Method::Saliency(_) => Method::Saliency(Saliency { count }),
+            Method::Quaternion(_) => Method::Quaternion(Quaternion { count }),
+            Method::DistanceCurve(_) => Method::DistanceCurve(DistanceCurve { count }),
+            Method::Simplify(_) => Method::Simplify(Simplify { count }),
+            Method::Optimal(o) => Method::Optimal(Optimal { count, ..o.clone() }),
+            other => other.clone(),
+        }
+    }
+
     /// The method as a [`Selector`].
     pub fn selector(&self) -> &dyn Selector {
         match self {
@@ -75,14 +97,58 @@ pub struct ExtractConfig {
     pub metric: Metric,
     /// With the channel metric: longest allowed distance between keys (`None`: no limit).
     pub max_gap: Option<usize>,
+    /// Range, T-pose lead-in and unwrapping.
+    pub prepare: Preparation,
+    /// File frames that must be keys.
+    pub locks: Vec<usize>,
+    /// What decides the key count.
+    pub target: Target,
+    /// Also tabulate the exact least error for every count up to this (`--levels`).
+    pub levels: Option<usize>,
+}
+
+/// What decides how many keys a method keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Target {
+    /// The fitness of eq. (9) (optimizers, exact solver); count-driven
+    /// methods use the exact optimum's count.
+    #[default]
+    Fitness,
+    /// Exactly this many keys (`--count`).
+    Count(usize),
+    /// round(R x frames) keys (`--ratio`).
+    Ratio(f64),
+    /// The fewest keys whose largest per-frame error is at most T (`--tolerance`).
+    Tolerance(f64),
 }
 
 impl ExtractConfig {
+    /// `method` with every other setting at its command-line default.
+    pub fn new(method: Method) -> Self {
+        ExtractConfig {
+            method,
+            weight: 0.3,
+            gap: false,
+            interp: Interpolation::Linear,
+            metric: Metric::Channels,
+            max_gap: None,
+            prepare: Preparation::default(),
+            locks: Vec::new(),
+            target: Target::Fitness,
+            levels: None,
+        }
+    }
+
     /// The metric the method searches: with `--metric positions` and no
     /// `--max-gap`, only the exact solver of the fitness goes unlimited; the
     /// others search gaps of up to [`DEFAULT_SEARCH_GAP`] frames.
     pub fn search_metric(&self) -> Metric {
-        match (self.metric, &self.method) {
+        self.search_metric_for(&self.method)
+    }
+
+    /// [`Self::search_metric`] for `method` (the configured one with its count resolved).
+    fn search_metric_for(&self, method: &Method) -> Metric {
+        match (self.metric, method) {
             (Metric::Positions { max_gap: None }, Method::Optimal(Optimal { count: None, .. })) => {
                 self.metric
             }
@@ -112,36 +178,107 @@ impl ExtractConfig {
 }
 
 /// Runs the configured method on `clip` and reports the keys.
+///
+/// The clip is first prepared (range, T-pose lead-in, unwrapping; see
+/// [`crate::prepare`]); the method works on that sub-clip, and the report's
+/// frame indices are the file's.
 pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
     config.validate()?;
-    let metric = config.search_metric();
+    let prepared = Prepared::new(clip, &config.prepare)?;
+    let work = &prepared.clip;
+    let n = work.motion.frames();
+    let mut locks = Vec::with_capacity(config.locks.len());
+    for &f in &config.locks {
+        match prepared.local_frame(f) {
+            Some(k) => locks.push(k),
+            None => {
+                return Err(crate::Error::Config(format!(
+                    "--lock {f} is outside the frames extracted ({}..={})",
+                    prepared.start, prepared.end
+                )));
+            }
+        }
+    }
+    let count = match config.target {
+        Target::Count(k) => Some(k),
+        Target::Ratio(r) => Some(((r * n as f64).round() as usize).clamp(n.min(2), n)),
+        _ => None,
+    };
+    if let Some(k) = count {
+        let fixed = Locks::new(&locks, n)
+            .merge(&[0, n.saturating_sub(1)])
+            .0
+            .len()
+            .min(n);
+        if k < fixed || k > n {
+            let flag = match config.target {
+                Target::Ratio(r) => format!("--ratio {r} gives {k} keys, but the count"),
+                _ => "--count".to_string(),
+            };
+            let clip_part = if prepared.is_whole(clip.motion.frames()) {
+                format!("for a clip of {n} frames")
+            } else {
+                format!("for the {n} frames extracted")
+            };
+            let locked = if locks.is_empty() {
+                String::new()
+            } else {
+                " (the first, last and locked frames are keys)".to_string()
+            };
+            return Err(crate::Error::Config(format!(
+                "{flag} must be between {fixed} and {n} {clip_part}{locked}, got {k}"
+            )));
+        }
+    }
+    let method = config.method.with_count(count);
+    let metric = config.search_metric_for(&method);
     if let Metric::Positions {
         max_gap: Some(max_gap),
     } = metric
-        && clip.motion.frames().saturating_mul(max_gap) > crate::positions::TABLE_LIMIT
+        && n.saturating_mul(max_gap) > crate::positions::TABLE_LIMIT
     {
         return Err(crate::Error::Config(format!(
-            "--max-gap {max_gap} on {} frames needs more than 1 GiB for the positions table; use a smaller gap",
-            clip.motion.frames()
+            "--max-gap {max_gap} on {n} frames needs more than 1 GiB for the positions table; use a smaller gap"
         )));
     }
     let mut objective = Objective::build(
-        &clip.motion,
-        &clip.skeleton,
+        &work.motion,
+        &work.skeleton,
         config.weight,
         metric,
         config.interp,
-    );
+    )
+    .with_locks(&locks);
     if let (Metric::Channels, Some(gap)) = (config.metric, config.max_gap) {
         objective = objective.with_max_gap(gap);
     }
-    let selector = config.method.selector();
+    let selector = method.selector();
     let start = Instant::now();
-    let problem = Problem::with_skeleton(&clip.motion, &clip.skeleton, &objective);
-    let selection = selector.select(&problem)?;
+    let problem = Problem::with_skeleton(&work.motion, &work.skeleton, &objective);
+    let mut selection = match config.target {
+        Target::Tolerance(t) => within_tolerance(&method, &problem, work, config, t)?,
+        _ => {
+            let mut sel = selector.select(&problem)?;
+            if let Some(k) = count
+                && sel.keys.len() != k
+            {
+                sel.keys = refine::to_count(objective.costs(), &sel.keys, k);
+            }
+            sel
+        }
+    };
+    if let Some(l) = objective.costs().locks() {
+        let (keys, added) = l.merge(&selection.keys);
+        if added > 0 {
+            selection.keys = keys;
+            selection
+                .notes
+                .push(format!("added {added} locked frames the method left out"));
+        }
+    }
     let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
     let mut report = Report::new(
-        clip,
+        work,
         &objective,
         selector.name(),
         selector.params(),
@@ -149,6 +286,8 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         elapsed_ms,
         config.interp,
     );
+    report.warnings = clip.warnings.clone();
+    report.warnings.extend(prepared.warnings.iter().cloned());
     report.warnings.extend(selection.notes.iter().cloned());
     let max_gap = objective.costs().max_gap();
     if max_gap != usize::MAX {
@@ -173,11 +312,14 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
             ));
         }
     }
-
     if config.gap {
-        let optimum = match &config.method {
+        let optimum = match &method {
             // Already the optimum: no need to solve again.
-            Method::Optimal(Optimal { count: None, .. }) => report.fitness,
+            Method::Optimal(Optimal { count: None, .. })
+                if !matches!(config.target, Target::Tolerance(_)) =>
+            {
+                report.fitness
+            }
             _ => {
                 // The optimum without the heuristics' search limit, unless the user set one.
                 let unlimited;
@@ -187,22 +329,166 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
                         Metric::Positions { max_gap: Some(_) },
                     ) => {
                         unlimited = Objective::build(
-                            &clip.motion,
-                            &clip.skeleton,
+                            &work.motion,
+                            &work.skeleton,
                             config.weight,
                             config.metric,
                             config.interp,
-                        );
+                        )
+                        .with_locks(&locks);
                         &unlimited
                     }
                     _ => &objective,
                 };
                 optimal::check_size(exact)?;
                 let best = optimal::minimum_fitness_keys(exact);
-                measure(clip, exact, &best).fitness
+                measure(work, exact, &best).fitness
             }
         };
         report.set_optimum(optimum);
     }
+    if let Target::Tolerance(t) = config.target {
+        report.tolerance = Some(t);
+    }
+    let (largest, at) = largest_frame_error(work, &objective, &selection.keys, config.interp);
+    report.max_error = Some(largest);
+    report.max_error_frame = Some(prepared.file_frame(at));
+    if let Some(levels) = config.levels {
+        let (table, knee) = levels_table(&objective, levels.min(n));
+        report.levels = Some(table);
+        report.knee = knee;
+    }
+    // Back to the file's frame indices.
+    report.file = clip.path.display().to_string();
+    report.frames = clip.motion.frames();
+    for k in &mut report.keyframes {
+        *k = prepared.file_frame(*k);
+    }
+    report.position_max.frame = prepared.file_frame(report.position_max.frame);
+    if !prepared.is_whole(clip.motion.frames()) {
+        report.range = Some([prepared.start, prepared.end]);
+    }
+    report.unwrap = config.prepare.unwrap;
+    report.wraps = prepared.wraps;
+    if !config.locks.is_empty() {
+        let mut l = config.locks.clone();
+        l.sort_unstable();
+        l.dedup();
+        report.locks = Some(l);
+    }
     Ok(report)
+}
+
+/// The largest per-frame error of `keys` and its frame (sub-clip index): the
+/// channel error vector's length, or with the positions metric the largest
+/// joint displacement (rebuilt with `interp`).
+fn largest_frame_error(
+    clip: &Clip,
+    objective: &Objective,
+    keys: &[usize],
+    interp: Interpolation,
+) -> (f64, usize) {
+    match objective.costs().positions() {
+        Some(_) => {
+            let e = crate::interpolate::keyed_position_error(
+                &clip.motion,
+                &clip.skeleton,
+                keys,
+                interp,
+            );
+            (e.max, e.max_frame)
+        }
+        None => crate::interpolate::largest_channel_error(&clip.motion, keys),
+    }
+}
+
+/// The fewest keys within `tolerance`: exact for `optimal`, else the smallest
+/// count (found by bisection) at which the method's keys stay within it.
+fn within_tolerance(
+    method: &Method,
+    problem: &Problem<'_>,
+    clip: &Clip,
+    config: &ExtractConfig,
+    tolerance: f64,
+) -> Result<crate::method::Selection> {
+    let objective = problem.objective;
+    if let Method::Optimal(_) = method {
+        let keys = crate::method::tolerance::fewest_keys_within(objective, &clip.motion, tolerance);
+        return Ok(crate::method::Selection::direct(keys));
+    }
+    let n = problem.frames();
+    let fixed = objective
+        .costs()
+        .locks()
+        .map_or(2, |l| l.merge(&[0, n - 1]).0.len())
+        .min(n);
+    let run = |k: usize| -> Result<crate::method::Selection> {
+        let m = method.with_count(Some(k));
+        let mut sel = m.selector().select(problem)?;
+        if sel.keys.len() != k {
+            sel.keys = refine::to_count(objective.costs(), &sel.keys, k);
+        }
+        if let Some(l) = objective.costs().locks() {
+            sel.keys = l.merge(&sel.keys).0;
+        }
+        Ok(sel)
+    };
+    let within = |sel: &crate::method::Selection| {
+        largest_frame_error(clip, objective, &sel.keys, config.interp).0 <= tolerance
+    };
+    // Every frame a key is always within; bisect the smallest count that is.
+    let (mut lo, mut hi) = (fixed, n);
+    let mut best = crate::method::Selection::direct((0..n).collect());
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        let sel = run(mid)?;
+        if within(&sel) {
+            hi = mid;
+            best = sel;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    if best.keys.len() != lo {
+        let sel = run(lo)?;
+        if within(&sel) {
+            best = sel;
+        }
+    }
+    best.notes.push(format!(
+        "--tolerance with --method {} is best effort: the smallest count at which its keys stay within {tolerance} (bisection)",
+        method.selector().name()
+    ));
+    Ok(best)
+}
+
+/// Rows of `--levels`: the least E for every count from 2 (or the locked
+/// minimum) to `max`, from the exact solver, and the knee of that curve: the
+/// count furthest below the chord from the first to the last row (both axes
+/// scaled to [0, 1]).
+fn levels_table(objective: &Objective, max: usize) -> (Vec<Level>, Option<usize>) {
+    let errors = optimal::minimum_errors_up_to(objective, max);
+    let rows: Vec<Level> = errors
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.is_finite())
+        .map(|(count, &error)| Level {
+            count,
+            error,
+            fitness: objective.fitness_of(count, error),
+        })
+        .collect();
+    let knee = match (rows.first(), rows.last()) {
+        (Some(a), Some(b)) if b.count > a.count && a.error > b.error => rows
+            .iter()
+            .map(|r| {
+                let x = (r.count - a.count) as f64 / (b.count - a.count) as f64;
+                let y = (r.error - b.error) / (a.error - b.error);
+                (1.0 - x - y, r.count)
+            })
+            .max_by(|p, q| p.0.total_cmp(&q.0).then(q.1.cmp(&p.1)))
+            .map(|(_, c)| c),
+        _ => None,
+    };
+    (rows, knee)
 }

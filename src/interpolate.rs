@@ -215,6 +215,23 @@ pub fn squared_error(motion: &Motion, keys: &[usize]) -> f64 {
     total
 }
 
+/// The largest per-frame channel error |F(n) - F'(n)| and its frame.
+pub fn largest_channel_error(motion: &Motion, keys: &[usize]) -> (f64, usize) {
+    let (mut largest, mut at) = (0.0, 0);
+    for_each_interpolated(motion, keys, |n, row| {
+        let e: f64 = motion
+            .frame(n)
+            .iter()
+            .zip(row)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum();
+        if e > largest {
+            (largest, at) = (e, n);
+        }
+    });
+    (largest.sqrt(), at)
+}
+
 /// Calls `visit(n, F'(n))` for every frame in order.
 fn for_each_interpolated(motion: &Motion, keys: &[usize], mut visit: impl FnMut(usize, &[f64])) {
     debug_assert!(keys.first() == Some(&0) && keys.last() == Some(&(motion.frames() - 1)));

@@ -13,15 +13,26 @@
 //! terms are sums over segments, `f` is `key_weight * keys + segment_weight *
 //! sum of segment costs`, which is what the optimizers and the exact solver use.
 
+use std::sync::Arc;
+
 use crate::interpolate::Interpolation;
+use crate::locks::Locks;
 use crate::motion::Motion;
 use crate::positions::PositionCosts;
 use crate::segment::SegmentCosts;
 use crate::skeleton::Skeleton;
 
-/// The error measure, as segment costs (sums over a segment's interior frames).
+/// The error measure, as segment costs (sums over a segment's interior
+/// frames), with the segments that jump a locked frame forbidden.
 #[derive(Debug, Clone)]
-pub enum Costs {
+pub struct Costs {
+    measure: Measure,
+    locks: Option<Arc<Locks>>,
+}
+
+/// The segment cost tables of one metric.
+#[derive(Debug, Clone)]
+pub enum Measure {
     /// Squared channel-space interpolation error (the paper's E).
     Channels(SegmentCosts),
     /// Squared joint-position error after forward kinematics.
@@ -29,20 +40,44 @@ pub enum Costs {
 }
 
 impl Costs {
-    /// Cost of the interior of segment i..j (i < j).
+    /// Cost of the interior of segment i..j (i < j); infinite when the
+    /// segment is too long or jumps a locked frame.
     #[inline]
     pub fn cost(&self, i: usize, j: usize) -> f64 {
-        match self {
-            Costs::Channels(c) => c.cost(i, j),
-            Costs::Positions(p) => p.cost(i, j),
+        if let Some(locks) = &self.locks
+            && locks.jumps(i, j)
+        {
+            return f64::INFINITY;
         }
+        match &self.measure {
+            Measure::Channels(c) => c.cost(i, j),
+            Measure::Positions(p) => p.cost(i, j),
+        }
+    }
+
+    /// The metric's tables.
+    pub fn measure(&self) -> &Measure {
+        &self.measure
+    }
+
+    /// The joint-position tables, with `--metric positions`.
+    pub fn positions(&self) -> Option<&PositionCosts> {
+        match &self.measure {
+            Measure::Positions(p) => Some(p),
+            Measure::Channels(_) => None,
+        }
+    }
+
+    /// The locked frames, if any.
+    pub fn locks(&self) -> Option<&Locks> {
+        self.locks.as_deref()
     }
 
     /// Number of frames N.
     pub fn frames(&self) -> usize {
-        match self {
-            Costs::Channels(c) => c.frames(),
-            Costs::Positions(p) => p.frames(),
+        match &self.measure {
+            Measure::Channels(c) => c.frames(),
+            Measure::Positions(p) => p.frames(),
         }
     }
 
@@ -53,17 +88,17 @@ impl Costs {
 
     /// Longest allowed segment (`usize::MAX`: no limit).
     pub fn max_gap(&self) -> usize {
-        match self {
-            Costs::Channels(c) => c.max_gap(),
-            Costs::Positions(p) => p.max_gap(),
+        match &self.measure {
+            Measure::Channels(c) => c.max_gap(),
+            Measure::Positions(p) => p.max_gap(),
         }
     }
 
     /// The metric's name in reports.
     pub fn metric(&self) -> &'static str {
-        match self {
-            Costs::Channels(_) => "channels",
-            Costs::Positions(_) => "positions",
+        match &self.measure {
+            Measure::Channels(_) => "channels",
+            Measure::Positions(_) => "positions",
         }
     }
 }
@@ -118,7 +153,10 @@ impl Objective {
         };
         let linear = error_max <= NEGLIGIBLE_EMAX * costs.variance();
         Objective {
-            costs: Costs::Channels(costs),
+            costs: Costs {
+                measure: Measure::Channels(costs),
+                locks: None,
+            },
             weight,
             error_max,
             linear,
@@ -144,9 +182,17 @@ impl Objective {
     /// Forbids segments longer than `gap` frames in the channel metric
     /// (the positions metric has its own gap).
     pub fn with_max_gap(mut self, gap: usize) -> Self {
-        if let Costs::Channels(c) = self.costs {
-            self.costs = Costs::Channels(c.with_max_gap(gap));
+        if let Measure::Channels(c) = self.costs.measure {
+            self.costs.measure = Measure::Channels(c.with_max_gap(gap));
         }
+        self
+    }
+
+    /// Forbids segments that jump over any of `frames` (`--lock`), so that
+    /// they are keys of every finite-fitness key set. Emax is unchanged.
+    pub fn with_locks(mut self, frames: &[usize]) -> Self {
+        self.costs.locks =
+            (!frames.is_empty()).then(|| Arc::new(Locks::new(frames, self.frames())));
         self
     }
 
@@ -165,7 +211,10 @@ impl Objective {
         // A clip whose points never move has no error to speak of, whatever rounding left.
         let linear = costs.variance() == 0.0 || error_max <= NEGLIGIBLE_EMAX * costs.variance();
         Objective {
-            costs: Costs::Positions(costs),
+            costs: Costs {
+                measure: Measure::Positions(costs),
+                locks: None,
+            },
             weight,
             error_max,
             linear,

@@ -179,6 +179,31 @@ impl PositionCosts {
         self.model.bounded_segment(i, j, bound, work)
     }
 
+    /// The summed squared error of `i..j` when no interior frame has a point
+    /// displaced by more than `tolerance`, else `None` (frames are checked
+    /// coarse to fine, so a segment that fails usually fails fast).
+    pub fn cost_within(
+        &self,
+        i: usize,
+        j: usize,
+        tolerance: f64,
+        work: &mut Workspace,
+    ) -> Option<f64> {
+        if self.limit.is_some_and(|g| j - i > g) {
+            return None;
+        }
+        let len = j - i;
+        let mut errors = vec![0.0; len + 1];
+        for offset in coarse_to_fine(len) {
+            let (sum, largest) = self.model.frame_errors(i, j, i + offset, work);
+            if largest > tolerance {
+                return None;
+            }
+            errors[offset] = sum;
+        }
+        Some(errors.iter().sum())
+    }
+
     /// Reusable buffers for [`Self::bounded_cost`], one per thread.
     pub fn workspace(&self) -> Workspace {
         self.model.workspace()
@@ -470,6 +495,12 @@ impl Model {
 
     /// Summed squared distance of frame n's points from the pose rebuilt between keys i and j.
     fn frame_error(&self, i: usize, j: usize, n: usize, s: &mut Workspace) -> f64 {
+        self.frame_errors(i, j, n, s).0
+    }
+
+    /// Frame n's points against the pose rebuilt between keys i and j: the
+    /// summed squared distance and the largest single distance.
+    fn frame_errors(&self, i: usize, j: usize, n: usize, s: &mut Workspace) -> (f64, f64) {
         let joints = self.joints;
         let (ra, rb) = (
             &self.rotations[i * joints..(i + 1) * joints],
@@ -507,6 +538,7 @@ impl Model {
         }
         let original = &self.poses[n * self.points..(n + 1) * self.points];
         let mut total = 0.0;
+        let mut largest: f64 = 0.0;
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
             let (r, p) = match joint.parent {
                 None => (s.local_rot[k], s.local_pos[k]),
@@ -517,18 +549,34 @@ impl Model {
             };
             s.rot[k] = r;
             s.pos[k] = p;
-            total += p.distance_squared(original[k]);
+            let d = p.distance_squared(original[k]);
+            total += d;
+            largest = largest.max(d);
         }
         let mut end = joints;
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
             if let Some(e) = joint.end_site {
                 let p = s.pos[k] + s.rot[k] * DVec3::from_array(e);
-                total += p.distance_squared(original[end]);
+                let d = p.distance_squared(original[end]);
+                total += d;
+                largest = largest.max(d);
                 end += 1;
             }
         }
-        total
+        (total, largest.sqrt())
     }
+}
+
+/// The interior offsets 1..len of a segment, the middle first, then the
+/// quarters, and so on.
+pub fn coarse_to_fine(len: usize) -> impl Iterator<Item = usize> {
+    let top = len.next_power_of_two() / 2;
+    std::iter::successors((top > 0).then_some(top), |&s| (s > 1).then_some(s / 2)).flat_map(
+        move |stride| {
+            let step = if stride == top { stride } else { 2 * stride };
+            (stride..len).step_by(step.max(1))
+        },
+    )
 }
 
 /// `q` times the rotation by `angle` about the channel's axis (unchanged
@@ -559,6 +607,18 @@ mod tests {
     fn clip(name: &str) -> crate::bvh::Clip {
         let path = format!("{}/fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
         crate::bvh::load(std::path::Path::new(&path)).unwrap()
+    }
+
+    #[test]
+    fn coarse_to_fine_visits_every_interior_offset_once() {
+        for len in 0..40 {
+            let mut seen: Vec<usize> = coarse_to_fine(len).collect();
+            if len >= 2 {
+                assert_eq!(seen[0], len.next_power_of_two() / 2, "{len}");
+            }
+            seen.sort_unstable();
+            assert_eq!(seen, (1..len).collect::<Vec<_>>(), "{len}");
+        }
     }
 
     #[test]

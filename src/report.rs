@@ -10,7 +10,7 @@ use serde_json::{Map, Value};
 use crate::bvh::Clip;
 use crate::interpolate::{Interpolation, keyed_position_error, squared_error};
 use crate::method::Selection;
-use crate::objective::{Costs, Objective};
+use crate::objective::{Measure, Objective};
 
 /// One file's keyframes and their quality.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -59,12 +59,49 @@ pub struct Report {
     /// fitness / optimal_fitness - 1, with `--gap`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub optimality_gap: Option<f64>,
+    /// First and last file frame extracted from (`--range`, `--skip-tpose`), when not the whole clip.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub range: Option<[usize; 2]>,
+    /// Whether rotation channels were unwrapped (`--unwrap`).
+    pub unwrap: bool,
+    /// Euler-angle wraps (steps over 180 degrees) in the rotation channels extracted from.
+    pub wraps: usize,
+    /// Frames that had to be keys (`--lock`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub locks: Option<Vec<usize>>,
+    /// The largest per-frame error allowed (`--tolerance`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// The largest per-frame error of these keys: the channel error vector's
+    /// length, or with `--metric positions` the largest joint displacement.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_error: Option<f64>,
+    /// Frame of `max_error`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_error_frame: Option<usize>,
+    /// With `--levels`: the exact least E for every key count.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub levels: Option<Vec<Level>>,
+    /// With `--levels`: the suggested count, at the knee of the error curve.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub knee: Option<usize>,
     /// Loader and method warnings.
     pub warnings: Vec<String>,
     /// Wall time of the method, in milliseconds (not loading, not `--gap`).
     pub elapsed_ms: f64,
     /// gwo-keys version.
     pub version: String,
+}
+
+/// One row of `--levels`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Level {
+    /// Number of keys.
+    pub count: usize,
+    /// The least E with that many keys (exact).
+    pub error: f64,
+    /// f of eq. (9) for that count and error.
+    pub fitness: f64,
 }
 
 /// Where the reconstruction strays furthest from the original.
@@ -94,9 +131,9 @@ pub struct Measured {
 pub fn measure(clip: &Clip, objective: &Objective, keys: &[usize]) -> Measured {
     let motion = &clip.motion;
     let n = motion.frames();
-    let summed = |keys: &[usize]| match objective.costs() {
-        Costs::Channels(_) => squared_error(motion, keys),
-        Costs::Positions(p) => {
+    let summed = |keys: &[usize]| match objective.costs().measure() {
+        Measure::Channels(_) => squared_error(motion, keys),
+        Measure::Positions(p) => {
             keyed_position_error(motion, &clip.skeleton, keys, p.interp()).mean_sum_sq * n as f64
         }
     };
@@ -159,6 +196,15 @@ impl Report {
             evaluations: selection.evaluations,
             optimal_fitness: None,
             optimality_gap: None,
+            range: None,
+            unwrap: false,
+            wraps: 0,
+            locks: None,
+            tolerance: None,
+            max_error: None,
+            max_error_frame: None,
+            levels: None,
+            knee: None,
             warnings: clip.warnings.clone(),
             elapsed_ms: (elapsed_ms * 1e3).round() / 1e3,
             version: crate::VERSION.to_string(),

@@ -329,10 +329,28 @@ fn bad_flags_name_themselves() {
         .code(2)
         .stderr("error: --count must be between 2 and 300 for a clip of 300 frames, got 1\n");
     gwo_keys()
-        .args(["extract", p, "--count", "5"])
+        .args(["extract", p, "--count", "5", "--ratio", "0.1"])
         .assert()
         .code(2)
-        .stderr("error: --count does not apply to --method gwo, which chooses its own count\n");
+        .stderr("error: give at most one of --count, --ratio and --tolerance\n");
+    gwo_keys()
+        .args(["extract", p, "--range", "10:400"])
+        .assert()
+        .code(2)
+        .stderr("error: --range ends at frame 400, but the clip's last frame is 299\n");
+    gwo_keys()
+        .args(["extract", p, "--range", "0:100", "--lock", "150"])
+        .assert()
+        .code(2)
+        .stderr("error: --lock 150 is outside the frames extracted (0..=100)\n");
+    gwo_keys()
+        .args(["extract", p, "--lock", "20,40", "--count", "3"])
+        .assert()
+        .code(2)
+        .stderr(
+            "error: --count must be between 4 and 300 for a clip of 300 frames \
+             (the first, last and locked frames are keys), got 3\n",
+        );
     gwo_keys()
         .args(["extract", p, "--method", "annealing"])
         .assert()

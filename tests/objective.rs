@@ -82,12 +82,8 @@ fn every_reported_number_is_recomputable_from_the_keys() {
             }),
         ] {
             let config = ExtractConfig {
-                method,
-                weight: 0.3,
                 gap: true,
-                interp: gwo_keys::interpolate::Interpolation::Linear,
-                metric: gwo_keys::objective::Metric::Channels,
-                max_gap: None,
+                ..ExtractConfig::new(method)
             };
             let r = extract(&clip, &config).unwrap();
             assert_eq!(r.frames, n);

@@ -17,7 +17,7 @@ fuzz_target!(|data: &[u8]| {
     let gwo = Method::Gwo(Gwo { wolves: 5, iterations: 5, ..Gwo::default() });
     let optimal = Method::Optimal(Optimal { weight: 0.3, count: None });
     for method in [gwo, optimal] {
-        let config = ExtractConfig { method, weight: 0.3, gap: false, interp: Interpolation::Slerp, metric: Metric::Channels, max_gap: None };
+        let config = ExtractConfig { interp: Interpolation::Slerp, metric: Metric::Channels, ..ExtractConfig::new(method) };
         if let Ok(report) = extract(&clip, &config) {
             let n = clip.motion.frames();
             assert_eq!(report.keyframes.first(), Some(&0));

@@ -12,7 +12,7 @@ use serde_json::{Map, Value, json};
 
 use super::gwo::{Gwo, InitDensity, Refine};
 use super::random::Uniforms;
-use super::{Problem, Selection, Selector, refine, search_params, trivial_keys};
+use super::{Problem, Selection, Selector, lock_in, refine, search_params, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
 
@@ -178,6 +178,7 @@ impl Ga {
                         parents[a].1.clone()
                     };
                     mutate(&mut child, n, log_q, random);
+                    lock_in(objective, &mut child);
                     (objective.fitness(&child), child)
                 })
                 .collect();

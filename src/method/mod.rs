@@ -18,6 +18,7 @@ pub(crate) mod random;
 pub(crate) mod refine;
 pub mod saliency;
 pub mod simplify;
+pub mod tolerance;
 pub mod uniform;
 
 use crate::error::{Error, Result};
@@ -62,6 +63,17 @@ impl<'a> Problem<'a> {
     /// Number of frames N.
     pub fn frames(&self) -> usize {
         self.motion.frames()
+    }
+}
+
+/// Adds the objective's locked frames (`--lock`) to a candidate key set, so
+/// that the population-based methods only ever score sets that honour them.
+pub(crate) fn lock_in(objective: &Objective, keys: &mut Vec<usize>) {
+    if let Some(locks) = objective.costs().locks() {
+        let (merged, added) = locks.merge(keys);
+        if added > 0 {
+            *keys = merged;
+        }
     }
 }
 

@@ -20,6 +20,7 @@ use serde_json::{Map, Value, json};
 
 use super::{Problem, Selection, Selector, trivial_keys};
 use crate::error::{Error, Result};
+use crate::locks::Locks;
 use crate::objective::{Costs, Objective, weighted};
 use crate::positions::PositionCosts;
 
@@ -71,10 +72,7 @@ pub const UNBOUNDED_POSITIONS_LIMIT: usize = 5_000;
 pub fn check_size(objective: &Objective) -> Result<()> {
     let n = objective.frames();
     let unlimited = objective.costs().max_gap() >= n;
-    if let Costs::Positions(_) = objective.costs()
-        && unlimited
-        && n > UNBOUNDED_POSITIONS_LIMIT
-    {
+    if objective.costs().positions().is_some() && unlimited && n > UNBOUNDED_POSITIONS_LIMIT {
         return Err(Error::Config(format!(
             "the exact solver with --metric positions rebuilds frames for every pair of frames and \
              this clip has {n} frames (at most {UNBOUNDED_POSITIONS_LIMIT}): give --max-gap G for an \
@@ -99,11 +97,11 @@ pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
     }
     let key_weight = objective.key_weight();
     let segment_weight = objective.segment_weight();
-    if let Costs::Positions(p) = objective.costs()
+    if let Some(p) = objective.costs().positions()
         && p.max_gap() == usize::MAX
         && segment_weight > 0.0
     {
-        return pruned_fitness_keys(p, key_weight, segment_weight);
+        return pruned_fitness_keys(p, objective.costs().locks(), key_weight, segment_weight);
     }
     let mut best = vec![f64::INFINITY; n];
     let mut parent = vec![0usize; n];
@@ -142,7 +140,12 @@ const PRUNED_CHUNK: usize = 32;
 /// exceeds the best, and every partial sum is a lower bound of its cost.
 /// Ties go to the longer last segment, as in [`minimum_fitness_keys`]; the
 /// answer does not depend on how the start frames are split between threads.
-fn pruned_fitness_keys(costs: &PositionCosts, key_weight: f64, segment_weight: f64) -> Vec<usize> {
+fn pruned_fitness_keys(
+    costs: &PositionCosts,
+    locks: Option<&Locks>,
+    key_weight: f64,
+    segment_weight: f64,
+) -> Vec<usize> {
     let n = costs.frames();
     let mut best = vec![f64::INFINITY; n];
     let mut parent = vec![0usize; n];
@@ -153,7 +156,15 @@ fn pruned_fitness_keys(costs: &PositionCosts, key_weight: f64, segment_weight: f
         // key before j - 1 in the best set ending at j - 1.
         let (mut seed, mut seed_from) = (best[j - 1], j - 1);
         let guess = parent[j - 1];
+        // No segment may jump a locked frame: start at the last one before j.
+        let floor = locks
+            .and_then(|l| {
+                let below = l.frames().partition_point(|&f| f < j);
+                below.checked_sub(1).map(|k| l.frames()[k])
+            })
+            .unwrap_or(0);
         if j >= 2
+            && guess >= floor
             && let Some(c) = costs.bounded_cost(guess, j, f64::INFINITY, &mut work)
         {
             let candidate = best[guess] + segment_weight * c;
@@ -165,7 +176,7 @@ fn pruned_fitness_keys(costs: &PositionCosts, key_weight: f64, segment_weight: f
         // candidate's value, so never below the optimum, and a candidate
         // that ties the optimum is never refuted by it.
         let shared = AtomicU64::new(seed.to_bits());
-        let starts: Vec<usize> = (0..j - 1).rev().filter(|&i| i != seed_from).collect();
+        let starts: Vec<usize> = (floor..j - 1).rev().filter(|&i| i != seed_from).collect();
         let (value, from) = starts
             .par_chunks(PRUNED_CHUNK)
             .map_init(

@@ -13,7 +13,7 @@ use serde_json::{Map, Value, json};
 
 use super::gwo::{Gwo, InitDensity, Refine};
 use super::random::Uniforms;
-use super::{Problem, Selection, Selector, refine, search_params, trivial_keys};
+use super::{Problem, Selection, Selector, lock_in, refine, search_params, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
 
@@ -130,9 +130,10 @@ impl Pso {
                 }
             })
             .collect();
-        swarm
-            .par_iter_mut()
-            .for_each(|p| p.fitness = objective.fitness(&p.keys));
+        swarm.par_iter_mut().for_each(|p| {
+            lock_in(objective, &mut p.keys);
+            p.fitness = objective.fitness(&p.keys);
+        });
         let mut evaluations = swarm.len() as u64;
         let mut best = (f64::INFINITY, Vec::new());
         self.absorb(&mut swarm, &mut best);
@@ -172,6 +173,7 @@ impl Pso {
                         keys.push(d);
                     }
                 }
+                lock_in(objective, keys);
                 *fitness = objective.fitness(keys);
             });
             evaluations += swarm.len() as u64;

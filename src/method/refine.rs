@@ -39,6 +39,71 @@ pub(crate) fn polish(objective: &Objective, keys: &[usize], window: usize) -> Ve
     keys
 }
 
+/// `keys` brought to exactly `count` keys (best effort, not exact): the
+/// interior key whose removal adds the least error is removed, or the single
+/// insertion that removes the most error is made, one key at a time; then
+/// keys move between their neighbours while the error falls. Locked frames
+/// stay. `count` must be at least 2 (or the clip's frame count if smaller).
+pub(crate) fn to_count(costs: &Costs, keys: &[usize], count: usize) -> Vec<usize> {
+    let mut keys = keys.to_vec();
+    let locked = |f: usize| {
+        costs
+            .locks()
+            .is_some_and(|l| l.frames().binary_search(&f).is_ok())
+    };
+    let cost = |a: usize, b: usize| costs.cost(a, b);
+    while keys.len() > count.max(2) {
+        let best = (1..keys.len() - 1)
+            .filter(|&p| !locked(keys[p]))
+            .map(|p| {
+                let (a, k, b) = (keys[p - 1], keys[p], keys[p + 1]);
+                (cost(a, b) - cost(a, k) - cost(k, b), p)
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        match best {
+            Some((_, p)) => {
+                keys.remove(p);
+            }
+            None => break,
+        }
+    }
+    let refiner = Refiner::new(costs, 0.0, 1.0, 0);
+    while keys.len() < count {
+        let best = keys
+            .windows(2)
+            .enumerate()
+            .filter_map(|(p, w)| {
+                let (q, v) = refiner.best_split(w[0], w[1], None)?;
+                Some((v - cost(w[0], w[1]), p, q))
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        match best {
+            Some((_, p, q)) => keys.insert(p + 1, q),
+            None => break,
+        }
+    }
+    for _ in 0..ROUNDS {
+        let mut moved = false;
+        for p in 1..keys.len().saturating_sub(1) {
+            let (a, k, b) = (keys[p - 1], keys[p], keys[p + 1]);
+            if locked(k) {
+                continue;
+            }
+            let current = cost(a, k) + cost(k, b);
+            if let Some((q, v)) = refiner.best_split(a, b, Some(k))
+                && v < current * (1.0 - TOLERANCE)
+            {
+                keys[p] = q;
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+    keys
+}
+
 /// Runs spanning more frames than this are not re-solved: the window solve is
 /// O(span^2), and such spans are long static stretches where one-key moves
 /// already do well.
@@ -239,10 +304,15 @@ impl<'a> Refiner<'a> {
                 loop {
                     let whole = weighted(self.segment_weight, self.costs.cost(a, b));
                     if whole.is_infinite() && b - a >= 2 {
-                        // A segment longer than the metric allows: split it in the
-                        // middle, left half first, until every part is allowed,
-                        // whatever that costs in keys.
-                        let q = a + (b - a) / 2;
+                        // A segment the costs forbid: at a locked frame it jumps,
+                        // else (too long for the metric) in the middle, left half
+                        // first, until every part is allowed, whatever that
+                        // costs in keys.
+                        let q = self
+                            .costs
+                            .locks()
+                            .and_then(|l| l.inside(a, b))
+                            .unwrap_or(a + (b - a) / 2);
                         self.mark(&[a, q, b]);
                         changed = true;
                         ends.push(b);

@@ -22,7 +22,7 @@ use serde_json::{Map, Value, json};
 
 use super::random::Uniforms;
 use super::refine;
-use super::{Problem, Selection, Selector, search_params, trivial_keys};
+use super::{Problem, Selection, Selector, lock_in, search_params, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
 
@@ -254,10 +254,10 @@ impl GwoState {
             iteration: 0,
             evaluations: 0,
         };
-        state
-            .pack
-            .par_iter_mut()
-            .for_each(|wolf| wolf.fitness = objective.fitness(&wolf.keys));
+        state.pack.par_iter_mut().for_each(|wolf| {
+            lock_in(objective, &mut wolf.keys);
+            wolf.fitness = objective.fitness(&wolf.keys);
+        });
         state.offer_pack();
         if config.refine == Refine::Alpha {
             state.refine_alpha(objective, 0);
@@ -291,6 +291,7 @@ impl GwoState {
                 &mut wolf.scratch,
             );
             std::mem::swap(&mut wolf.keys, &mut wolf.scratch);
+            lock_in(objective, &mut wolf.keys);
             wolf.fitness = objective.fitness(&wolf.keys);
         });
         let before = self.leaders.alpha_fitness();
