@@ -259,6 +259,9 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         Target::Tolerance(t) => within_tolerance(&method, &problem, work, config, t)?,
         _ => {
             let mut sel = selector.select(&problem)?;
+            if let Some(l) = objective.costs().locks() {
+                sel.keys = l.merge(&sel.keys).0;
+            }
             if let Some(k) = count
                 && sel.keys.len() != k
             {

@@ -1,0 +1,395 @@
+//! Clips as they come (issue 8): unwrapping, T-pose lead-ins, ranges, locks,
+//! count/ratio/tolerance targets and `--levels`, checked against naive
+//! implementations and brute force. Real-clip tests skip without ../shared.
+
+mod common;
+
+use common::{all_key_sets, fixture, naive_error, naive_fitness, rel_diff, rows_of, shared_mocap};
+use gwo_keys::bvh::{self, Clip};
+use gwo_keys::extract::{ExtractConfig, Method, Target, extract};
+use gwo_keys::kinematics;
+use gwo_keys::method::gwo::Gwo;
+use gwo_keys::method::optimal::{self, Optimal};
+use gwo_keys::method::tolerance::fewest_keys_within;
+use gwo_keys::method::uniform::Uniform;
+use gwo_keys::motion::Motion;
+use gwo_keys::objective::Objective;
+use gwo_keys::prepare::{self, Preparation};
+use gwo_keys::skeleton::{Channel, Joint, Skeleton};
+use proptest::prelude::*;
+
+/// A two-joint clip whose root Y rotation turns steadily through +-180
+/// degrees, written as a file would have it (wrapped into -180..180).
+fn turning_clip() -> Clip {
+    use Channel::*;
+    let joints = vec![
+        Joint {
+            name: "Hips".into(),
+            parent: None,
+            offset: [0.0; 3],
+            channels: vec![
+                Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation,
+            ],
+            first_column: 0,
+            end_site: None,
+            line: 0,
+        },
+        Joint {
+            name: "Spine".into(),
+            parent: Some(0),
+            offset: [0.0, 10.0, 2.0],
+            channels: vec![Zrotation, Xrotation, Yrotation],
+            first_column: 6,
+            end_site: Some([0.0, 5.0, 0.0]),
+            line: 0,
+        },
+    ];
+    let frames = 60;
+    let mut values = Vec::new();
+    for n in 0..frames {
+        let yaw = 150.0 + 2.0 * n as f64; // 150 .. 268 degrees
+        let wrapped = (yaw + 180.0).rem_euclid(360.0) - 180.0;
+        values.extend([
+            0.1 * n as f64,
+            90.0,
+            0.0,
+            5.0,
+            (0.1 * n as f64).sin() * 3.0,
+            wrapped,
+            10.0 * (0.2 * n as f64).sin(),
+            0.0,
+            0.0,
+        ]);
+    }
+    let text = bvh::to_bvh_string(
+        &Skeleton { joints },
+        &Motion::from_rows(frames, 9, values),
+        1.0 / 30.0,
+    );
+    bvh::parse(text.as_bytes(), std::path::Path::new("turning.bvh")).unwrap()
+}
+
+#[test]
+fn unwrapping_removes_the_sweep_and_keeps_every_pose() {
+    let clip = turning_clip();
+    assert_eq!(prepare::count_wraps(&clip.motion, &clip.skeleton), 1);
+    let unwrapped = prepare::unwrap(&clip.motion, &clip.skeleton);
+    assert_eq!(prepare::count_wraps(&unwrapped, &clip.skeleton), 0);
+    // Same poses, frame by frame.
+    for n in 0..clip.motion.frames() {
+        let a = kinematics::pose(&clip.skeleton, clip.motion.frame(n));
+        let b = kinematics::pose(&clip.skeleton, unwrapped.frame(n));
+        for (p, q) in a.iter().zip(&b) {
+            assert!(p.distance(*q) < 1e-9, "frame {n}: {p} vs {q}");
+        }
+    }
+    // The same keys interpolate far better once unwrapped.
+    let keys = [0, 20, 40, 59];
+    let (raw, clean) = (
+        naive_error(&rows_of(&clip.motion), &keys),
+        naive_error(&rows_of(&unwrapped), &keys),
+    );
+    assert!(clean * 100.0 < raw, "unwrapped {clean} vs raw {raw}");
+    // Through extract: the wrap is reported either way.
+    let run = |unwrap| {
+        let config = ExtractConfig {
+            prepare: Preparation {
+                unwrap,
+                ..Preparation::default()
+            },
+            ..ExtractConfig::new(Method::Optimal(Optimal {
+                weight: 0.3,
+                count: None,
+            }))
+        };
+        extract(&clip, &config).unwrap()
+    };
+    let (raw, clean) = (run(false), run(true));
+    assert_eq!((raw.wraps, clean.wraps), (1, 1));
+    assert!(raw.warnings.iter().any(|w| w.contains("--unwrap")));
+    assert!(clean.unwrap && !raw.unwrap);
+    // At any fixed count the exact least error is lower once unwrapped.
+    let (a, b) = (
+        Objective::new(&clip.motion, 0.3),
+        Objective::new(&unwrapped, 0.3),
+    );
+    for k in [2, 3, 4, 6] {
+        let (ea, eb) = (
+            a.error(&optimal::minimum_error_keys(&a, k).unwrap()),
+            b.error(&optimal::minimum_error_keys(&b, k).unwrap()),
+        );
+        assert!(eb < 0.75 * ea, "{k} keys: {eb} vs {ea}");
+    }
+}
+
+#[test]
+fn ranges_keep_file_indices_and_match_a_cut_clip() {
+    let clip = bvh::load(&fixture("wave.bvh")).unwrap();
+    let (start, end) = (40, 180);
+    let config = |range| ExtractConfig {
+        prepare: Preparation {
+            range,
+            ..Preparation::default()
+        },
+        ..ExtractConfig::new(Method::Optimal(Optimal {
+            weight: 0.3,
+            count: None,
+        }))
+    };
+    let ranged = extract(&clip, &config((Some(start), Some(end)))).unwrap();
+    assert_eq!(ranged.range, Some([start, end]));
+    assert_eq!(ranged.keyframes.first(), Some(&start));
+    assert_eq!(ranged.keyframes.last(), Some(&end));
+    let c = clip.motion.channels();
+    let cut = Clip {
+        motion: Motion::from_rows(
+            end + 1 - start,
+            c,
+            clip.motion.values()[start * c..(end + 1) * c].to_vec(),
+        ),
+        ..clip.clone()
+    };
+    let whole = extract(&cut, &config((None, None))).unwrap();
+    let shifted: Vec<usize> = whole.keyframes.iter().map(|k| k + start).collect();
+    assert_eq!(ranged.keyframes, shifted);
+    assert_eq!(ranged.fitness, whole.fitness);
+}
+
+#[test]
+fn counts_and_ratios_reach_every_method() {
+    let clip = bvh::load(&fixture("wave.bvh")).unwrap();
+    let methods = [
+        Method::Gwo(Gwo::default()),
+        Method::Uniform(Uniform { count: None }),
+        Method::Optimal(Optimal {
+            weight: 0.3,
+            count: None,
+        }),
+    ];
+    for method in methods {
+        for (target, want) in [(Target::Count(9), 9), (Target::Ratio(0.05), 15)] {
+            let config = ExtractConfig {
+                target,
+                locks: vec![100, 101],
+                ..ExtractConfig::new(method.clone())
+            };
+            let r = extract(&clip, &config).unwrap();
+            assert_eq!(r.count, want, "{} {target:?}", r.method);
+            assert!(r.keyframes.contains(&100) && r.keyframes.contains(&101));
+        }
+    }
+}
+
+fn motion_strategy() -> impl Strategy<Value = Motion> {
+    (4usize..=11, 1usize..=3).prop_flat_map(|(frames, channels)| {
+        prop::collection::vec(-50.0f64..50.0, frames * channels)
+            .prop_map(move |values| Motion::from_rows(frames, channels, values))
+    })
+}
+
+/// The largest per-frame channel error of `keys`, computed naively.
+fn naive_largest(rows: &[Vec<f64>], keys: &[usize]) -> f64 {
+    let mut largest: f64 = 0.0;
+    for w in keys.windows(2) {
+        let (i, j) = (w[0], w[1]);
+        for n in i + 1..j {
+            let t = (n - i) as f64 / (j - i) as f64;
+            let e: f64 = rows[n]
+                .iter()
+                .zip(&rows[i])
+                .zip(&rows[j])
+                .map(|((f, a), b)| (f - (a + t * (b - a))).powi(2))
+                .sum();
+            largest = largest.max(e.sqrt());
+        }
+    }
+    largest
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn exact_solver_with_locks_equals_brute_force(
+        m in motion_strategy(),
+        picks in prop::collection::vec(0usize..100, 0..3),
+        weight in 0.1f64..0.9,
+    ) {
+        let rows = rows_of(&m);
+        let n = rows.len();
+        let locks: Vec<usize> = picks.iter().map(|p| p % n).collect();
+        let obj = Objective::new(&m, weight).with_locks(&locks);
+        let keys = optimal::minimum_fitness_keys(&obj);
+        for l in &locks {
+            prop_assert!(keys.contains(l), "lock {} missing from {:?}", l, keys);
+        }
+        let best = all_key_sets(n)
+            .iter()
+            .filter(|k| locks.iter().all(|l| k.contains(l)))
+            .map(|k| naive_fitness(&rows, k, weight))
+            .fold(f64::INFINITY, f64::min);
+        prop_assert!(rel_diff(naive_fitness(&rows, &keys, weight), best) <= 1e-9);
+    }
+
+    #[test]
+    fn every_method_keeps_the_locked_frames(
+        m in motion_strategy(),
+        picks in prop::collection::vec(0usize..100, 1..3),
+        seed in 0u64..100,
+    ) {
+        let n = m.frames();
+        let locks: Vec<usize> = picks.iter().map(|p| p % n).collect();
+        let clip = Clip {
+            path: "p.bvh".into(),
+            skeleton: Skeleton::default(),
+            motion: m,
+            frame_time: 0.1,
+            header_frames: n as u64,
+            warnings: Vec::new(),
+        };
+        let gwo = Gwo { wolves: 6, iterations: 10, seed, ..Gwo::default() };
+        for method in [
+            Method::Gwo(gwo.clone()),
+            Method::Pso(gwo_keys::method::pso::Pso::like(&gwo)),
+            Method::Ga(gwo_keys::method::ga::Ga::like(&gwo)),
+            Method::Uniform(Uniform { count: None }),
+            Method::Simplify(gwo_keys::method::simplify::Simplify { count: None }),
+        ] {
+            let config = ExtractConfig { locks: locks.clone(), ..ExtractConfig::new(method) };
+            let r = extract(&clip, &config).unwrap();
+            for l in &locks {
+                prop_assert!(r.keyframes.contains(l), "{}: lock {} missing", r.method, l);
+            }
+        }
+    }
+
+    #[test]
+    fn tolerance_keys_are_within_and_fewest(m in motion_strategy(), scale in 0.05f64..1.5) {
+        let rows = rows_of(&m);
+        let n = rows.len();
+        let obj = Objective::new(&m, 0.3);
+        let t = scale * naive_largest(&rows, &[0, n - 1]);
+        let keys = fewest_keys_within(&obj, &m, t);
+        prop_assert!(naive_largest(&rows, &keys) <= t * (1.0 + 1e-12));
+        let fewest = all_key_sets(n)
+            .iter()
+            .filter(|k| naive_largest(&rows, k) <= t * (1.0 + 1e-12))
+            .map(Vec::len)
+            .min()
+            .unwrap();
+        prop_assert_eq!(keys.len(), fewest);
+    }
+}
+
+#[test]
+fn levels_match_the_fixed_count_solver_and_suggest_a_knee() {
+    let clip = bvh::load(&fixture("wave.bvh")).unwrap();
+    let config = ExtractConfig {
+        levels: Some(20),
+        ..ExtractConfig::new(Method::Optimal(Optimal {
+            weight: 0.3,
+            count: None,
+        }))
+    };
+    let r = extract(&clip, &config).unwrap();
+    let levels = r.levels.unwrap();
+    assert_eq!(levels.len(), 19);
+    let obj = Objective::new(&clip.motion, 0.3);
+    let rows = rows_of(&clip.motion);
+    for level in &levels {
+        let keys = optimal::minimum_error_keys(&obj, level.count).unwrap();
+        let e = naive_error(&rows, &keys);
+        assert!(
+            rel_diff(level.error, e) < 1e-9,
+            "{}: {} vs {e}",
+            level.count,
+            level.error
+        );
+    }
+    assert!(levels.windows(2).all(|w| w[1].error <= w[0].error));
+    let knee = r.knee.unwrap();
+    assert!((3..20).contains(&knee), "{knee}");
+}
+
+#[test]
+fn real_clips_wraps_and_tpose_lead_ins() {
+    let Some(dir) = shared_mocap("real_clips_wraps_and_tpose_lead_ins") else {
+        return;
+    };
+    println!(
+        "| clip | wraps | optimal keys raw | with --unwrap | least E at the raw count, raw | unwrapped |\n|---|---:|---:|---:|---:|---:|"
+    );
+    for path in common::bvh_files(&dir) {
+        let clip = bvh::load(&path).unwrap();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        // Independent count: every rotation column, every pair of neighbours.
+        let mut wraps = 0;
+        for joint in &clip.skeleton.joints {
+            for (k, c) in joint.channels.iter().enumerate() {
+                if !c.name().ends_with("rotation") {
+                    continue;
+                }
+                let col = joint.first_column + k;
+                for n in 1..clip.motion.frames() {
+                    let step = clip.motion.frame(n)[col] - clip.motion.frame(n - 1)[col];
+                    wraps += usize::from(step.abs() > 180.0);
+                }
+            }
+        }
+        let run = |unwrap| {
+            let config = ExtractConfig {
+                prepare: Preparation {
+                    unwrap,
+                    ..Preparation::default()
+                },
+                ..ExtractConfig::new(Method::Optimal(Optimal {
+                    weight: 0.3,
+                    count: None,
+                }))
+            };
+            extract(&clip, &config).unwrap()
+        };
+        let (raw, clean) = (run(false), run(true));
+        assert_eq!(raw.wraps, wraps, "{name}");
+        if wraps > 0 {
+            // With as many keys as the raw optimum, the unwrapped clip's
+            // least error is lower where wraps abound (a lone wrap may be a
+            // real fast turn, which unwrapping does not help).
+            let k = raw.count;
+            let (a, b) = (
+                Objective::new(&clip.motion, 0.3),
+                Objective::new(&prepare::unwrap(&clip.motion, &clip.skeleton), 0.3),
+            );
+            let (ea, eb) = (
+                a.error(&optimal::minimum_error_keys(&a, k).unwrap()),
+                b.error(&optimal::minimum_error_keys(&b, k).unwrap()),
+            );
+            if wraps >= 10 {
+                assert!(eb < 0.6 * ea, "{name}: {eb} vs {ea}");
+            }
+            println!(
+                "| {name} | {wraps} | {} | {} | {ea:.4e} | {eb:.4e} |",
+                raw.count, clean.count
+            );
+        }
+        // Every cgspeed CMU conversion starts with a T-pose; no other clip here does.
+        let cgspeed = name.starts_with("cmu_")
+            && !["altconv", "daz", "3dsmax"]
+                .iter()
+                .any(|s| name.contains(s));
+        let tpose = prepare::tpose_lead_in(&clip.motion, &clip.skeleton);
+        assert_eq!(tpose.is_some(), cgspeed, "{name}: {tpose:?}");
+        if cgspeed {
+            let config = ExtractConfig {
+                prepare: Preparation {
+                    skip_tpose: true,
+                    ..Preparation::default()
+                },
+                ..ExtractConfig::new(Method::Uniform(Uniform { count: Some(5) }))
+            };
+            let r = extract(&clip, &config).unwrap();
+            assert_eq!(r.keyframes[0], 1, "{name}");
+            assert_eq!(r.range, Some([1, clip.motion.frames() - 1]));
+        }
+    }
+}
