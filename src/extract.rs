@@ -265,6 +265,12 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
             if let Some(k) = count
                 && sel.keys.len() != k
             {
+                sel.notes.push(format!(
+                    "--method {} chose {} keys; brought to {k} by greedy removal or insertion, \
+                     then moves between neighbours (best effort, not exact)",
+                    selector.name(),
+                    sel.keys.len()
+                ));
                 sel.keys = refine::to_count(objective.costs(), &sel.keys, k);
             }
             sel
