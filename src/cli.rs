@@ -885,8 +885,27 @@ fn run_extract(args: ExtractArgs) -> Result<u8> {
     let clip = bvh::load(input)?;
     let report = extract(&clip, &config)?;
     if let Some(path) = &args.plot {
-        let svg =
-            crate::plot::keyframe_sheet(&clip, &report.keyframes, config.interp, args.view.view())?;
+        // With a range, draw the frames extracted from (the keys hold its ends).
+        let (view, keys) = match report.range {
+            Some([start, end]) => {
+                let c = clip.motion.channels();
+                let motion = Motion::from_rows(
+                    end + 1 - start,
+                    c,
+                    clip.motion.values()[start * c..(end + 1) * c].to_vec(),
+                );
+                let keys = report.keyframes.iter().map(|k| k - start).collect();
+                (
+                    Clip {
+                        motion,
+                        ..clip.clone()
+                    },
+                    keys,
+                )
+            }
+            None => (clip.clone(), report.keyframes.clone()),
+        };
+        let svg = crate::plot::keyframe_sheet(&view, &keys, config.interp, args.view.view())?;
         write_atomic(path, svg.as_bytes())?;
     }
     if let Some(path) = &args.write_keys {

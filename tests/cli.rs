@@ -635,3 +635,46 @@ fn exact_solver_on_a_long_clip_asks_for_a_gap_limit() {
     let keys: Vec<u64> = serde_json::from_value(v["keyframes"].clone()).unwrap();
     assert!(keys.windows(2).all(|w| w[1] - w[0] <= 400));
 }
+
+#[test]
+fn range_locks_and_targets_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("r.svg");
+    let path = fixture("wave.bvh");
+    let out = gwo_keys()
+        .args(["extract", path.to_str().unwrap()])
+        .args(["--range", "40:200", "--lock", "77,150", "--ratio", "0.06"])
+        .args(["--unwrap", "--plot", svg.to_str().unwrap()])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let r: Value = serde_json::from_slice(&out).unwrap();
+    let keys: Vec<u64> = r["keyframes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| k.as_u64().unwrap())
+        .collect();
+    // round(0.06 x 161 frames) = 10 keys, from 40 to 200, locks included.
+    assert_eq!(keys.len(), 10, "{keys:?}");
+    assert_eq!((keys[0], keys[9]), (40, 200));
+    assert!(keys.contains(&77) && keys.contains(&150));
+    assert_eq!(r["range"], serde_json::json!([40, 200]));
+    assert_eq!(r["locks"], serde_json::json!([77, 150]));
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    let out = gwo_keys()
+        .args(["extract", path.to_str().unwrap(), "--method", "optimal"])
+        .args(["--tolerance", "30", "--levels", "12"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let r: Value = serde_json::from_slice(&out).unwrap();
+    assert!(r["max_error"].as_f64().unwrap() <= 30.0);
+    assert_eq!(r["tolerance"], 30.0);
+    assert_eq!(r["levels"].as_array().unwrap().len(), 11);
+    assert!(r["knee"].as_u64().is_some());
+}

@@ -338,6 +338,17 @@ mod positions_metric {
             let (a, b) = (full.fitness(&reference), full.fitness(&pruned));
             assert!((a - b).abs() <= 1e-12 * a, "{interp:?}: {a} vs {b}");
             assert!(reference.len() > 2, "{reference:?}");
+            // The same with locked frames.
+            let locks = [30, 31, 64];
+            let (full, open) = (
+                build(Some(90)).with_locks(&locks),
+                build(None).with_locks(&locks),
+            );
+            let reference = optimal::minimum_fitness_keys(&full);
+            let pruned = optimal::minimum_fitness_keys(&open);
+            assert!(locks.iter().all(|l| pruned.contains(l)), "{pruned:?}");
+            let (a, b) = (full.fitness(&reference), full.fitness(&pruned));
+            assert!((a - b).abs() <= 1e-12 * a, "{interp:?} locked: {a} vs {b}");
         }
     }
 }
