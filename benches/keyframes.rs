@@ -1,4 +1,5 @@
-//! Criterion benches: one fitness evaluation, one GWO iteration, the exact solver.
+//! Criterion benches: one fitness evaluation, one GWO iteration, the exact
+//! solver (fitness, fixed count, tolerance, levels).
 //!
 //! Real clips come from ../shared/mocap when it is there; otherwise a
 //! generated clip of the same shape stands in, so `cargo bench` always runs.
@@ -9,6 +10,7 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use gwo_keys::method::gwo::{Gwo, GwoState};
 use gwo_keys::method::optimal;
+use gwo_keys::method::tolerance::fewest_keys_within;
 use gwo_keys::motion::Motion;
 use gwo_keys::objective::Objective;
 
@@ -77,6 +79,12 @@ fn benches(c: &mut Criterion) {
     });
     group.bench_function("minimum error, 10 keys (dance)", |b| {
         b.iter(|| optimal::minimum_error_keys(black_box(&objective), 10))
+    });
+    group.bench_function("fewest keys within tolerance 40 (dance)", |b| {
+        b.iter(|| fewest_keys_within(black_box(&objective), &motion, 40.0))
+    });
+    group.bench_function("levels, 2 to 50 keys (dance)", |b| {
+        b.iter(|| optimal::minimum_errors_up_to(black_box(&objective), 50))
     });
     group.finish();
 }
