@@ -23,6 +23,9 @@ use crate::positions::DEFAULT_SEARCH_GAP;
 use crate::prepare::{Preparation, Prepared};
 use crate::report::{Level, Report, measure};
 
+/// The widest positions band a fixed count may ask for without `--max-gap`.
+const WIDEST_COUNT_BAND: usize = 256;
+
 /// A validated method choice.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Method {
@@ -231,11 +234,26 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         }
     }
     let method = config.method.with_count(count);
-    let metric = config.search_metric_for(&method);
+    let mut metric = config.search_metric_for(&method);
+    // A fixed count needs a search band wide enough to hold it: twice the
+    // even spacing of that many keys, up to WIDEST_COUNT_BAND (the table
+    // costs N x G^2 / 2 rebuilt frames).
+    if let (Some(k), Metric::Positions { max_gap: None }, Metric::Positions { max_gap: Some(g) }) =
+        (count, config.metric, metric)
+        && k >= 2
+    {
+        let spacing = (n.saturating_sub(1)).div_ceil(k - 1);
+        metric = Metric::Positions {
+            max_gap: Some(
+                g.max((2 * spacing).min(WIDEST_COUNT_BAND))
+                    .min(n.saturating_sub(1).max(1)),
+            ),
+        };
+    }
     if let Metric::Positions {
         max_gap: Some(max_gap),
     } = metric
-        && n.saturating_mul(max_gap) > crate::positions::TABLE_LIMIT
+        && n.saturating_mul(max_gap.min(n.saturating_sub(1))) > crate::positions::TABLE_LIMIT
     {
         return Err(crate::Error::Config(format!(
             "--max-gap {max_gap} on {n} frames needs more than 1 GiB for the positions table; use a smaller gap"
@@ -265,13 +283,22 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
             if let Some(k) = count
                 && sel.keys.len() != k
             {
-                sel.notes.push(format!(
-                    "--method {} chose {} keys; brought to {k} by greedy removal or insertion, \
-                     then moves between neighbours (best effort, not exact)",
-                    selector.name(),
-                    sel.keys.len()
-                ));
+                let chosen = sel.keys.len();
                 sel.keys = refine::to_count(objective.costs(), &sel.keys, k);
+                sel.notes.push(if sel.keys.len() == k {
+                    format!(
+                        "--method {} chose {chosen} keys; brought to {k} by greedy removal or \
+                         insertion, then moves between neighbours (best effort, not exact)",
+                        selector.name()
+                    )
+                } else {
+                    format!(
+                        "--method {} chose {chosen} keys; only {} could be kept: fewer cannot \
+                         keep every gap within the gap limit and every locked frame a key",
+                        selector.name(),
+                        sel.keys.len()
+                    )
+                });
             }
             sel
         }
@@ -363,7 +390,40 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
     report.max_error = Some(largest);
     report.max_error_frame = Some(prepared.file_frame(at));
     if let Some(levels) = config.levels {
-        let (table, knee) = levels_table(&objective, levels.min(n));
+        // The layered solver tabulates segments: with the positions metric it
+        // needs the band the heuristics search.
+        let banded;
+        let table_objective = match metric {
+            Metric::Positions { max_gap: None } => {
+                banded = Objective::build(
+                    &work.motion,
+                    &work.skeleton,
+                    config.weight,
+                    Metric::Positions {
+                        max_gap: Some(DEFAULT_SEARCH_GAP),
+                    },
+                    config.interp,
+                )
+                .with_locks(&locks);
+                &banded
+            }
+            _ => &objective,
+        };
+        let max = levels.min(n);
+        optimal::check_size(table_objective)?;
+        let (table, knee) = levels_table(table_objective, max);
+        if let Some(first) = table.first()
+            && first.count > 2.min(n)
+        {
+            report.warnings.push(format!(
+                "--levels: counts below {} cannot keep every gap within the gap limit or every locked frame a key; left out",
+                first.count
+            ));
+        } else if table.is_empty() {
+            report.warnings.push(format!(
+                "--levels: no count up to {max} keeps every gap within the gap limit; give a larger MAX or --max-gap"
+            ));
+        }
         report.levels = Some(table);
         report.knee = knee;
     }
@@ -422,6 +482,7 @@ fn within_tolerance(
 ) -> Result<crate::method::Selection> {
     let objective = problem.objective;
     if let Method::Optimal(_) = method {
+        optimal::check_size(objective)?;
         let keys = crate::method::tolerance::fewest_keys_within(objective, &clip.motion, tolerance);
         return Ok(crate::method::Selection::direct(keys));
     }
@@ -434,16 +495,17 @@ fn within_tolerance(
     let run = |k: usize| -> Result<crate::method::Selection> {
         let m = method.with_count(Some(k));
         let mut sel = m.selector().select(problem)?;
-        if sel.keys.len() != k {
-            sel.keys = refine::to_count(objective.costs(), &sel.keys, k);
-        }
         if let Some(l) = objective.costs().locks() {
             sel.keys = l.merge(&sel.keys).0;
         }
+        if sel.keys.len() != k {
+            sel.keys = refine::to_count(objective.costs(), &sel.keys, k);
+        }
         Ok(sel)
     };
+    let floor = crate::method::tolerance::noise_floor(objective, &clip.motion);
     let within = |sel: &crate::method::Selection| {
-        largest_frame_error(clip, objective, &sel.keys, config.interp).0 <= tolerance
+        largest_frame_error(clip, objective, &sel.keys, config.interp).0 <= tolerance + floor
     };
     // Every frame a key is always within; bisect the smallest count that is.
     let (mut lo, mut hi) = (fixed, n);

@@ -56,7 +56,7 @@ impl Locks {
         let mut out: Vec<usize> = keys.iter().chain(&self.frames).copied().collect();
         out.sort_unstable();
         out.dedup();
-        let added = out.len() - keys.len();
+        let added = self.frames.iter().filter(|f| !keys.contains(f)).count();
         (out, added)
     }
 }
@@ -76,5 +76,7 @@ mod tests {
             }
         }
         assert_eq!(locks.merge(&[0, 3, 9]), (vec![0, 3, 7, 9], 1));
+        // Keys may repeat (a one-frame clip's ends).
+        assert_eq!(Locks::new(&[0], 1).merge(&[0, 0]), (vec![0], 0));
     }
 }

@@ -208,8 +208,13 @@ impl Objective {
     ) -> Self {
         let costs = PositionCosts::new(motion, skeleton, interp, max_gap);
         let error_max = costs.ends_cost() / motion.frames().max(1) as f64;
-        // A clip whose points never move has no error to speak of, whatever rounding left.
-        let linear = costs.variance() == 0.0 || error_max <= NEGLIGIBLE_EMAX * costs.variance();
+        // A clip whose points never move has no error to speak of, whatever
+        // rounding left: none, a negligible share of the variance, or every
+        // point within the rounding noise on average.
+        let noise = costs.noise() * costs.noise() * costs.points() as f64;
+        let linear = costs.variance() == 0.0
+            || error_max <= NEGLIGIBLE_EMAX * costs.variance()
+            || error_max <= noise;
         Objective {
             costs: Costs {
                 measure: Measure::Positions(costs),

@@ -74,6 +74,8 @@ struct Model {
     relative_steps: Vec<f64>,
     /// The first root's move from frame n to n + 1.
     root_steps: Vec<DVec3>,
+    /// Absolute margin on a step's bound: 1e-12 of the largest coordinate.
+    slack: f64,
 }
 
 impl PositionCosts {
@@ -204,6 +206,16 @@ impl PositionCosts {
         Some(errors.iter().sum())
     }
 
+    /// Points per pose (joints and End Sites).
+    pub fn points(&self) -> usize {
+        self.model.points
+    }
+
+    /// Displacements below this are rounding (1e-10 of the largest coordinate).
+    pub fn noise(&self) -> f64 {
+        self.model.slack * 100.0
+    }
+
     /// Reusable buffers for [`Self::bounded_cost`], one per thread.
     pub fn workspace(&self) -> Workspace {
         self.model.workspace()
@@ -274,9 +286,14 @@ impl Model {
             relative_steps.push(moved.sqrt());
             root_steps.push(root);
         }
+        let largest = poses
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(0.0, f64::max);
         Model {
             relative_steps,
             root_steps,
+            slack: 1e-12 * (1.0 + largest),
             skeleton: skeleton.clone(),
             motion: motion.clone(),
             interp,
@@ -374,11 +391,14 @@ impl Model {
         let len = w.errors.len() - 1;
         let root_weight = (self.points as f64).sqrt();
         // How much D can change from frame i + s to i + s + 1.
+        // Relative margin, plus an absolute one for the rounding of positions
+        // (about 1e-16 of their size) when the steps themselves are near 0.
         let step = |s: usize| {
             (self.relative_steps[i + s]
                 + root_weight * (self.root_steps[i + s] - v).length()
                 + rate)
                 * (1.0 + 1e-9)
+                + self.slack
         };
         // Compared against the sum with a margin, so rounding cannot refute a segment that fits.
         let limit = bound * (1.0 + 1e-9);
@@ -454,9 +474,12 @@ impl Model {
                     self.rotations[i * joints + k],
                     self.rotations[j * joints + k],
                 );
-                // glam blends nearly equal quaternions linearly, which turns
-                // up to about 1e-4 faster than slerp at mid-segment: allow 1e-3.
-                2.0 * qa.dot(qb).abs().min(1.0).acos() * 1.001
+                // The angle of qa^-1 qb, by atan2 (well conditioned near 0,
+                // unlike acos of the dot product). glam blends nearly equal
+                // quaternions linearly, which turns up to about 1e-4 faster
+                // than slerp at mid-segment: allow 1e-3.
+                let d = qa.conjugate() * qb;
+                2.0 * d.xyz().length().atan2(d.w.abs()) * 1.001
             } else {
                 joint
                     .channels

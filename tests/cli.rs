@@ -608,11 +608,26 @@ fn static_clip_under_the_positions_gap_limit_needs_the_fewest_keys_that_fit() {
 
 #[test]
 fn positions_count_that_cannot_respect_the_gap_is_refused() {
+    // Without --max-gap the band widens to hold the count; with one, it binds.
     gwo_keys()
-        .args(["extract", fixture("wave.bvh").to_str().unwrap(), "--metric", "positions", "--method", "optimal", "--count", "3"])
+        .args([
+            "extract",
+            fixture("wave.bvh").to_str().unwrap(),
+            "--metric",
+            "positions",
+        ])
+        .args(["--method", "optimal", "--count", "3"])
+        .assert()
+        .success();
+    gwo_keys()
+        .args(["extract", fixture("wave.bvh").to_str().unwrap(), "--metric", "positions"])
+        .args(["--method", "optimal", "--count", "3", "--max-gap", "64"])
         .assert()
         .code(2)
-        .stderr("error: --count 3 cannot keep every gap between keys within --max-gap (use more keys or a larger gap)\n");
+        .stderr(
+            "error: --count 3 cannot keep every gap between keys within 64 frames (the gap limit: \
+             --max-gap, 64 by default with --metric positions) and every locked frame a key; use more keys\n",
+        );
 }
 
 #[test]

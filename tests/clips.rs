@@ -393,3 +393,56 @@ fn real_clips_wraps_and_tpose_lead_ins() {
         }
     }
 }
+
+#[test]
+fn degenerate_clips_and_static_positions_answer_at_once() {
+    let one = bvh::load(&fixture("single_frame.bvh")).unwrap();
+    let two = bvh::load(&fixture("two_frames.bvh")).unwrap();
+    let uniform = || Method::Uniform(Uniform { count: None });
+    let cases = [
+        (&one, Target::Count(1), vec![], (None, None)),
+        (&one, Target::Ratio(1.0), vec![], (None, None)),
+        (&one, Target::Tolerance(1.0), vec![0], (None, None)),
+        (&two, Target::Count(1), vec![1], (Some(1), Some(1))),
+    ];
+    for (clip, target, locks, range) in cases {
+        let config = ExtractConfig {
+            target,
+            locks,
+            prepare: Preparation {
+                range,
+                ..Preparation::default()
+            },
+            ..ExtractConfig::new(uniform())
+        };
+        let r = extract(clip, &config).unwrap();
+        assert_eq!(r.count, 1, "{target:?}");
+    }
+    // A clip that never moves: the exact positions solver computes no segment.
+    let wave = bvh::load(&fixture("wave.bvh")).unwrap();
+    let row = wave.motion.frame(10).to_vec();
+    let still = Clip {
+        motion: Motion::from_rows(
+            40,
+            row.len(),
+            row.iter().copied().cycle().take(40 * row.len()).collect(),
+        ),
+        ..wave
+    };
+    let obj = Objective::build(
+        &still.motion,
+        &still.skeleton,
+        0.3,
+        gwo_keys::objective::Metric::Positions { max_gap: None },
+        gwo_keys::interpolate::Interpolation::Slerp,
+    );
+    let n = still.motion.frames();
+    assert_eq!(optimal::minimum_fitness_keys(&obj), vec![0, n - 1]);
+    let locked = obj.with_locks(&[7]);
+    assert_eq!(optimal::minimum_fitness_keys(&locked), vec![0, 7, n - 1]);
+    // Rounding is not error: a tolerance of 0 needs only the ends.
+    assert_eq!(
+        fewest_keys_within(&locked, &still.motion, 0.0),
+        vec![0, 7, n - 1]
+    );
+}

@@ -97,9 +97,11 @@ pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
     }
     let key_weight = objective.key_weight();
     let segment_weight = objective.segment_weight();
+    if segment_weight == 0.0 {
+        return fewest_allowed_keys(objective.costs());
+    }
     if let Some(p) = objective.costs().positions()
         && p.max_gap() == usize::MAX
-        && segment_weight > 0.0
     {
         return pruned_fitness_keys(p, objective.costs().locks(), key_weight, segment_weight);
     }
@@ -126,6 +128,26 @@ pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
         }
     }
     backtrack(&parent, n - 1)
+}
+
+/// The optimum when the error term weighs nothing (a static or straight-line
+/// clip, or `--weight 0`): the fewest keys whose segments are all allowed
+/// (within the gap limit, jumping no locked frame), each segment as long as
+/// allowed from the start, so no segment cost is ever computed.
+fn fewest_allowed_keys(costs: &Costs) -> Vec<usize> {
+    let n = costs.frames();
+    let gap = costs.max_gap().max(1);
+    let mut keys = vec![0];
+    let mut at = 0;
+    while at + 1 < n {
+        let mut next = at.saturating_add(gap).min(n - 1);
+        if let Some(lock) = costs.locks().and_then(|l| l.inside(at, next)) {
+            next = lock;
+        }
+        keys.push(next);
+        at = next;
+    }
+    keys
 }
 
 /// Start frames scanned per parallel task of the pruned solver.
@@ -188,8 +210,11 @@ fn pruned_fitness_keys(
                         if best[i] > known {
                             continue;
                         }
-                        // The most cost i..j may have and still tie the best so far.
-                        let bound = (known - best[i]) / segment_weight * (1.0 + 1e-12);
+                        // The most cost i..j may have and still tie the best so far,
+                        // with room for the rounding of best[i] + weight x cost, so
+                        // that a candidate that rounds to a tie is never refuted.
+                        let room = (known - best[i]) + 4.0 * f64::EPSILON * known;
+                        let bound = room / segment_weight * (1.0 + 1e-12);
                         if let Some(c) = costs.bounded_cost(i, j, bound, work) {
                             let candidate = best[i] + segment_weight * c;
                             if candidate <= value {
@@ -267,8 +292,16 @@ pub fn minimum_error_keys(objective: &Objective, count: usize) -> Result<Vec<usi
         parents.push(parent);
     }
     if !best[n - 1].is_finite() {
+        let gap = objective.costs().max_gap();
+        let limit = if gap == usize::MAX {
+            String::new()
+        } else {
+            format!(
+                " within {gap} frames (the gap limit: --max-gap, 64 by default with --metric positions)"
+            )
+        };
         return Err(Error::Config(format!(
-            "--count {count} cannot keep every gap between keys within --max-gap (use more keys or a larger gap)"
+            "--count {count} cannot keep every gap between keys{limit} and every locked frame a key; use more keys"
         )));
     }
     let mut keys = vec![n - 1];

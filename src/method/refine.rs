@@ -9,8 +9,9 @@
 //!   dynamic programme, keeping the run's two end keys. Only runs that
 //!   contain a key changed since they were last solved are solved again.
 //!
-//! Passes repeat until neither kind improves: the result is a local optimum
-//! under both. Deterministic; no random numbers.
+//! Passes repeat until neither kind improves (single-key passes also stop
+//! once a pass gains almost nothing, see [`PASS_GAIN`]), so the result is
+//! close to a local optimum under both. Deterministic; no random numbers.
 
 use crate::objective::{Costs, Objective, weighted};
 
@@ -53,13 +54,17 @@ pub(crate) fn to_count(costs: &Costs, keys: &[usize], count: usize) -> Vec<usize
     };
     let cost = |a: usize, b: usize| costs.cost(a, b);
     while keys.len() > count.max(2) {
+        // Only removals that leave an allowed segment; the cheapest first.
         let best = (1..keys.len() - 1)
             .filter(|&p| !locked(keys[p]))
-            .map(|p| {
+            .filter_map(|p| {
                 let (a, k, b) = (keys[p - 1], keys[p], keys[p + 1]);
-                (cost(a, b) - cost(a, k) - cost(k, b), p)
+                let merged = cost(a, b);
+                merged
+                    .is_finite()
+                    .then(|| (merged - cost(a, k) - cost(k, b), p))
             })
-            .min_by(|x, y| x.0.total_cmp(&y.0));
+            .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
         match best {
             Some((_, p)) => {
                 keys.remove(p);
@@ -69,16 +74,32 @@ pub(crate) fn to_count(costs: &Costs, keys: &[usize], count: usize) -> Vec<usize
     }
     let refiner = Refiner::new(costs, 0.0, 1.0, 0);
     while keys.len() < count {
-        let best = keys
+        // A forbidden segment is split first (at its lock, else in the
+        // middle); otherwise the insertion that removes the most error.
+        let forbidden = keys
             .windows(2)
-            .enumerate()
-            .filter_map(|(p, w)| {
-                let (q, v) = refiner.best_split(w[0], w[1], None)?;
-                Some((v - cost(w[0], w[1]), p, q))
-            })
-            .min_by(|x, y| x.0.total_cmp(&y.0));
-        match best {
-            Some((_, p, q)) => keys.insert(p + 1, q),
+            .position(|w| w[1] - w[0] >= 2 && cost(w[0], w[1]).is_infinite());
+        let pick = match forbidden {
+            Some(p) => {
+                let (a, b) = (keys[p], keys[p + 1]);
+                let q = costs
+                    .locks()
+                    .and_then(|l| l.inside(a, b))
+                    .unwrap_or(a + (b - a) / 2);
+                Some((p, q))
+            }
+            None => keys
+                .windows(2)
+                .enumerate()
+                .filter_map(|(p, w)| {
+                    let (q, v) = refiner.best_split(w[0], w[1], None)?;
+                    Some((v - cost(w[0], w[1]), p, q))
+                })
+                .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
+                .map(|(_, p, q)| (p, q)),
+        };
+        match pick {
+            Some((p, q)) => keys.insert(p + 1, q),
             None => break,
         }
     }

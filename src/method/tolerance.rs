@@ -27,6 +27,8 @@ pub fn fewest_keys_within(objective: &Objective, motion: &Motion, tolerance: f64
     if n <= 2 {
         return (0..n).collect();
     }
+    // Rounding alone must not make a tolerance of 0 key every frame.
+    let tolerance = tolerance + noise_floor(objective, motion);
     let costs = objective.costs();
     let gap = costs.max_gap();
     let feasible = |i: usize, j: usize, work: &mut Option<crate::positions::Workspace>| {
@@ -96,6 +98,18 @@ pub fn fewest_keys_within(objective: &Objective, motion: &Motion, tolerance: f64
     }
     keys.reverse();
     keys
+}
+
+/// Per-frame errors up to this are rounding, not error: 1e-10 of the
+/// largest channel value (or joint coordinate with the positions metric).
+pub fn noise_floor(objective: &Objective, motion: &Motion) -> f64 {
+    match objective.costs().positions() {
+        Some(p) => p.noise(),
+        None => {
+            let largest = motion.values().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            1e-10 * (1.0 + largest)
+        }
+    }
 }
 
 /// Fewer keys, or as many with less error.
