@@ -1,12 +1,15 @@
 //! Loader plus `extract` (GWO and the exact solver, small budgets) on
-//! arbitrary bytes: refuse or answer, never panic; answers keep both ends.
+//! arbitrary bytes, with preparation, locks and targets chosen from the
+//! input's last byte: refuse or answer, never panic; answers are sorted,
+//! stay within the range, hold its ends and every locked frame.
 #![no_main]
 
-use gwo_keys::extract::{ExtractConfig, Method, extract};
+use gwo_keys::extract::{ExtractConfig, Method, Target, extract};
 use gwo_keys::interpolate::Interpolation;
 use gwo_keys::method::gwo::Gwo;
 use gwo_keys::method::optimal::Optimal;
 use gwo_keys::objective::Metric;
+use gwo_keys::prepare::Preparation;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
@@ -14,15 +17,34 @@ fuzz_target!(|data: &[u8]| {
     if clip.motion.frames() > 400 || clip.motion.channels() > 64 || clip.skeleton.joints.len() > 64 {
         return;
     }
+    let n = clip.motion.frames();
+    let b = *data.last().unwrap_or(&0);
+    let range = if b & 4 != 0 { (Some(n / 4), Some(n - 1 - n / 4)) } else { (None, None) };
+    let locks = if b & 8 != 0 { vec![n / 2] } else { Vec::new() };
+    let target = match (b >> 4) & 3 {
+        0 => Target::Fitness,
+        1 => Target::Count(3),
+        2 => Target::Ratio(0.3),
+        _ => Target::Tolerance(1.0),
+    };
     let gwo = Method::Gwo(Gwo { wolves: 5, iterations: 5, ..Gwo::default() });
     let optimal = Method::Optimal(Optimal { weight: 0.3, count: None });
     for method in [gwo, optimal] {
-        let config = ExtractConfig { interp: Interpolation::Slerp, metric: Metric::Channels, ..ExtractConfig::new(method) };
+        let config = ExtractConfig {
+            interp: Interpolation::Slerp,
+            metric: Metric::Channels,
+            prepare: Preparation { range, skip_tpose: b & 2 != 0, unwrap: b & 1 != 0 },
+            locks: locks.clone(),
+            target,
+            levels: (b & 64 != 0).then_some(5),
+            ..ExtractConfig::new(method)
+        };
         if let Ok(report) = extract(&clip, &config) {
-            let n = clip.motion.frames();
-            assert_eq!(report.keyframes.first(), Some(&0));
-            assert_eq!(report.keyframes.last(), Some(&(n - 1)));
+            let [start, end] = report.range.unwrap_or([0, n - 1]);
+            assert_eq!(report.keyframes.first(), Some(&start));
+            assert_eq!(report.keyframes.last(), Some(&end));
             assert!(report.keyframes.windows(2).all(|w| w[0] < w[1]));
+            assert!(locks.iter().all(|l| report.keyframes.contains(l)));
             assert!(report.fitness.is_finite() && report.error >= 0.0);
         }
     }
