@@ -709,7 +709,8 @@ fn key_poses(clip: &Clip, keys: &[usize]) -> Motion {
     Motion::from_rows(keys.len(), clip.motion.channels(), values)
 }
 
-/// Reads keys from an extract report (its `keyframes`) or a bare JSON array, checked against the clip.
+/// Reads keys from an extract report (its `keyframes`) or a bare JSON array,
+/// checked against the clip (increasing, within it).
 fn read_keys(path: &std::path::Path, frames: usize) -> Result<Vec<usize>> {
     let bad = |message: String| Error::Format {
         path: path.to_path_buf(),
@@ -724,26 +725,63 @@ fn read_keys(path: &std::path::Path, frames: usize) -> Result<Vec<usize>> {
         bad("expected a JSON array of frame indices or an object with 'keyframes'".into())
     })?;
     let sorted = keys.windows(2).all(|w| w[0] < w[1]);
-    if keys.first() != Some(&0) || keys.last() != Some(&(frames.saturating_sub(1))) || !sorted {
+    if keys.is_empty() || keys.last() >= Some(&frames) || !sorted {
         return Err(bad(format!(
-            "keyframes must be increasing, from 0 to {} (the clip's last frame)",
+            "keyframes must be increasing frame indices from 0 to {} (the clip's last frame)",
             frames.saturating_sub(1)
         )));
     }
     Ok(keys)
 }
 
+/// [`read_keys`] for rebuilding the whole clip: keys of a range (`extract
+/// --range`) leave the frames outside it as they are.
+fn read_keys_spanning(path: &std::path::Path, frames: usize) -> Result<Vec<usize>> {
+    let keys = read_keys(path, frames)?;
+    let (first, last) = (keys[0], keys[keys.len() - 1]);
+    Ok((0..first).chain(keys).chain(last + 1..frames).collect())
+}
+
+/// The contact sheet of `keys`, over the frames from the first key to the
+/// last (the range of a ranged report).
+fn sheet(
+    clip: &Clip,
+    keys: &[usize],
+    interp: crate::interpolate::Interpolation,
+    view: crate::plot::View,
+) -> Result<String> {
+    let (start, end) = (keys[0], keys[keys.len() - 1]);
+    if start == 0 && end + 1 == clip.motion.frames() {
+        return crate::plot::keyframe_sheet(clip, keys, interp, view);
+    }
+    let c = clip.motion.channels();
+    let motion = Motion::from_rows(
+        end + 1 - start,
+        c,
+        clip.motion.values()[start * c..(end + 1) * c].to_vec(),
+    );
+    let local: Vec<usize> = keys.iter().map(|k| k - start).collect();
+    crate::plot::keyframe_sheet(
+        &Clip {
+            motion,
+            ..clip.clone()
+        },
+        &local,
+        interp,
+        view,
+    )
+}
+
 fn run_plot(args: PlotArgs) -> Result<()> {
     let clip = bvh::load(&args.input)?;
     let keys = read_keys(&args.keys, clip.motion.frames())?;
-    let svg =
-        crate::plot::keyframe_sheet(&clip, &keys, args.interp.interpolation(), args.view.view())?;
+    let svg = sheet(&clip, &keys, args.interp.interpolation(), args.view.view())?;
     emit(args.output.as_ref(), svg.as_bytes())
 }
 
 fn run_reconstruct(args: ReconstructArgs) -> Result<()> {
     let clip = bvh::load(&args.input)?;
-    let keys = read_keys(&args.keys, clip.motion.frames())?;
+    let keys = read_keys_spanning(&args.keys, clip.motion.frames())?;
     let rebuilt = reconstruct_with(
         &clip.motion,
         &clip.skeleton,
@@ -885,27 +923,7 @@ fn run_extract(args: ExtractArgs) -> Result<u8> {
     let clip = bvh::load(input)?;
     let report = extract(&clip, &config)?;
     if let Some(path) = &args.plot {
-        // With a range, draw the frames extracted from (the keys hold its ends).
-        let (view, keys) = match report.range {
-            Some([start, end]) => {
-                let c = clip.motion.channels();
-                let motion = Motion::from_rows(
-                    end + 1 - start,
-                    c,
-                    clip.motion.values()[start * c..(end + 1) * c].to_vec(),
-                );
-                let keys = report.keyframes.iter().map(|k| k - start).collect();
-                (
-                    Clip {
-                        motion,
-                        ..clip.clone()
-                    },
-                    keys,
-                )
-            }
-            None => (clip.clone(), report.keyframes.clone()),
-        };
-        let svg = crate::plot::keyframe_sheet(&view, &keys, config.interp, args.view.view())?;
+        let svg = sheet(&clip, &report.keyframes, config.interp, args.view.view())?;
         write_atomic(path, svg.as_bytes())?;
     }
     if let Some(path) = &args.write_keys {

@@ -338,6 +338,39 @@ fn bad_flags_name_themselves() {
         .assert()
         .code(2)
         .stderr("error: --range ends at frame 400, but the clip's last frame is 299\n");
+    // A ranged report rebuilds the range and copies the frames outside it.
+    let dir = tempfile::tempdir().unwrap();
+    let (keys, recon) = (dir.path().join("k.json"), dir.path().join("r.bvh"));
+    gwo_keys()
+        .args([
+            "extract",
+            p,
+            "--range",
+            "100:200",
+            "-o",
+            keys.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    gwo_keys()
+        .args([
+            "reconstruct",
+            p,
+            "--keys",
+            keys.to_str().unwrap(),
+            "-o",
+            recon.to_str().unwrap(),
+        ])
+        .assert()
+        .success();
+    let (a, b) = (
+        gwo_keys::bvh::load(std::path::Path::new(p)).unwrap(),
+        gwo_keys::bvh::load(&recon).unwrap(),
+    );
+    assert_eq!(a.motion.frames(), b.motion.frames());
+    for n in (0..100).chain(201..300) {
+        assert_eq!(a.motion.frame(n), b.motion.frame(n), "frame {n}");
+    }
     gwo_keys()
         .args(["extract", p, "--range", "0:100", "--lock", "150"])
         .assert()
@@ -504,7 +537,7 @@ fn reconstruct_rejects_keys_that_do_not_fit_the_clip() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
         err.ends_with(
-            "k.json: keyframes must be increasing, from 0 to 299 (the clip's last frame)\n"
+            "k.json: keyframes must be increasing frame indices from 0 to 299 (the clip's last frame)\n"
         ),
         "{err}"
     );
