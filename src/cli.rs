@@ -754,22 +754,9 @@ fn sheet(
     if start == 0 && end + 1 == clip.motion.frames() {
         return crate::plot::keyframe_sheet(clip, keys, interp, view);
     }
-    let c = clip.motion.channels();
-    let motion = Motion::from_rows(
-        end + 1 - start,
-        c,
-        clip.motion.values()[start * c..(end + 1) * c].to_vec(),
-    );
     let local: Vec<usize> = keys.iter().map(|k| k - start).collect();
-    crate::plot::keyframe_sheet(
-        &Clip {
-            motion,
-            ..clip.clone()
-        },
-        &local,
-        interp,
-        view,
-    )
+    let range = clip.with_motion(clip.motion.between(start, end));
+    crate::plot::keyframe_sheet(&range, &local, interp, view)
 }
 
 fn run_plot(args: PlotArgs) -> Result<()> {

@@ -49,6 +49,16 @@ impl Motion {
         &self.values
     }
 
+    /// Frames `first..=last` as a motion of their own.
+    pub fn between(&self, first: usize, last: usize) -> Motion {
+        let c = self.channels;
+        Motion::from_rows(
+            last + 1 - first,
+            c,
+            self.values[first * c..(last + 1) * c].to_vec(),
+        )
+    }
+
     /// Iterates over frames in order.
     pub fn rows(&self) -> impl ExactSizeIterator<Item = &[f64]> {
         // chunks_exact on an empty row width would panic; a zero-channel motion
@@ -70,5 +80,9 @@ mod tests {
         assert_eq!(m.frame(1), &[4.0, 5.0, 6.0]);
         let rows: Vec<&[f64]> = m.rows().collect();
         assert_eq!(rows, vec![&[1.0, 2.0, 3.0][..], &[4.0, 5.0, 6.0][..]]);
+        assert_eq!(
+            m.between(1, 1),
+            Motion::from_rows(1, 3, vec![4.0, 5.0, 6.0])
+        );
     }
 }

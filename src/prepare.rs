@@ -16,6 +16,8 @@
 //! The method then sees the prepared sub-clip, with frame 0 at the range's
 //! start; [`Prepared::file_frame`] maps its indices back to the file's.
 
+use std::borrow::Cow;
+
 use crate::bvh::Clip;
 use crate::error::{Error, Result};
 use crate::motion::Motion;
@@ -47,9 +49,10 @@ pub struct Preparation {
 
 /// A clip ready for selection.
 #[derive(Debug, Clone)]
-pub struct Prepared {
-    /// The sub-clip the method sees (frame 0 = `start` in the file).
-    pub clip: Clip,
+pub struct Prepared<'a> {
+    /// The sub-clip the method sees (frame 0 = `start` in the file); the
+    /// clip itself when nothing changes.
+    pub clip: Cow<'a, Clip>,
     /// File index of the sub-clip's first frame.
     pub start: usize,
     /// File index of its last frame.
@@ -62,9 +65,9 @@ pub struct Prepared {
     pub warnings: Vec<String>,
 }
 
-impl Prepared {
+impl<'a> Prepared<'a> {
     /// Prepares `clip` as `how` says; errors name the flag.
-    pub fn new(clip: &Clip, how: &Preparation) -> Result<Self> {
+    pub fn new(clip: &'a Clip, how: &Preparation) -> Result<Self> {
         let n = clip.motion.frames();
         let tpose_jump = tpose_lead_in(&clip.motion, &clip.skeleton);
         let mut warnings = Vec::new();
@@ -99,30 +102,31 @@ impl Prepared {
                 "--skip-tpose leaves no frames to extract from".into(),
             ));
         }
-        let channels = clip.motion.channels();
-        let values = clip.motion.values()[start * channels..(end + 1) * channels].to_vec();
-        let mut motion = Motion::from_rows(end + 1 - start, channels, values);
-        let wraps = count_wraps(&motion, &clip.skeleton);
-        if how.unwrap {
-            motion = unwrap(&motion, &clip.skeleton);
+        // The whole clip as it is needs no copy.
+        let sliced = (start > 0 || end + 1 < n).then(|| clip.motion.between(start, end));
+        let source = sliced.as_ref().unwrap_or(&clip.motion);
+        let wraps = count_wraps(source, &clip.skeleton);
+        let prepared = if how.unwrap {
             if wraps > 0 {
                 warnings.push(format!(
                     "unwrapped {wraps} Euler-angle wraps (steps over 180 degrees between frames)"
                 ));
             }
-        } else if wraps > 0 {
-            warnings.push(format!(
-                "{wraps} Euler-angle wraps (steps over 180 degrees between frames) make linear \
-                 interpolation sweep the whole circle; --unwrap removes them"
-            ));
-        }
-        let sub = Clip {
-            motion,
-            warnings: Vec::new(),
-            ..clip.clone()
+            Some(unwrap(source, &clip.skeleton))
+        } else {
+            if wraps > 0 {
+                warnings.push(format!(
+                    "{wraps} Euler-angle wraps (steps over 180 degrees between frames) make linear \
+                     interpolation sweep the whole circle; --unwrap removes them"
+                ));
+            }
+            sliced
         };
         Ok(Prepared {
-            clip: sub,
+            clip: match prepared {
+                Some(motion) => Cow::Owned(clip.with_motion(motion)),
+                None => Cow::Borrowed(clip),
+            },
             start,
             end,
             wraps,

@@ -51,6 +51,21 @@ pub struct Clip {
     pub warnings: Vec<String>,
 }
 
+impl Clip {
+    /// This clip's file, skeleton and frame time with other `motion` (its
+    /// warnings stay behind): a range, or unwrapped channels.
+    pub fn with_motion(&self, motion: Motion) -> Clip {
+        Clip {
+            path: self.path.clone(),
+            skeleton: self.skeleton.clone(),
+            motion,
+            frame_time: self.frame_time,
+            header_frames: self.header_frames,
+            warnings: Vec::new(),
+        }
+    }
+}
+
 /// Reads and parses the BVH file at `path`.
 pub fn load(path: &Path) -> Result<Clip> {
     if path.is_dir() {
