@@ -17,7 +17,7 @@ use crate::method::refine;
 use crate::method::saliency::Saliency;
 use crate::method::simplify::Simplify;
 use crate::method::uniform::Uniform;
-use crate::method::{Problem, Selector};
+use crate::method::{Problem, Selection, Selector};
 use crate::objective::{Metric, Objective};
 use crate::positions::DEFAULT_SEARCH_GAP;
 use crate::prepare::{Preparation, Prepared};
@@ -188,7 +188,7 @@ impl ExtractConfig {
 pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
     config.validate()?;
     let prepared = Prepared::new(clip, &config.prepare)?;
-    let work = &prepared.clip;
+    let work: &Clip = &prepared.clip;
     let n = work.motion.frames();
     let mut locks = Vec::with_capacity(config.locks.len());
     for &f in &config.locks {
@@ -207,31 +207,31 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         Target::Ratio(r) => Some(((r * n as f64).round() as usize).clamp(n.min(2), n)),
         _ => None,
     };
-    if let Some(k) = count {
-        let fixed = Locks::new(&locks, n)
-            .merge(&[0, n.saturating_sub(1)])
-            .0
-            .len()
-            .min(n);
-        if k < fixed || k > n {
-            let flag = match config.target {
-                Target::Ratio(r) => format!("--ratio {r} gives {k} keys, but the count"),
-                _ => "--count".to_string(),
-            };
-            let clip_part = if prepared.is_whole(clip.motion.frames()) {
-                format!("for a clip of {n} frames")
-            } else {
-                format!("for the {n} frames extracted")
-            };
-            let locked = if locks.is_empty() {
-                String::new()
-            } else {
-                " (the first, last and locked frames are keys)".to_string()
-            };
-            return Err(crate::Error::Config(format!(
-                "{flag} must be between {fixed} and {n} {clip_part}{locked}, got {k}"
-            )));
-        }
+    let fixed = Locks::new(&locks, n)
+        .merge(&[0, n.saturating_sub(1)])
+        .0
+        .len()
+        .min(n);
+    if let Some(k) = count
+        && (k < fixed || k > n)
+    {
+        let flag = match config.target {
+            Target::Ratio(r) => format!("--ratio {r} gives {k} keys, but the count"),
+            _ => "--count".to_string(),
+        };
+        let clip_part = if prepared.is_whole(clip.motion.frames()) {
+            format!("for a clip of {n} frames")
+        } else {
+            format!("for the {n} frames extracted")
+        };
+        let locked = if locks.is_empty() {
+            String::new()
+        } else {
+            " (the first, last and locked frames are keys)".to_string()
+        };
+        return Err(crate::Error::Config(format!(
+            "{flag} must be between {fixed} and {n} {clip_part}{locked}, got {k}"
+        )));
     }
     let method = config.method.with_count(count);
     let mut metric = config.search_metric_for(&method);
@@ -259,59 +259,29 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
             "--max-gap {max_gap} on {n} frames needs more than 1 GiB for the positions table; use a smaller gap"
         )));
     }
-    let mut objective = Objective::build(
-        &work.motion,
-        &work.skeleton,
-        config.weight,
-        metric,
-        config.interp,
-    )
-    .with_locks(&locks);
-    if let (Metric::Channels, Some(gap)) = (config.metric, config.max_gap) {
-        objective = objective.with_max_gap(gap);
-    }
+    // Every objective of this run: the prepared clip, its locks and the gap limit.
+    let build = |metric: Metric| {
+        let objective = Objective::build(
+            &work.motion,
+            &work.skeleton,
+            config.weight,
+            metric,
+            config.interp,
+        )
+        .with_locks(&locks);
+        match (metric, config.max_gap) {
+            (Metric::Channels, Some(gap)) => objective.with_max_gap(gap),
+            _ => objective,
+        }
+    };
+    let objective = build(metric);
     let selector = method.selector();
     let start = Instant::now();
     let problem = Problem::with_skeleton(&work.motion, &work.skeleton, &objective);
-    let mut selection = match config.target {
-        Target::Tolerance(t) => within_tolerance(&method, &problem, work, config, t)?,
-        _ => {
-            let mut sel = selector.select(&problem)?;
-            if let Some(l) = objective.costs().locks() {
-                sel.keys = l.merge(&sel.keys).0;
-            }
-            if let Some(k) = count
-                && sel.keys.len() != k
-            {
-                let chosen = sel.keys.len();
-                sel.keys = refine::to_count(objective.costs(), &sel.keys, k);
-                sel.notes.push(if sel.keys.len() == k {
-                    format!(
-                        "--method {} chose {chosen} keys; brought to {k} by greedy removal or \
-                         insertion, then moves between neighbours (best effort, not exact)",
-                        selector.name()
-                    )
-                } else {
-                    format!(
-                        "--method {} chose {chosen} keys; only {} could be kept: fewer cannot \
-                         keep every gap within the gap limit and every locked frame a key",
-                        selector.name(),
-                        sel.keys.len()
-                    )
-                });
-            }
-            sel
-        }
+    let selection = match config.target {
+        Target::Tolerance(t) => within_tolerance(&method, &problem, work, config, t, fixed)?,
+        _ => select_counted(&method, &problem, count)?,
     };
-    if let Some(l) = objective.costs().locks() {
-        let (keys, added) = l.merge(&selection.keys);
-        if added > 0 {
-            selection.keys = keys;
-            selection
-                .notes
-                .push(format!("added {added} locked frames the method left out"));
-        }
-    }
     let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
     let mut report = Report::new(
         work,
@@ -364,14 +334,7 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
                         Metric::Positions { max_gap: None },
                         Metric::Positions { max_gap: Some(_) },
                     ) => {
-                        unlimited = Objective::build(
-                            &work.motion,
-                            &work.skeleton,
-                            config.weight,
-                            config.metric,
-                            config.interp,
-                        )
-                        .with_locks(&locks);
+                        unlimited = build(config.metric);
                         &unlimited
                     }
                     _ => &objective,
@@ -386,7 +349,11 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
     if let Target::Tolerance(t) = config.target {
         report.tolerance = Some(t);
     }
-    let (largest, at) = largest_frame_error(work, &objective, &selection.keys, config.interp);
+    // With the positions metric the report's largest displacement is that error.
+    let (largest, at) = match objective.costs().positions() {
+        Some(_) => (report.position_max.distance, report.position_max.frame),
+        None => crate::interpolate::largest_channel_error(&work.motion, &selection.keys),
+    };
     report.max_error = Some(largest);
     report.max_error_frame = Some(prepared.file_frame(at));
     if let Some(levels) = config.levels {
@@ -395,16 +362,9 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
         let banded;
         let table_objective = match metric {
             Metric::Positions { max_gap: None } => {
-                banded = Objective::build(
-                    &work.motion,
-                    &work.skeleton,
-                    config.weight,
-                    Metric::Positions {
-                        max_gap: Some(DEFAULT_SEARCH_GAP),
-                    },
-                    config.interp,
-                )
-                .with_locks(&locks);
+                banded = build(Metric::Positions {
+                    max_gap: Some(DEFAULT_SEARCH_GAP),
+                });
                 &banded
             }
             _ => &objective,
@@ -448,6 +408,47 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
     Ok(report)
 }
 
+/// Runs `method`, adds the locked frames it left out, and brings the result
+/// to `count` keys when it has another count (best effort, said in a note).
+fn select_counted(
+    method: &Method,
+    problem: &Problem<'_>,
+    count: Option<usize>,
+) -> Result<Selection> {
+    let selector = method.selector();
+    let costs = problem.objective.costs();
+    let mut sel = selector.select(problem)?;
+    if let Some(l) = costs.locks() {
+        let (keys, added) = l.merge(&sel.keys);
+        if added > 0 {
+            sel.keys = keys;
+            sel.notes
+                .push(format!("added {added} locked frames the method left out"));
+        }
+    }
+    if let Some(k) = count
+        && sel.keys.len() != k
+    {
+        let chosen = sel.keys.len();
+        sel.keys = refine::to_count(costs, &sel.keys, k);
+        sel.notes.push(if sel.keys.len() == k {
+            format!(
+                "--method {} chose {chosen} keys; brought to {k} by greedy removal or \
+                 insertion, then moves between neighbours (best effort, not exact)",
+                selector.name()
+            )
+        } else {
+            format!(
+                "--method {} chose {chosen} keys; only {} could be kept: fewer cannot \
+                 keep every gap within the gap limit and every locked frame a key",
+                selector.name(),
+                sel.keys.len()
+            )
+        });
+    }
+    Ok(sel)
+}
+
 /// The largest per-frame error of `keys` and its frame (sub-clip index): the
 /// channel error vector's length, or with the positions metric the largest
 /// joint displacement (rebuilt with `interp`).
@@ -473,43 +474,30 @@ fn largest_frame_error(
 
 /// The fewest keys within `tolerance`: exact for `optimal`, else the smallest
 /// count (found by bisection) at which the method's keys stay within it.
+/// `fixed` is the fewest keys allowed (the range's ends and the locks).
 fn within_tolerance(
     method: &Method,
     problem: &Problem<'_>,
     clip: &Clip,
     config: &ExtractConfig,
     tolerance: f64,
-) -> Result<crate::method::Selection> {
+    fixed: usize,
+) -> Result<Selection> {
     let objective = problem.objective;
     if let Method::Optimal(_) = method {
         optimal::check_size(objective)?;
         let keys = crate::method::tolerance::fewest_keys_within(objective, &clip.motion, tolerance);
-        return Ok(crate::method::Selection::direct(keys));
+        return Ok(Selection::direct(keys));
     }
     let n = problem.frames();
-    let fixed = objective
-        .costs()
-        .locks()
-        .map_or(2, |l| l.merge(&[0, n - 1]).0.len())
-        .min(n);
-    let run = |k: usize| -> Result<crate::method::Selection> {
-        let m = method.with_count(Some(k));
-        let mut sel = m.selector().select(problem)?;
-        if let Some(l) = objective.costs().locks() {
-            sel.keys = l.merge(&sel.keys).0;
-        }
-        if sel.keys.len() != k {
-            sel.keys = refine::to_count(objective.costs(), &sel.keys, k);
-        }
-        Ok(sel)
-    };
+    let run = |k: usize| select_counted(&method.with_count(Some(k)), problem, Some(k));
     let floor = crate::method::tolerance::noise_floor(objective, &clip.motion);
-    let within = |sel: &crate::method::Selection| {
+    let within = |sel: &Selection| {
         largest_frame_error(clip, objective, &sel.keys, config.interp).0 <= tolerance + floor
     };
     // Every frame a key is always within; bisect the smallest count that is.
     let (mut lo, mut hi) = (fixed, n);
-    let mut best = crate::method::Selection::direct((0..n).collect());
+    let mut best = Selection::direct((0..n).collect());
     while lo < hi {
         let mid = lo + (hi - lo) / 2;
         let sel = run(mid)?;
