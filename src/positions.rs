@@ -195,15 +195,18 @@ impl PositionCosts {
             return None;
         }
         let len = j - i;
-        let mut errors = vec![0.0; len + 1];
-        for offset in coarse_to_fine(len) {
+        // The per-frame errors, summed in frame order once all are in.
+        let mut errors = std::mem::take(&mut work.errors);
+        errors.clear();
+        errors.resize(len + 1, 0.0);
+        let within = coarse_to_fine(len).all(|offset| {
             let (sum, largest) = self.model.frame_errors(i, j, i + offset, work);
-            if largest > tolerance {
-                return None;
-            }
             errors[offset] = sum;
-        }
-        Some(errors.iter().sum())
+            largest <= tolerance
+        });
+        let cost = within.then(|| errors.iter().sum());
+        work.errors = errors;
+        cost
     }
 
     /// Points per pose (joints and End Sites).

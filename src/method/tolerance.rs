@@ -31,16 +31,18 @@ pub fn fewest_keys_within(objective: &Objective, motion: &Motion, tolerance: f64
     let tolerance = tolerance + noise_floor(objective, motion);
     let costs = objective.costs();
     let gap = costs.max_gap();
-    let feasible = |i: usize, j: usize, work: &mut Option<crate::positions::Workspace>| {
+    // Per thread: the positions workspace, or the channels' error buffer.
+    type Work = (Option<crate::positions::Workspace>, Vec<f64>);
+    let feasible = |i: usize, j: usize, work: &mut Work| {
         if j - i > gap || costs.locks().is_some_and(|l| l.jumps(i, j)) {
             return None;
         }
         match costs.positions() {
             Some(p) => {
-                let work = work.get_or_insert_with(|| p.workspace());
+                let work = work.0.get_or_insert_with(|| p.workspace());
                 p.cost_within(i, j, tolerance, work)
             }
-            None => channel_cost_within(motion, i, j, tolerance),
+            None => channel_cost_within(motion, i, j, tolerance, &mut work.1),
         }
     };
     // best[j] = (keys, squared error) of the best set covering 0..=j.
@@ -52,7 +54,7 @@ pub fn fewest_keys_within(objective: &Objective, motion: &Motion, tolerance: f64
         let found = starts
             .par_chunks(CHUNK)
             .map_init(
-                || None,
+                || (None, Vec::new()),
                 |work, chunk| {
                     let mut local: Option<((usize, f64), usize)> = None;
                     for &i in chunk {
@@ -118,12 +120,19 @@ fn lexically_below(a: (usize, f64), b: (usize, f64)) -> bool {
 }
 
 /// The summed squared channel error of `i..j` when every interior frame's
-/// error vector is at most `tolerance` long, else `None`.
-fn channel_cost_within(motion: &Motion, i: usize, j: usize, tolerance: f64) -> Option<f64> {
+/// error vector is at most `tolerance` long, else `None`. `errors` is scratch.
+fn channel_cost_within(
+    motion: &Motion,
+    i: usize,
+    j: usize,
+    tolerance: f64,
+    errors: &mut Vec<f64>,
+) -> Option<f64> {
     let (a, b) = (motion.frame(i), motion.frame(j));
     let limit = tolerance * tolerance;
     let len = j - i;
-    let mut errors = vec![0.0; len + 1];
+    errors.clear();
+    errors.resize(len + 1, 0.0);
     for offset in coarse_to_fine(len) {
         let t = offset as f64 / len as f64;
         let f = motion.frame(i + offset);
