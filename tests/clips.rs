@@ -18,6 +18,26 @@ use gwo_keys::prepare::{self, Preparation};
 use gwo_keys::skeleton::{Channel, Joint, Skeleton};
 use proptest::prelude::*;
 
+/// The exact optimum's report, with or without `--unwrap`.
+fn exact_optimum(clip: &Clip, unwrap: bool) -> gwo_keys::report::Report {
+    let config = ExtractConfig {
+        prepare: Preparation {
+            unwrap,
+            ..Preparation::default()
+        },
+        ..ExtractConfig::new(optimal_method())
+    };
+    extract(clip, &config).unwrap()
+}
+
+/// `--method optimal` at the default weight.
+fn optimal_method() -> Method {
+    Method::Optimal(Optimal {
+        weight: 0.3,
+        count: None,
+    })
+}
+
 /// A two-joint clip whose root Y rotation turns steadily through +-180
 /// degrees, written as a file would have it (wrapped into -180..180).
 fn turning_clip() -> Clip {
@@ -91,19 +111,7 @@ fn unwrapping_removes_the_sweep_and_keeps_every_pose() {
     );
     assert!(clean * 100.0 < raw, "unwrapped {clean} vs raw {raw}");
     // Through extract: the wrap is reported either way.
-    let run = |unwrap| {
-        let config = ExtractConfig {
-            prepare: Preparation {
-                unwrap,
-                ..Preparation::default()
-            },
-            ..ExtractConfig::new(Method::Optimal(Optimal {
-                weight: 0.3,
-                count: None,
-            }))
-        };
-        extract(&clip, &config).unwrap()
-    };
+    let run = |unwrap| exact_optimum(&clip, unwrap);
     let (raw, clean) = (run(false), run(true));
     assert_eq!((raw.wraps, clean.wraps), (1, 1));
     assert!(raw.warnings.iter().any(|w| w.contains("--unwrap")));
@@ -131,24 +139,13 @@ fn ranges_keep_file_indices_and_match_a_cut_clip() {
             range,
             ..Preparation::default()
         },
-        ..ExtractConfig::new(Method::Optimal(Optimal {
-            weight: 0.3,
-            count: None,
-        }))
+        ..ExtractConfig::new(optimal_method())
     };
     let ranged = extract(&clip, &config((Some(start), Some(end)))).unwrap();
     assert_eq!(ranged.range, Some([start, end]));
     assert_eq!(ranged.keyframes.first(), Some(&start));
     assert_eq!(ranged.keyframes.last(), Some(&end));
-    let c = clip.motion.channels();
-    let cut = Clip {
-        motion: Motion::from_rows(
-            end + 1 - start,
-            c,
-            clip.motion.values()[start * c..(end + 1) * c].to_vec(),
-        ),
-        ..clip.clone()
-    };
+    let cut = clip.with_motion(clip.motion.between(start, end));
     let whole = extract(&cut, &config((None, None))).unwrap();
     let shifted: Vec<usize> = whole.keyframes.iter().map(|k| k + start).collect();
     assert_eq!(ranged.keyframes, shifted);
@@ -161,10 +158,7 @@ fn counts_and_ratios_reach_every_method() {
     let methods = [
         Method::Gwo(Gwo::default()),
         Method::Uniform(Uniform { count: None }),
-        Method::Optimal(Optimal {
-            weight: 0.3,
-            count: None,
-        }),
+        optimal_method(),
     ];
     for method in methods {
         for (target, want) in [(Target::Count(9), 9), (Target::Ratio(0.05), 15)] {
@@ -176,6 +170,16 @@ fn counts_and_ratios_reach_every_method() {
             let r = extract(&clip, &config).unwrap();
             assert_eq!(r.count, want, "{} {target:?}", r.method);
             assert!(r.keyframes.contains(&100) && r.keyframes.contains(&101));
+            if r.method == "uniform" {
+                // Evenly spaced keys miss the locks: adding them is reported.
+                assert!(
+                    r.warnings
+                        .iter()
+                        .any(|w| w.starts_with("added 2 locked frames")),
+                    "{:?}",
+                    r.warnings
+                );
+            }
         }
     }
 }
@@ -286,10 +290,7 @@ fn levels_match_the_fixed_count_solver_and_suggest_a_knee() {
     let clip = bvh::load(&fixture("wave.bvh")).unwrap();
     let config = ExtractConfig {
         levels: Some(20),
-        ..ExtractConfig::new(Method::Optimal(Optimal {
-            weight: 0.3,
-            count: None,
-        }))
+        ..ExtractConfig::new(optimal_method())
     };
     let r = extract(&clip, &config).unwrap();
     let levels = r.levels.unwrap();
@@ -336,19 +337,7 @@ fn real_clips_wraps_and_tpose_lead_ins() {
                 }
             }
         }
-        let run = |unwrap| {
-            let config = ExtractConfig {
-                prepare: Preparation {
-                    unwrap,
-                    ..Preparation::default()
-                },
-                ..ExtractConfig::new(Method::Optimal(Optimal {
-                    weight: 0.3,
-                    count: None,
-                }))
-            };
-            extract(&clip, &config).unwrap()
-        };
+        let run = |unwrap| exact_optimum(&clip, unwrap);
         let (raw, clean) = (run(false), run(true));
         assert_eq!(raw.wraps, wraps, "{name}");
         if wraps > 0 {
