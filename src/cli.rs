@@ -301,7 +301,9 @@ struct ExtractArgs {
 
     /// Longest allowed distance between consecutive keys, in frames; every method and the exact
     /// solver work within it. Channels: no limit by default (the exact solver is O(N x G), and
-    /// above 20000 frames needs it). Positions: 64 by default (cost grows as N x G^2).
+    /// above 20000 frames needs it). Positions: the exact solver has no limit by default (above
+    /// 5000 frames it needs one); the other methods, --count and --levels search 64 frames
+    /// (cost grows as N x G^2).
     #[arg(long, value_name = "G")]
     max_gap: Option<usize>,
 
