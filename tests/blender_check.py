@@ -5,7 +5,8 @@ For a fixture and (when ../shared/mocap is there) two real clips: extract keys,
 rebuild the clip with `gwo-keys reconstruct` (linear and slerp), import the
 result into Blender in background mode, and compare the frame count and the
 world position of every joint at three frames with `gwo-keys info --frame`.
-Skips, saying so, when Blender is not installed.
+Skips, saying so, when Blender is not installed; with CI=true (as .ci/run is
+run) a missing Blender fails instead, since .ci/install must have put it there.
 
 Run from the project root after `cargo build --release`:
     python3 tests/blender_check.py
@@ -59,6 +60,9 @@ def check(source, interp, work):
 
 def main():
     if shutil.which("blender") is None:
+        if os.environ.get("CI", "").lower() in ("true", "1"):
+            print("FAILED blender_check: Blender is not installed and CI=true (.ci/install installs it)")
+            return 1
         print("SKIPPED blender_check: Blender is not installed (apt-get install blender)")
         return 0
     if not os.path.exists(BIN):
