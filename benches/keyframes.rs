@@ -10,6 +10,7 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use gwo_keys::method::gwo::{Gwo, GwoState};
 use gwo_keys::method::optimal;
+use gwo_keys::method::search::Step;
 use gwo_keys::method::tolerance::fewest_keys_within;
 use gwo_keys::motion::Motion;
 use gwo_keys::objective::Objective;
@@ -55,10 +56,7 @@ fn benches(c: &mut Criterion) {
         ("gwo iteration/default (dance)", Gwo::default()),
         ("gwo iteration/paper bgwo2 (dance)", Gwo::paper()),
     ] {
-        let config = Gwo {
-            iterations: 500,
-            ..config
-        };
+        let config = config.with_search(|s| s.iterations = 500);
         let mut state = GwoState::new(&config, &objective);
         for _ in 0..50 {
             state.step(&objective);
@@ -81,7 +79,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| optimal::minimum_error_keys(black_box(&objective), 10))
     });
     group.bench_function("fewest keys within tolerance 40 (dance)", |b| {
-        b.iter(|| fewest_keys_within(black_box(&objective), &motion, 40.0))
+        b.iter(|| fewest_keys_within(black_box(&objective), 40.0))
     });
     group.bench_function("levels, 2 to 50 keys (dance)", |b| {
         b.iter(|| optimal::minimum_errors_up_to(black_box(&objective), 50))

@@ -16,44 +16,61 @@ use serde::Serialize;
 
 use crate::bvh::Clip;
 use crate::error::Result;
-use crate::extract::Method;
-use crate::method::distance_curve::DistanceCurve;
-use crate::method::ga::Ga;
-use crate::method::gwo::Gwo;
-use crate::method::optimal::{self, Optimal};
-use crate::method::pso::Pso;
-use crate::method::quaternion::Quaternion;
-use crate::method::saliency::Saliency;
-use crate::method::simplify::Simplify;
-use crate::method::uniform::Uniform;
+use crate::method::optimal;
+use crate::method::registry::{MethodKind, MethodSettings};
 use crate::method::{Problem, Selector};
 use crate::objective::Objective;
 use crate::report::measure;
 
-/// The methods `compare` can run, in table order.
-pub const METHODS: [&str; 9] = [
-    "gwo",
-    "pso",
-    "ga",
-    "uniform",
-    "saliency",
-    "quaternion",
-    "distance-curve",
-    "simplify",
-    "optimal",
-];
-
 /// Settings of a comparison (validated).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CompareConfig {
-    /// Method names from [`METHODS`], in the order given.
-    pub methods: Vec<String>,
+    /// The methods, in column order.
+    pub methods: Vec<MethodKind>,
     /// Seeds 0..seeds for the stochastic methods.
     pub seeds: u64,
     /// The weight `l`.
     pub weight: f64,
-    /// The GWO settings; PSO and GA use the same size, iterations and refinement.
-    pub gwo: Gwo,
+    /// The methods' settings (the optimizers share size, iterations and refinement).
+    pub settings: MethodSettings,
+}
+
+impl CompareConfig {
+    /// Every method with the default settings, 3 seeds, l = 0.3.
+    pub fn new() -> Self {
+        CompareConfig {
+            methods: MethodKind::ALL.to_vec(),
+            seeds: 3,
+            weight: 0.3,
+            settings: MethodSettings::default(),
+        }
+    }
+
+    /// Checks the settings; errors name the flag.
+    pub fn validate(&self) -> Result<()> {
+        if !(0.0..=1.0).contains(&self.weight) {
+            return Err(crate::Error::Config(format!(
+                "--weight must be between 0 and 1, got {}",
+                self.weight
+            )));
+        }
+        if self.seeds == 0 {
+            return Err(crate::Error::Config("--seeds must be at least 1".into()));
+        }
+        if self.methods.is_empty() {
+            return Err(crate::Error::Config("--methods names no method".into()));
+        }
+        for &m in &self.methods {
+            self.settings.validate(m)?;
+        }
+        Ok(())
+    }
+}
+
+impl Default for CompareConfig {
+    fn default() -> Self {
+        CompareConfig::new()
+    }
 }
 
 /// One run of one method.
@@ -171,37 +188,6 @@ pub struct Comparison {
     pub version: String,
 }
 
-impl CompareConfig {
-    fn optimizer(&self, name: &str, seed: u64) -> Option<Method> {
-        let g = Gwo {
-            seed,
-            weight: self.weight,
-            ..self.gwo.clone()
-        };
-        Some(match name {
-            "pso" => Method::Pso(Pso::like(&g)),
-            "ga" => Method::Ga(Ga::like(&g)),
-            "gwo" => Method::Gwo(g),
-            _ => return None,
-        })
-    }
-
-    fn counted(&self, name: &str, count: usize) -> Method {
-        let count = Some(count);
-        match name {
-            "uniform" => Method::Uniform(Uniform { count }),
-            "saliency" => Method::Saliency(Saliency { count }),
-            "quaternion" => Method::Quaternion(Quaternion { count }),
-            "distance-curve" => Method::DistanceCurve(DistanceCurve { count }),
-            "simplify" => Method::Simplify(Simplify { count }),
-            _ => Method::Optimal(Optimal {
-                weight: self.weight,
-                count,
-            }),
-        }
-    }
-}
-
 fn run_once(clip: &Clip, problem: &Problem<'_>, selector: &dyn Selector, seed: u64) -> Result<Run> {
     let start = Instant::now();
     let sel = selector.select(problem)?;
@@ -223,67 +209,68 @@ fn run_once(clip: &Clip, problem: &Problem<'_>, selector: &dyn Selector, seed: u
 
 /// Compares the configured methods on one clip.
 pub fn compare_clip(clip: &Clip, config: &CompareConfig) -> Result<FileComparison> {
+    config.validate()?;
     let objective = Objective::new(&clip.motion, config.weight);
     let problem = Problem::with_skeleton(&clip.motion, &clip.skeleton, &objective);
     let n = clip.motion.frames();
     let best_keys = optimal::minimum_fitness_keys(&objective);
     let optimal_fitness = measure(clip, &objective, &best_keys).fitness;
 
-    let mut results: Vec<(String, bool, Vec<Run>)> = Vec::new();
+    let mut results: Vec<(MethodKind, Vec<Run>)> = Vec::new();
     let seeds: Vec<u64> = (0..config.seeds.max(1)).collect();
-    for name in config
-        .methods
-        .iter()
-        .filter(|m| matches!(m.as_str(), "gwo" | "pso" | "ga"))
-    {
+    for &kind in config.methods.iter().filter(|m| m.is_optimizer()) {
         let runs = seeds
             .iter()
             .map(|&seed| {
-                let method = config.optimizer(name, seed).expect("an optimizer name");
-                run_once(clip, &problem, method.selector(), seed)
+                let method = kind.build(&config.settings.with_seed(seed), None);
+                run_once(clip, &problem, method.as_ref(), seed)
             })
             .collect::<Result<Vec<Run>>>()?;
-        results.push((name.clone(), true, runs));
+        results.push((kind, runs));
     }
-    let count = match results.iter().find(|r| r.0 == "gwo") {
-        Some((_, _, runs)) => {
+    let count = match results.iter().find(|r| r.0 == MethodKind::Gwo) {
+        Some((_, runs)) => {
             let mut counts: Vec<usize> = runs.iter().map(|r| r.count).collect();
             counts.sort_unstable();
             counts[(counts.len() - 1) / 2]
         }
         None => best_keys.len(),
     };
-    let counted: Vec<&String> = config
+    let counted: Vec<MethodKind> = config
         .methods
         .iter()
-        .filter(|m| !matches!(m.as_str(), "gwo" | "pso" | "ga"))
+        .copied()
+        .filter(|m| !m.is_optimizer())
         .collect();
     let counted_runs: Vec<Result<Run>> = counted
         .par_iter()
-        .map(|name| run_once(clip, &problem, config.counted(name, count).selector(), 0))
+        .map(|kind| {
+            let method = kind.build(&config.settings, Some(count));
+            run_once(clip, &problem, method.as_ref(), 0)
+        })
         .collect();
-    for (name, run) in counted.into_iter().zip(counted_runs) {
-        results.push((name.clone(), false, vec![run?]));
+    for (kind, run) in counted.into_iter().zip(counted_runs) {
+        results.push((kind, vec![run?]));
     }
 
     // The exact minimum error at every count any run used.
     let max_count = results
         .iter()
-        .flat_map(|r| r.2.iter().map(|run| run.count))
+        .flat_map(|r| r.1.iter().map(|run| run.count))
         .chain([count])
         .max()
         .unwrap_or(count);
     let floor = optimal::minimum_errors_up_to(&objective, max_count);
     let floor_at = |k: usize| if n <= 2 { 0.0 } else { floor[k] };
     let mut methods = Vec::new();
-    for (name, chooses_count, mut runs) in results {
+    for (kind, mut runs) in results {
         for run in &mut runs {
             run.optimal_error_at_count = floor_at(run.count);
             run.excess_percent = excess(run.error, run.optimal_error_at_count);
         }
         methods.push(MethodResult {
-            method: name,
-            chooses_count,
+            method: kind.name().to_string(),
+            chooses_count: kind.is_optimizer(),
             count: Stat::of(runs.iter().map(|r| r.count as f64)),
             error: Stat::of(runs.iter().map(|r| r.error)),
             excess_percent: Stat::of(runs.iter().map(|r| r.excess_percent)),
@@ -295,7 +282,7 @@ pub fn compare_clip(clip: &Clip, config: &CompareConfig) -> Result<FileCompariso
         });
     }
     // Methods in the configured order.
-    methods.sort_by_key(|m| config.methods.iter().position(|c| *c == m.method));
+    methods.sort_by_key(|m| config.methods.iter().position(|c| c.name() == m.method));
     Ok(FileComparison {
         file: clip.path.display().to_string(),
         frames: n,
@@ -321,6 +308,20 @@ fn excess(value: f64, floor: f64) -> f64 {
     }
 }
 
+impl Comparison {
+    /// Sets every wall time to 0, so comparisons of one kind of machine are byte-comparable.
+    pub fn leave_out_timings(&mut self) {
+        for f in &mut self.files {
+            for m in &mut f.methods {
+                m.elapsed_ms = 0.0;
+                for r in &mut m.runs {
+                    r.elapsed_ms = 0.0;
+                }
+            }
+        }
+    }
+}
+
 /// Compares the configured methods on every clip, in order.
 pub fn compare(clips: &[Clip], config: &CompareConfig) -> Result<Comparison> {
     let files = clips
@@ -328,10 +329,14 @@ pub fn compare(clips: &[Clip], config: &CompareConfig) -> Result<Comparison> {
         .map(|c| compare_clip(c, config))
         .collect::<Result<Vec<_>>>()?;
     Ok(Comparison {
-        methods: config.methods.clone(),
+        methods: config
+            .methods
+            .iter()
+            .map(|m| m.name().to_string())
+            .collect(),
         seeds: config.seeds.max(1),
         weight: config.weight,
-        gwo: config.gwo.params(),
+        gwo: config.settings.gwo().params(),
         files,
         version: crate::VERSION.to_string(),
     })

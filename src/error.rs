@@ -39,6 +39,8 @@ pub enum Error {
         path: PathBuf,
         /// What the operating system said.
         message: String,
+        /// The reader went away (a pipe into `head`): not worth a word.
+        closed: bool,
     },
 }
 
@@ -52,7 +54,13 @@ impl Error {
         )
     }
 
-    pub(crate) fn format(path: &Path, line: Option<usize>, message: impl Into<String>) -> Self {
+    /// True when output stopped because its reader closed the pipe.
+    pub fn is_closed_pipe(&self) -> bool {
+        matches!(self, Error::Write { closed: true, .. })
+    }
+
+    /// A problem with the content of `path` (at `line`, when known).
+    pub fn format(path: &Path, line: Option<usize>, message: impl Into<String>) -> Self {
         Error::Format {
             path: path.to_path_buf(),
             line,
@@ -60,7 +68,8 @@ impl Error {
         }
     }
 
-    pub(crate) fn read(path: &Path, err: &std::io::Error) -> Self {
+    /// `path` could not be read.
+    pub fn read(path: &Path, err: &std::io::Error) -> Self {
         let message = match err.kind() {
             std::io::ErrorKind::NotFound => "no such file".to_string(),
             std::io::ErrorKind::IsADirectory => "is a directory, not a BVH file".to_string(),
@@ -73,10 +82,12 @@ impl Error {
         }
     }
 
-    pub(crate) fn write(path: &Path, err: &std::io::Error) -> Self {
+    /// `path` could not be written.
+    pub fn write(path: &Path, err: &std::io::Error) -> Self {
         Error::Write {
             path: path.to_path_buf(),
             message: err.to_string(),
+            closed: err.kind() == std::io::ErrorKind::BrokenPipe,
         }
     }
 }

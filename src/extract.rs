@@ -1,95 +1,30 @@
-//! The extract job for one clip: build the objective, run the chosen method,
-//! optionally solve exactly for the gap, and assemble the report.
+//! The extract job for one clip, in three stages: [`Plan::resolve`] decides
+//! everything from the clip and the config, [`run`] selects the keys on the
+//! plan, and [`Report::assemble`] writes down what was chosen and how good
+//! it is. [`extract`] is the three in a row.
 
 use std::time::Instant;
 
 use crate::bvh::Clip;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::interpolate::Interpolation;
-use crate::locks::Locks;
-use crate::method::distance_curve::DistanceCurve;
-use crate::method::ga::Ga;
-use crate::method::gwo::Gwo;
-use crate::method::optimal::{self, Optimal};
-use crate::method::pso::Pso;
-use crate::method::quaternion::Quaternion;
-use crate::method::refine;
-use crate::method::saliency::Saliency;
-use crate::method::simplify::Simplify;
-use crate::method::uniform::Uniform;
-use crate::method::{Problem, Selection, Selector};
-use crate::objective::{Metric, Objective};
-use crate::positions::DEFAULT_SEARCH_GAP;
-use crate::prepare::{Preparation, Prepared};
+use crate::method::registry::{MethodKind, MethodSettings};
+use crate::method::{Problem, Selection, refine, tolerance};
+use crate::objective::Metric;
+use crate::plan::{Goal, Plan};
+use crate::prepare::Preparation;
 use crate::report::{Level, Report, measure};
 
-/// The widest positions band a fixed count may ask for without `--max-gap`.
-const WIDEST_COUNT_BAND: usize = 256;
-
-/// A validated method choice.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Method {
-    /// The binary Grey Wolf Optimizer.
-    Gwo(Gwo),
-    /// Binary particle swarm optimisation.
-    Pso(Pso),
-    /// A binary genetic algorithm.
-    Ga(Ga),
-    /// Evenly spaced keys.
-    Uniform(Uniform),
-    /// Multiscale motion saliency.
-    Saliency(Saliency),
-    /// Quaternion pose-distance threshold walk.
-    Quaternion(Quaternion),
-    /// Extrema of the distance-to-first-frame curve.
-    DistanceCurve(DistanceCurve),
-    /// Ramer-Douglas-Peucker curve simplification.
-    Simplify(Simplify),
-    /// The exact solver.
-    Optimal(Optimal),
-}
-
-impl Method {
-    /// The method with `count` keys when it is count-driven (the exact
-    /// solver takes it as its fixed count); optimizers are unchanged (their
-    /// result is brought to the count afterwards).
-    pub fn with_count(&self, count: Option<usize>) -> Method {
-        let Some(k) = count else {
-            return self.clone();
-        };
-        let count = Some(k);
-        match self {
-            Method::Uniform(_) => Method::Uniform(Uniform { count }),
-            Method::Saliency(_) => Method::Saliency(Saliency { count }),
-            Method::Quaternion(_) => Method::Quaternion(Quaternion { count }),
-            Method::DistanceCurve(_) => Method::DistanceCurve(DistanceCurve { count }),
-            Method::Simplify(_) => Method::Simplify(Simplify { count }),
-            Method::Optimal(o) => Method::Optimal(Optimal { count, ..o.clone() }),
-            other => other.clone(),
-        }
-    }
-
-    /// The method as a [`Selector`].
-    pub fn selector(&self) -> &dyn Selector {
-        match self {
-            Method::Gwo(m) => m,
-            Method::Pso(m) => m,
-            Method::Ga(m) => m,
-            Method::Uniform(m) => m,
-            Method::Saliency(m) => m,
-            Method::Quaternion(m) => m,
-            Method::DistanceCurve(m) => m,
-            Method::Simplify(m) => m,
-            Method::Optimal(m) => m,
-        }
-    }
-}
+/// Largest gap `--max-gap` accepts with the positions metric.
+const LARGEST_POSITIONS_GAP: usize = 100_000;
 
 /// Everything `extract` needs besides the clip.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExtractConfig {
-    /// The method and its knobs.
-    pub method: Method,
+    /// The method.
+    pub method: MethodKind,
+    /// The settings of every method (each takes what it needs).
+    pub settings: MethodSettings,
     /// The weight `l` of eq. (9).
     pub weight: f64,
     /// Also compute the exact optimum and the gap to it.
@@ -98,7 +33,7 @@ pub struct ExtractConfig {
     pub interp: Interpolation,
     /// The error the methods minimise.
     pub metric: Metric,
-    /// With the channel metric: longest allowed distance between keys (`None`: no limit).
+    /// Longest allowed distance between keys (`None`: no limit the user set).
     pub max_gap: Option<usize>,
     /// Range, T-pose lead-in and unwrapping.
     pub prepare: Preparation,
@@ -108,6 +43,8 @@ pub struct ExtractConfig {
     pub target: Target,
     /// Also tabulate the exact least error for every count up to this (`--levels`).
     pub levels: Option<usize>,
+    /// Leave timings out of the report, so runs compare byte for byte (`--stable`).
+    pub stable: bool,
 }
 
 /// What decides how many keys a method keeps.
@@ -127,9 +64,10 @@ pub enum Target {
 
 impl ExtractConfig {
     /// `method` with every other setting at its command-line default.
-    pub fn new(method: Method) -> Self {
+    pub fn new(method: MethodKind) -> Self {
         ExtractConfig {
             method,
+            settings: MethodSettings::default(),
             weight: 0.3,
             gap: false,
             interp: Interpolation::Linear,
@@ -139,45 +77,82 @@ impl ExtractConfig {
             locks: Vec::new(),
             target: Target::Fitness,
             levels: None,
+            stable: false,
         }
     }
 
-    /// The metric the method searches: with `--metric positions` and no
-    /// `--max-gap`, only the exact solver of the fitness goes unlimited; the
-    /// others search gaps of up to [`DEFAULT_SEARCH_GAP`] frames.
-    pub fn search_metric(&self) -> Metric {
-        self.search_metric_for(&self.method)
-    }
-
-    /// [`Self::search_metric`] for `method` (the configured one with its count resolved).
-    fn search_metric_for(&self, method: &Method) -> Metric {
-        match (self.metric, method) {
-            (Metric::Positions { max_gap: None }, Method::Optimal(Optimal { count: None, .. })) => {
-                self.metric
-            }
-            (Metric::Positions { max_gap: None }, _) => Metric::Positions {
-                max_gap: Some(DEFAULT_SEARCH_GAP),
-            },
-            (metric, _) => metric,
-        }
-    }
-
-    /// Checks the settings; errors name the flag.
+    /// Checks every setting that does not depend on the clip; errors name the flag.
     pub fn validate(&self) -> Result<()> {
         if !(0.0..=1.0).contains(&self.weight) {
-            return Err(crate::Error::Config(format!(
+            return Err(Error::Config(format!(
                 "--weight must be between 0 and 1, got {}",
                 self.weight
             )));
         }
-        match &self.method {
-            Method::Gwo(g) => g.validate()?,
-            Method::Pso(p) => p.validate()?,
-            Method::Ga(g) => g.validate()?,
+        self.settings.validate(self.method)?;
+        match self.target {
+            Target::Ratio(r) if !(r > 0.0 && r <= 1.0) => {
+                return Err(Error::Config(format!("--ratio must be in (0, 1], got {r}")));
+            }
+            Target::Tolerance(t) if !(t >= 0.0 && t.is_finite()) => {
+                return Err(Error::Config(format!(
+                    "--tolerance must be a finite number of at least 0, got {t}"
+                )));
+            }
             _ => {}
+        }
+        if let Some(levels) = self.levels
+            && levels < 2
+        {
+            return Err(Error::Config(format!(
+                "--levels must be at least 2, got {levels}"
+            )));
+        }
+        if let Some(gap) = self.max_gap {
+            if gap < 2 {
+                return Err(Error::Config(format!(
+                    "--max-gap must be at least 2, got {gap}"
+                )));
+            }
+            if self.metric == Metric::Positions && gap > LARGEST_POSITIONS_GAP {
+                return Err(Error::Config(format!(
+                    "--max-gap must be at most {LARGEST_POSITIONS_GAP} with --metric positions, got {gap}"
+                )));
+            }
+        }
+        if let (Some(a), Some(b)) = self.prepare.range
+            && a > b
+        {
+            return Err(Error::Config(format!(
+                "--range starts at frame {a}, after its end {b}"
+            )));
         }
         Ok(())
     }
+}
+
+/// What selection produced, before it is written down.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The keys (range indices) and the method's statistics and notes.
+    pub selection: Selection,
+    /// The exact optimum's fitness, with `--gap`.
+    pub optimum: Option<f64>,
+    /// The exact least error for every count, with `--levels`.
+    pub levels: Option<Levels>,
+    /// Wall time of building the search objective and selecting, ms.
+    pub elapsed_ms: f64,
+}
+
+/// The `--levels` table and its knee.
+#[derive(Debug, Clone)]
+pub struct Levels {
+    /// One row per count, from the fewest allowed keys to MAX.
+    pub rows: Vec<Level>,
+    /// The suggested count (see [`knee`]).
+    pub knee: Option<usize>,
+    /// What the user should know about the table.
+    pub notes: Vec<String>,
 }
 
 /// Runs the configured method on `clip` and reports the keys.
@@ -186,238 +161,58 @@ impl ExtractConfig {
 /// [`crate::prepare`]); the method works on that sub-clip, and the report's
 /// frame indices are the file's.
 pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
-    config.validate()?;
-    let prepared = Prepared::new(clip, &config.prepare)?;
-    let work: &Clip = &prepared.clip;
-    let n = work.motion.frames();
-    let mut locks = Vec::with_capacity(config.locks.len());
-    for &f in &config.locks {
-        match prepared.local_frame(f) {
-            Some(k) => locks.push(k),
-            None => {
-                return Err(crate::Error::Config(format!(
-                    "--lock {f} is outside the frames extracted ({}..={})",
-                    prepared.start, prepared.end
-                )));
-            }
-        }
-    }
-    let count = match config.target {
-        Target::Count(k) => Some(k),
-        Target::Ratio(r) => Some(((r * n as f64).round() as usize).clamp(n.min(2), n)),
-        _ => None,
-    };
-    let fixed = Locks::new(&locks, n)
-        .merge(&[0, n.saturating_sub(1)])
-        .0
-        .len()
-        .min(n);
-    if let Some(k) = count
-        && (k < fixed || k > n)
-    {
-        let flag = match config.target {
-            Target::Ratio(r) => format!("--ratio {r} gives {k} keys, but the count"),
-            _ => "--count".to_string(),
-        };
-        let clip_part = if prepared.is_whole(clip.motion.frames()) {
-            format!("for a clip of {n} frames")
-        } else {
-            format!("for the {n} frames extracted")
-        };
-        let locked = if locks.is_empty() {
-            String::new()
-        } else {
-            " (the first, last and locked frames are keys)".to_string()
-        };
-        return Err(crate::Error::Config(format!(
-            "{flag} must be between {fixed} and {n} {clip_part}{locked}, got {k}"
-        )));
-    }
-    let method = config.method.with_count(count);
-    let mut metric = config.search_metric_for(&method);
-    // A fixed count needs a search band wide enough to hold it: twice the
-    // even spacing of that many keys, up to WIDEST_COUNT_BAND (the table
-    // costs N x G^2 / 2 rebuilt frames).
-    if let (Some(k), Metric::Positions { max_gap: None }, Metric::Positions { max_gap: Some(g) }) =
-        (count, config.metric, metric)
-        && k >= 2
-    {
-        let spacing = (n.saturating_sub(1)).div_ceil(k - 1);
-        metric = Metric::Positions {
-            max_gap: Some(
-                g.max((2 * spacing).min(WIDEST_COUNT_BAND))
-                    .min(n.saturating_sub(1).max(1)),
-            ),
-        };
-    }
-    if let Metric::Positions {
-        max_gap: Some(max_gap),
-    } = metric
-        && n.saturating_mul(max_gap.min(n.saturating_sub(1))) > crate::positions::TABLE_LIMIT
-    {
-        return Err(crate::Error::Config(format!(
-            "--max-gap {max_gap} on {n} frames needs more than 1 GiB for the positions table; use a smaller gap"
-        )));
-    }
-    // Every objective of this run: the prepared clip, its locks and the gap limit.
-    let build = |metric: Metric| {
-        let objective = Objective::build(
-            &work.motion,
-            &work.skeleton,
-            config.weight,
-            metric,
-            config.interp,
-        )
-        .with_locks(&locks);
-        match (metric, config.max_gap) {
-            (Metric::Channels, Some(gap)) => objective.with_max_gap(gap),
-            _ => objective,
-        }
-    };
-    let objective = build(metric);
-    let selector = method.selector();
-    let start = Instant::now();
-    let problem = Problem::with_skeleton(&work.motion, &work.skeleton, &objective);
-    let selection = match config.target {
-        Target::Tolerance(t) => within_tolerance(&method, &problem, work, config, t, fixed)?,
-        _ => select_counted(&method, &problem, count)?,
-    };
-    let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
-    let mut report = Report::new(
-        work,
-        &objective,
-        selector.name(),
-        selector.params(),
-        &selection,
-        elapsed_ms,
-        config.interp,
-    );
-    report.warnings = clip.warnings.clone();
-    report.warnings.extend(prepared.warnings.iter().cloned());
-    report.warnings.extend(selection.notes.iter().cloned());
-    let max_gap = objective.costs().max_gap();
-    if max_gap != usize::MAX {
-        let widest = selection
-            .keys
-            .windows(2)
-            .map(|w| w[1] - w[0])
-            .max()
-            .unwrap_or(0);
-        if widest > max_gap {
-            report.warnings.push(format!(
-                "keys are {widest} frames apart, more than --max-gap {max_gap} allows; the method found no key set within it"
-            ));
-        } else if widest == max_gap && config.max_gap.is_some() {
-            report.warnings.push(format!(
-                "a gap between keys reached --max-gap {max_gap}; a larger gap may fit better"
-            ));
-        } else if widest == max_gap {
-            report.warnings.push(format!(
-                "a gap between keys reached {max_gap} frames, the longest this method searches \
-                 with --metric positions; --max-gap G raises it (--method optimal needs no limit)"
-            ));
-        }
-    }
-    if config.gap {
-        let optimum = match &method {
-            // Already the optimum: no need to solve again.
-            Method::Optimal(Optimal { count: None, .. })
-                if !matches!(config.target, Target::Tolerance(_)) =>
-            {
-                report.fitness
-            }
-            _ => {
-                // The optimum without the heuristics' search limit, unless the user set one.
-                let unlimited;
-                let exact = match (config.metric, metric) {
-                    (
-                        Metric::Positions { max_gap: None },
-                        Metric::Positions { max_gap: Some(_) },
-                    ) => {
-                        unlimited = build(config.metric);
-                        &unlimited
-                    }
-                    _ => &objective,
-                };
-                optimal::check_size(exact)?;
-                let best = optimal::minimum_fitness_keys(exact);
-                measure(work, exact, &best).fitness
-            }
-        };
-        report.set_optimum(optimum);
-    }
-    if let Target::Tolerance(t) = config.target {
-        report.tolerance = Some(t);
-    }
-    // With the positions metric the report's largest displacement is that error.
-    let (largest, at) = match objective.costs().positions() {
-        Some(_) => (report.position_max.distance, report.position_max.frame),
-        None => crate::interpolate::largest_channel_error(&work.motion, &selection.keys),
-    };
-    report.max_error = Some(largest);
-    report.max_error_frame = Some(prepared.file_frame(at));
-    if let Some(levels) = config.levels {
-        // The layered solver tabulates segments: with the positions metric it
-        // needs the band the heuristics search.
-        let banded;
-        let table_objective = match metric {
-            Metric::Positions { max_gap: None } => {
-                banded = build(Metric::Positions {
-                    max_gap: Some(DEFAULT_SEARCH_GAP),
-                });
-                &banded
-            }
-            _ => &objective,
-        };
-        let max = levels.min(n);
-        optimal::check_size(table_objective)?;
-        let (table, knee) = levels_table(table_objective, max);
-        if let Some(first) = table.first()
-            && first.count > 2.min(n)
-        {
-            report.warnings.push(format!(
-                "--levels: counts below {} cannot keep every gap within the gap limit or every locked frame a key; left out",
-                first.count
-            ));
-        } else if table.is_empty() {
-            report.warnings.push(format!(
-                "--levels: no count up to {max} keeps every gap within the gap limit; give a larger MAX or --max-gap"
-            ));
-        }
-        report.levels = Some(table);
-        report.knee = knee;
-    }
-    // Back to the file's frame indices.
-    report.file = clip.path.display().to_string();
-    report.frames = clip.motion.frames();
-    for k in &mut report.keyframes {
-        *k = prepared.file_frame(*k);
-    }
-    report.position_max.frame = prepared.file_frame(report.position_max.frame);
-    if !prepared.is_whole(clip.motion.frames()) {
-        report.range = Some([prepared.start, prepared.end]);
-    }
-    report.unwrap = config.prepare.unwrap;
-    report.wraps = prepared.wraps;
-    if !config.locks.is_empty() {
-        let mut l = config.locks.clone();
-        l.sort_unstable();
-        l.dedup();
-        report.locks = Some(l);
-    }
-    Ok(report)
+    let plan = Plan::resolve(clip, config)?;
+    let outcome = run(&plan)?;
+    Ok(Report::assemble(&plan, &outcome))
 }
 
-/// Runs `method`, adds the locked frames it left out, and brings the result
-/// to `count` keys when it has another count (best effort, said in a note).
+/// Selects keys as `plan` says, and solves exactly for `--gap` and `--levels`.
+pub fn run(plan: &Plan<'_>) -> Result<Outcome> {
+    let start = Instant::now();
+    let work = plan.work();
+    let problem = Problem::with_skeleton(&work.motion, &work.skeleton, &plan.objective);
+    let selection = match plan.goal {
+        Goal::Tolerance(t) => within_tolerance(plan, &problem, t)?,
+        Goal::Count(k) => select_counted(plan, &problem, Some(k))?,
+        Goal::Fitness => select_counted(plan, &problem, None)?,
+    };
+    let elapsed_ms = plan.build_ms + start.elapsed().as_secs_f64() * 1e3;
+    let optimum = match &plan.exact {
+        None => None,
+        Some(exact) if plan.selection_is_optimal() => {
+            Some(measure(work, exact, &selection.keys).fitness)
+        }
+        Some(exact) => {
+            exact.costs().check_exact_size()?;
+            let best = crate::method::optimal::minimum_fitness_keys(exact);
+            Some(measure(work, exact, &best).fitness)
+        }
+    };
+    let levels = match &plan.levels {
+        None => None,
+        Some((max, objective)) => {
+            objective.costs().check_exact_size()?;
+            Some(levels_table(objective, *max))
+        }
+    };
+    Ok(Outcome {
+        selection,
+        optimum,
+        levels,
+        elapsed_ms,
+    })
+}
+
+/// Runs the plan's method, adds the locked frames it left out, and brings
+/// the result to `count` keys when it has another count (best effort for the
+/// optimizers, said in a note), within the gap limit.
 fn select_counted(
-    method: &Method,
+    plan: &Plan<'_>,
     problem: &Problem<'_>,
     count: Option<usize>,
 ) -> Result<Selection> {
-    let selector = method.selector();
     let costs = problem.objective.costs();
-    let mut sel = selector.select(problem)?;
+    let mut sel = plan.method.build(&plan.settings, count).select(problem)?;
     if let Some(l) = costs.locks() {
         let (keys, added) = l.merge(&sel.keys);
         if added > 0 {
@@ -426,81 +221,56 @@ fn select_counted(
                 .push(format!("added {added} locked frames the method left out"));
         }
     }
-    if let Some(k) = count
-        && sel.keys.len() != k
-    {
+    let allowed = sel
+        .keys
+        .windows(2)
+        .all(|w| costs.cost(w[0], w[1]).is_finite());
+    let target = count.unwrap_or(sel.keys.len());
+    if sel.keys.len() != target || !allowed {
         let chosen = sel.keys.len();
-        sel.keys = refine::to_count(costs, &sel.keys, k);
-        sel.notes.push(if sel.keys.len() == k {
+        let name = plan.method.name();
+        sel.keys = refine::to_count(costs, &sel.keys, target);
+        if sel.keys.len() != target {
+            // Greedy moves got stuck; the exact solver knows a way (the plan
+            // checked that `target` keys can keep every gap and lock).
+            sel.keys = crate::method::optimal::minimum_error_keys(problem.objective, target)?;
+        }
+        sel.notes.push(if !allowed {
             format!(
-                "--method {} chose {chosen} keys; brought to {k} by greedy removal or \
-                 insertion, then moves between neighbours (best effort, not exact)",
-                selector.name()
+                "--method {name} left a gap longer than the gap limit or jumped a locked frame; \
+                 repaired to {target} keys by splitting it, then greedy removal and moves \
+                 between neighbours"
             )
         } else {
             format!(
-                "--method {} chose {chosen} keys; only {} could be kept: fewer cannot \
-                 keep every gap within the gap limit and every locked frame a key",
-                selector.name(),
-                sel.keys.len()
+                "--method {name} chose {chosen} keys; brought to {target} by greedy removal or \
+                 insertion, then moves between neighbours (best effort, not exact)"
             )
         });
     }
     Ok(sel)
 }
 
-/// The largest per-frame error of `keys` and its frame (sub-clip index): the
-/// channel error vector's length, or with the positions metric the largest
-/// joint displacement (rebuilt with `interp`).
-fn largest_frame_error(
-    clip: &Clip,
-    objective: &Objective,
-    keys: &[usize],
-    interp: Interpolation,
-) -> (f64, usize) {
-    match objective.costs().positions() {
-        Some(_) => {
-            let e = crate::interpolate::keyed_position_error(
-                &clip.motion,
-                &clip.skeleton,
-                keys,
-                interp,
-            );
-            (e.max, e.max_frame)
-        }
-        None => crate::interpolate::largest_channel_error(&clip.motion, keys),
-    }
-}
-
 /// The fewest keys within `tolerance`: exact for `optimal`, else the smallest
 /// count (found by bisection) at which the method's keys stay within it.
-/// `fixed` is the fewest keys allowed (the range's ends and the locks).
-fn within_tolerance(
-    method: &Method,
-    problem: &Problem<'_>,
-    clip: &Clip,
-    config: &ExtractConfig,
-    tolerance: f64,
-    fixed: usize,
-) -> Result<Selection> {
+fn within_tolerance(plan: &Plan<'_>, problem: &Problem<'_>, tolerance: f64) -> Result<Selection> {
     let objective = problem.objective;
-    if let Method::Optimal(_) = method {
-        optimal::check_size(objective)?;
-        let keys = crate::method::tolerance::fewest_keys_within(objective, &clip.motion, tolerance);
-        return Ok(Selection::direct(keys));
+    let costs = objective.costs();
+    if plan.method == MethodKind::Optimal {
+        costs.check_exact_size()?;
+        return Ok(Selection::direct(tolerance::fewest_keys_within(
+            objective, tolerance,
+        )));
     }
     let n = problem.frames();
-    let run = |k: usize| select_counted(&method.with_count(Some(k)), problem, Some(k));
-    let floor = crate::method::tolerance::noise_floor(objective, &clip.motion);
-    let within = |sel: &Selection| {
-        largest_frame_error(clip, objective, &sel.keys, config.interp).0 <= tolerance + floor
-    };
+    let floor = costs.noise_floor();
+    let within = |sel: &Selection| costs.largest_frame_error(&sel.keys).0 <= tolerance + floor;
     // Every frame a key is always within; bisect the smallest count that is.
-    let (mut lo, mut hi) = (fixed, n);
+    let (mut lo, mut hi) = (plan.fewest_keys, n);
     let mut best = Selection::direct((0..n).collect());
     while lo < hi {
         let mid = lo + (hi - lo) / 2;
-        let sel = run(mid)?;
+        let sel = select_counted(plan, problem, Some(mid))?;
         if within(&sel) {
             hi = mid;
             best = sel;
@@ -509,24 +279,28 @@ fn within_tolerance(
         }
     }
     if best.keys.len() != lo {
-        let sel = run(lo)?;
+        let sel = select_counted(plan, problem, Some(lo))?;
         if within(&sel) {
             best = sel;
         }
     }
+    // The count notes of the trials are about counts the user never asked for.
+    best.notes.clear();
     best.notes.push(format!(
         "--tolerance with --method {} is best effort: the smallest count at which its keys stay within {tolerance} (bisection)",
-        method.selector().name()
+        plan.method.name()
     ));
     Ok(best)
 }
 
+/// A new key lowering the least error by less than this share of the least
+/// two-key error is past the knee.
+pub const KNEE_GAIN: f64 = 0.01;
+
 /// Rows of `--levels`: the least E for every count from 2 (or the locked
-/// minimum) to `max`, from the exact solver, and the knee of that curve: the
-/// count furthest below the chord from the first to the last row (both axes
-/// scaled to [0, 1]).
-fn levels_table(objective: &Objective, max: usize) -> (Vec<Level>, Option<usize>) {
-    let errors = optimal::minimum_errors_up_to(objective, max);
+/// minimum) to `max`, from the exact solver, and the [`knee`].
+fn levels_table(objective: &crate::objective::Objective, max: usize) -> Levels {
+    let errors = crate::method::optimal::minimum_errors_up_to(objective, max);
     let rows: Vec<Level> = errors
         .iter()
         .enumerate()
@@ -537,17 +311,42 @@ fn levels_table(objective: &Objective, max: usize) -> (Vec<Level>, Option<usize>
             fitness: objective.fitness_of(count, error),
         })
         .collect();
-    let knee = match (rows.first(), rows.last()) {
-        (Some(a), Some(b)) if b.count > a.count && a.error > b.error => rows
-            .iter()
-            .map(|r| {
-                let x = (r.count - a.count) as f64 / (b.count - a.count) as f64;
-                let y = (r.error - b.error) / (a.error - b.error);
-                (1.0 - x - y, r.count)
-            })
-            .max_by(|p, q| p.0.total_cmp(&q.0).then(q.1.cmp(&p.1)))
-            .map(|(_, c)| c),
-        _ => None,
-    };
-    (rows, knee)
+    let mut notes = Vec::new();
+    let n = objective.frames();
+    if let Some(first) = rows.first()
+        && first.count > 2.min(n)
+    {
+        notes.push(format!(
+            "--levels: counts below {} cannot keep every gap within the gap limit or every locked frame a key; left out",
+            first.count
+        ));
+    } else if rows.is_empty() {
+        notes.push(format!(
+            "--levels: no count up to {max} keeps every gap within the gap limit; give a larger MAX or --max-gap"
+        ));
+    }
+    let knee = knee(&rows);
+    if knee.is_none() && rows.len() >= 2 && rows[0].error > 0.0 {
+        notes.push(format!(
+            "--levels: every key up to {} still lowers the error by more than {}% of the \
+             two-key error; give a larger MAX to find the knee",
+            rows[rows.len() - 1].count,
+            KNEE_GAIN * 100.0
+        ));
+    }
+    Levels { rows, knee, notes }
+}
+
+/// The knee of the least-error curve: the smallest count after which one
+/// more key lowers the least error by less than [`KNEE_GAIN`] of the error
+/// of the fewest keys. It depends on the curve alone, not on how far the
+/// table goes (`None` when the table ends before it).
+pub fn knee(rows: &[Level]) -> Option<usize> {
+    let first = rows.first()?;
+    if first.error <= 0.0 {
+        return Some(first.count);
+    }
+    rows.windows(2)
+        .find(|w| w[0].error - w[1].error < KNEE_GAIN * first.error)
+        .map(|w| w[0].count)
 }

@@ -4,27 +4,31 @@
 //! The pipeline is: [`bvh::load`] a clip into a [`motion::Motion`] matrix,
 //! build an [`objective::Objective`] (eqs. 9-12, with O(channels) segment
 //! costs from [`segment`]), run a [`method::Selector`] (the binary GWO or the
-//! exact solver), and turn the keys into a [`report::Report`]. The binary in
-//! `src/main.rs` is a thin layer over [`cli`].
+//! exact solver), and turn the keys into a [`report::Report`]; [`extract`]
+//! runs those stages for one clip and [`batch`] for many. The `gwo-keys`
+//! binary (`src/main.rs`, `src/cli/`) is a thin layer over this library.
 #![deny(missing_docs)]
 
 pub mod batch;
 pub mod bvh;
-pub mod cli;
 pub mod compare;
+pub mod costs;
 pub mod error;
 pub mod extract;
 pub mod interpolate;
+pub mod keyfile;
 pub mod kinematics;
 pub mod locks;
 pub mod method;
 pub mod motion;
 pub mod objective;
 pub mod output;
+pub mod plan;
 pub mod plot;
 pub mod positions;
 pub mod prepare;
 pub mod report;
+pub mod score;
 pub mod segment;
 pub mod skeleton;
 pub mod table;

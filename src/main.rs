@@ -1,4 +1,9 @@
 //! The `gwo-keys` command: parse arguments, run, print one error line, exit.
+//!
+//! Everything a subcommand does is in the library; `cli/` turns arguments
+//! into its configs, prints, and maps results to exit codes.
+
+mod cli;
 
 use std::process::ExitCode;
 
@@ -6,8 +11,8 @@ use clap::Parser;
 use clap::error::ErrorKind;
 
 fn main() -> ExitCode {
-    let cli = match gwo_keys::cli::Cli::try_parse() {
-        Ok(cli) => cli,
+    let args = match cli::Cli::try_parse() {
+        Ok(args) => args,
         Err(err) if !err.use_stderr() => {
             // --help and --version: print as clap formats them.
             let _ = err.print();
@@ -15,7 +20,7 @@ fn main() -> ExitCode {
         }
         Err(err) if err.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
             let _ = err.print();
-            return ExitCode::from(2);
+            return ExitCode::from(cli::EXIT_BAD_INPUT);
         }
         Err(err) => {
             // One line, like every other error; `--help` has the details.
@@ -26,14 +31,20 @@ fn main() -> ExitCode {
                 .map(str::trim)
                 .collect();
             eprintln!("{} (see --help)", message.join(" "));
-            return ExitCode::from(2);
+            return ExitCode::from(cli::EXIT_BAD_INPUT);
         }
     };
-    match gwo_keys::cli::run(cli) {
+    match cli::run(args) {
         Ok(code) => ExitCode::from(code),
+        // The reader of stdout went away (`| head`): stop quietly.
+        Err(err) if err.is_closed_pipe() => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err}");
-            ExitCode::from(if err.is_bad_input() { 2 } else { 1 })
+            ExitCode::from(if err.is_bad_input() {
+                cli::EXIT_BAD_INPUT
+            } else {
+                cli::EXIT_FAILURE
+            })
         }
     }
 }

@@ -3,12 +3,15 @@
 //! Frame `n` of the paper is row `n` here (0 = first data row); a row is the
 //! vector F(n) of eq. (12).
 
-/// N frames by C channels, stored row-major.
+use std::sync::Arc;
+
+/// N frames by C channels, stored row-major. The values are shared, so a
+/// clone (held by the segment cost tables, say) costs nothing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Motion {
     frames: usize,
     channels: usize,
-    values: Vec<f64>,
+    values: Arc<Vec<f64>>,
 }
 
 impl Motion {
@@ -25,7 +28,7 @@ impl Motion {
         Motion {
             frames,
             channels,
-            values,
+            values: Arc::new(values),
         }
     }
 

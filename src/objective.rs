@@ -13,8 +13,7 @@
 //! terms are sums over segments, `f` is `key_weight * keys + segment_weight *
 //! sum of segment costs`, which is what the optimizers and the exact solver use.
 
-use std::sync::Arc;
-
+use crate::costs::{Costs, Measure};
 use crate::interpolate::Interpolation;
 use crate::locks::Locks;
 use crate::motion::Motion;
@@ -22,98 +21,23 @@ use crate::positions::PositionCosts;
 use crate::segment::SegmentCosts;
 use crate::skeleton::Skeleton;
 
-/// The error measure, as segment costs (sums over a segment's interior
-/// frames), with the segments that jump a locked frame forbidden.
-#[derive(Debug, Clone)]
-pub struct Costs {
-    measure: Measure,
-    locks: Option<Arc<Locks>>,
-}
-
-/// The segment cost tables of one metric.
-#[derive(Debug, Clone)]
-pub enum Measure {
-    /// Squared channel-space interpolation error (the paper's E).
-    Channels(SegmentCosts),
-    /// Squared joint-position error after forward kinematics.
-    Positions(PositionCosts),
-}
-
-impl Costs {
-    /// Cost of the interior of segment i..j (i < j); infinite when the
-    /// segment is too long or jumps a locked frame.
-    #[inline]
-    pub fn cost(&self, i: usize, j: usize) -> f64 {
-        if let Some(locks) = &self.locks
-            && locks.jumps(i, j)
-        {
-            return f64::INFINITY;
-        }
-        match &self.measure {
-            Measure::Channels(c) => c.cost(i, j),
-            Measure::Positions(p) => p.cost(i, j),
-        }
-    }
-
-    /// The metric's tables.
-    pub fn measure(&self) -> &Measure {
-        &self.measure
-    }
-
-    /// The joint-position tables, with `--metric positions`.
-    pub fn positions(&self) -> Option<&PositionCosts> {
-        match &self.measure {
-            Measure::Positions(p) => Some(p),
-            Measure::Channels(_) => None,
-        }
-    }
-
-    /// The locked frames, if any.
-    pub fn locks(&self) -> Option<&Locks> {
-        self.locks.as_deref()
-    }
-
-    /// Number of frames N.
-    pub fn frames(&self) -> usize {
-        match &self.measure {
-            Measure::Channels(c) => c.frames(),
-            Measure::Positions(p) => p.frames(),
-        }
-    }
-
-    /// Sum of segment costs over consecutive keys.
-    pub fn total(&self, keys: &[usize]) -> f64 {
-        keys.windows(2).map(|w| self.cost(w[0], w[1])).sum()
-    }
-
-    /// Longest allowed segment (`usize::MAX`: no limit).
-    pub fn max_gap(&self) -> usize {
-        match &self.measure {
-            Measure::Channels(c) => c.max_gap(),
-            Measure::Positions(p) => p.max_gap(),
-        }
-    }
-
-    /// The metric's name in reports.
-    pub fn metric(&self) -> &'static str {
-        match &self.measure {
-            Measure::Channels(_) => "channels",
-            Measure::Positions(_) => "positions",
-        }
-    }
-}
-
 /// Which error the objective measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Metric {
     /// Channel space, the paper's E.
     Channels,
     /// Joint positions after forward kinematics.
-    Positions {
-        /// Longest allowed distance between consecutive keys (`None`: any;
-        /// only the exact solver searches that form efficiently).
-        max_gap: Option<usize>,
-    },
+    Positions,
+}
+
+impl Metric {
+    /// Name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Channels => "channels",
+            Metric::Positions => "positions",
+        }
+    }
 }
 
 /// Emax below this fraction of the clip's variance is rounding noise: the
@@ -142,88 +66,82 @@ pub struct Objective {
 }
 
 impl Objective {
-    /// Prepares the prefix sums of `motion`; `weight` is `l` in [0, 1].
+    /// The paper's objective: channel error, no gap limit; `weight` is `l` in [0, 1].
     pub fn new(motion: &Motion, weight: f64) -> Self {
-        let costs = SegmentCosts::new(motion);
-        let frames = motion.frames();
-        let error_max = if frames >= 2 {
-            costs.cost(0, frames - 1) / frames as f64
-        } else {
-            0.0
-        };
-        let linear = error_max <= NEGLIGIBLE_EMAX * costs.variance();
-        Objective {
-            costs: Costs {
-                measure: Measure::Channels(costs),
-                locks: None,
-            },
-            weight,
-            error_max,
-            linear,
-        }
+        Objective::from_measure(Measure::Channels(SegmentCosts::new(motion)), weight)
     }
 
-    /// The objective for `metric`; `interp` matters for positions only.
+    /// The objective for `metric` with segments of at most `max_gap` frames
+    /// (`None`: any); `interp` (how poses between keys are rebuilt) matters
+    /// for positions only. Emax is measured over the whole clip whatever the gap.
     pub fn build(
         motion: &Motion,
         skeleton: &Skeleton,
         weight: f64,
         metric: Metric,
         interp: Interpolation,
+        max_gap: Option<usize>,
     ) -> Self {
-        match metric {
-            Metric::Channels => Objective::new(motion, weight),
-            Metric::Positions { max_gap } => {
-                Objective::positions(motion, skeleton, weight, interp, max_gap)
+        let measure = match metric {
+            Metric::Channels => {
+                let table = SegmentCosts::new(motion);
+                Measure::Channels(match max_gap {
+                    Some(g) => table.with_max_gap(g),
+                    None => table,
+                })
             }
+            Metric::Positions => {
+                Measure::Positions(PositionCosts::new(motion, skeleton, interp, max_gap))
+            }
+        };
+        Objective::from_measure(measure, weight)
+    }
+
+    fn from_measure(measure: Measure, weight: f64) -> Self {
+        let (error_max, linear) = match &measure {
+            Measure::Channels(c) => {
+                let n = c.frames();
+                let error_max = if n >= 2 {
+                    c.cost(0, n - 1) / n as f64
+                } else {
+                    0.0
+                };
+                (error_max, error_max <= NEGLIGIBLE_EMAX * c.variance())
+            }
+            Measure::Positions(p) => {
+                let error_max = p.ends_cost() / p.frames().max(1) as f64;
+                // A clip whose points never move has no error to speak of, whatever
+                // rounding left: none, a negligible share of the variance, or every
+                // point within the rounding noise on average.
+                let noise = p.noise() * p.noise() * p.points() as f64;
+                let linear = p.variance() == 0.0
+                    || error_max <= NEGLIGIBLE_EMAX * p.variance()
+                    || error_max <= noise;
+                (error_max, linear)
+            }
+        };
+        Objective {
+            costs: Costs::new(measure),
+            weight,
+            error_max,
+            linear,
         }
     }
 
-    /// Forbids segments longer than `gap` frames in the channel metric
-    /// (the positions metric has its own gap).
+    /// Forbids segments longer than `gap` frames, in either metric.
     pub fn with_max_gap(mut self, gap: usize) -> Self {
-        if let Measure::Channels(c) = self.costs.measure {
-            self.costs.measure = Measure::Channels(c.with_max_gap(gap));
-        }
+        self.costs = self.costs.with_max_gap(gap);
         self
     }
 
     /// Forbids segments that jump over any of `frames` (`--lock`), so that
     /// they are keys of every finite-fitness key set. Emax is unchanged.
     pub fn with_locks(mut self, frames: &[usize]) -> Self {
-        self.costs.locks =
-            (!frames.is_empty()).then(|| Arc::new(Locks::new(frames, self.frames())));
+        let n = self.frames();
+        self.costs = self
+            .costs
+            .with_locks((!frames.is_empty()).then(|| Locks::new(frames, n)));
         self
-    }
-
-    /// The objective on joint positions (`--metric positions`): segments of at
-    /// most `max_gap` frames (any with `None`), rebuilt with `interp`. Emax is
-    /// measured over the whole clip whatever the gap.
-    pub fn positions(
-        motion: &Motion,
-        skeleton: &Skeleton,
-        weight: f64,
-        interp: Interpolation,
-        max_gap: Option<usize>,
-    ) -> Self {
-        let costs = PositionCosts::new(motion, skeleton, interp, max_gap);
-        let error_max = costs.ends_cost() / motion.frames().max(1) as f64;
-        // A clip whose points never move has no error to speak of, whatever
-        // rounding left: none, a negligible share of the variance, or every
-        // point within the rounding noise on average.
-        let noise = costs.noise() * costs.noise() * costs.points() as f64;
-        let linear = costs.variance() == 0.0
-            || error_max <= NEGLIGIBLE_EMAX * costs.variance()
-            || error_max <= noise;
-        Objective {
-            costs: Costs {
-                measure: Measure::Positions(costs),
-                locks: None,
-            },
-            weight,
-            error_max,
-            linear,
-        }
     }
 
     /// Number of frames N.

@@ -14,9 +14,12 @@
 //!   pose is unchanged.
 //!
 //! The method then sees the prepared sub-clip, with frame 0 at the range's
-//! start; [`Prepared::file_frame`] maps its indices back to the file's.
+//! start; [`Span::to_file`] maps its indices back to the file's, as
+//! [`FileFrame`]s, a type of their own so the two cannot be mixed up.
 
 use std::borrow::Cow;
+
+use serde::Serialize;
 
 use crate::bvh::Clip;
 use crate::error::{Error, Result};
@@ -36,6 +39,49 @@ pub const TPOSE_RATIO: f64 = 4.0;
 /// Frames after the jump that set the usual step.
 const TPOSE_WINDOW: usize = 10;
 
+/// A frame index in the file (as opposed to an index within the range
+/// extracted from, which is a plain `usize` counted from the range's start).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(transparent)]
+pub struct FileFrame(pub usize);
+
+impl std::fmt::Display for FileFrame {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// The frames extracted from: file frames `start..=end`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Span {
+    /// The range's first frame.
+    pub start: FileFrame,
+    /// The range's last frame.
+    pub end: FileFrame,
+}
+
+impl Span {
+    /// Number of frames in the range.
+    pub fn frames(&self) -> usize {
+        self.end.0 + 1 - self.start.0
+    }
+
+    /// The file frame of the range's frame `k`.
+    pub fn to_file(&self, k: usize) -> FileFrame {
+        FileFrame(self.start.0 + k)
+    }
+
+    /// The range's index of file frame `f`, if the range holds it.
+    pub fn to_local(&self, f: FileFrame) -> Option<usize> {
+        (self.start <= f && f <= self.end).then(|| f.0 - self.start.0)
+    }
+
+    /// Whether the range is the whole of a clip of `file_frames` frames.
+    pub fn is_whole(&self, file_frames: usize) -> bool {
+        self.start.0 == 0 && self.end.0 + 1 == file_frames
+    }
+}
+
 /// How to prepare a clip.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Preparation {
@@ -50,15 +96,15 @@ pub struct Preparation {
 /// A clip ready for selection.
 #[derive(Debug, Clone)]
 pub struct Prepared<'a> {
-    /// The sub-clip the method sees (frame 0 = `start` in the file); the
-    /// clip itself when nothing changes.
+    /// The sub-clip the method sees (frame 0 = `span.start` in the file);
+    /// the clip itself when nothing changes.
     pub clip: Cow<'a, Clip>,
-    /// File index of the sub-clip's first frame.
-    pub start: usize,
-    /// File index of its last frame.
-    pub end: usize,
+    /// The file frames it holds.
+    pub span: Span,
     /// Wraps found in the rotation channels of the range.
     pub wraps: usize,
+    /// Whether the rotation channels were unwrapped.
+    pub unwrapped: bool,
     /// Size in degrees of the T-pose lead-in's jump, when there is one.
     pub tpose_jump: Option<f64>,
     /// Notes for the report's warnings.
@@ -127,27 +173,15 @@ impl<'a> Prepared<'a> {
                 Some(motion) => Cow::Owned(clip.with_motion(motion)),
                 None => Cow::Borrowed(clip),
             },
-            start,
-            end,
+            span: Span {
+                start: FileFrame(start),
+                end: FileFrame(end),
+            },
             wraps,
+            unwrapped: how.unwrap,
             tpose_jump,
             warnings,
         })
-    }
-
-    /// The file's index of the sub-clip's frame `k`.
-    pub fn file_frame(&self, k: usize) -> usize {
-        self.start + k
-    }
-
-    /// The sub-clip's index of file frame `f`, if the range holds it.
-    pub fn local_frame(&self, f: usize) -> Option<usize> {
-        (self.start..=self.end).contains(&f).then(|| f - self.start)
-    }
-
-    /// Whether the range is the whole clip.
-    pub fn is_whole(&self, frames: usize) -> bool {
-        self.start == 0 && self.end + 1 == frames
     }
 }
 

@@ -8,17 +8,22 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 
 use crate::bvh::Clip;
-use crate::interpolate::{Interpolation, keyed_position_error, squared_error};
-use crate::method::Selection;
-use crate::objective::{Measure, Objective};
+use crate::costs::Measure;
+use crate::extract::Outcome;
+use crate::interpolate::{keyed_position_error, squared_error};
+use crate::objective::Objective;
+use crate::plan::{Goal, Plan};
+use crate::prepare::FileFrame;
 
 /// One file's keyframes and their quality.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Report {
     /// Input path as given.
     pub file: String,
-    /// Number of frames N (data rows).
+    /// Frames in the file (data rows).
     pub frames: usize,
+    /// Frames extracted from: `range`'s length, or `frames` for the whole clip.
+    pub range_frames: usize,
     /// Channels per frame.
     pub channels: usize,
     /// Seconds per frame.
@@ -27,11 +32,11 @@ pub struct Report {
     pub method: String,
     /// Every knob of the method.
     pub params: Map<String, Value>,
-    /// Sorted 0-based key frame indices.
-    pub keyframes: Vec<usize>,
+    /// Sorted 0-based key frame indices (the file's).
+    pub keyframes: Vec<FileFrame>,
     /// Number of keys.
     pub count: usize,
-    /// count / frames (eq. 10).
+    /// count / range_frames (eq. 10, over the frames extracted from).
     pub compression: f64,
     /// E (eq. 12).
     pub error: f64,
@@ -39,6 +44,8 @@ pub struct Report {
     pub error_max: f64,
     /// f (eq. 9).
     pub fitness: f64,
+    /// The weight `l` of eq. (9).
+    pub weight: f64,
     /// The error E measures: `channels` (the paper) or `positions`.
     pub metric: String,
     /// The longest allowed distance between consecutive keys, when limited (`--max-gap`).
@@ -61,14 +68,14 @@ pub struct Report {
     pub optimality_gap: Option<f64>,
     /// First and last file frame extracted from (`--range`, `--skip-tpose`), when not the whole clip.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub range: Option<[usize; 2]>,
+    pub range: Option<[FileFrame; 2]>,
     /// Whether rotation channels were unwrapped (`--unwrap`).
     pub unwrap: bool,
     /// Euler-angle wraps (steps over 180 degrees) in the rotation channels extracted from.
     pub wraps: usize,
     /// Frames that had to be keys (`--lock`).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub locks: Option<Vec<usize>>,
+    pub locks: Option<Vec<FileFrame>>,
     /// The largest per-frame error allowed (`--tolerance`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
@@ -78,7 +85,7 @@ pub struct Report {
     pub max_error: Option<f64>,
     /// Frame of `max_error`.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub max_error_frame: Option<usize>,
+    pub max_error_frame: Option<FileFrame>,
     /// With `--levels`: the exact least E for every key count.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub levels: Option<Vec<Level>>,
@@ -87,8 +94,10 @@ pub struct Report {
     pub knee: Option<usize>,
     /// Loader and method warnings.
     pub warnings: Vec<String>,
-    /// Wall time of the method, in milliseconds (not loading, not `--gap`).
-    pub elapsed_ms: f64,
+    /// Wall time of building the search objective and selecting, in
+    /// milliseconds (not loading, `--gap` or `--levels`); left out with `--stable`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub elapsed_ms: Option<f64>,
     /// gwo-keys version.
     pub version: String,
 }
@@ -110,7 +119,7 @@ pub struct PositionMax {
     /// Displacement, file units.
     pub distance: f64,
     /// Frame where it happens.
-    pub frame: usize,
+    pub frame: FileFrame,
     /// Joint (or `<joint> End Site`) that moves furthest.
     pub joint: String,
 }
@@ -158,66 +167,108 @@ pub fn measure(clip: &Clip, objective: &Objective, keys: &[usize]) -> Measured {
 }
 
 impl Report {
-    /// Assembles the report for `selection` on `clip`.
-    pub fn new(
-        clip: &Clip,
-        objective: &Objective,
-        method: &str,
-        params: Map<String, Value>,
-        selection: &Selection,
-        elapsed_ms: f64,
-        interp: Interpolation,
-    ) -> Self {
-        let m = measure(clip, objective, &selection.keys);
-        let pos = keyed_position_error(&clip.motion, &clip.skeleton, &selection.keys, interp);
-        let frames = clip.motion.frames();
+    /// The report of `outcome` on `plan`: every figure measured directly on
+    /// the sub-clip (see [`measure`]), every frame index the file's.
+    pub fn assemble(plan: &Plan<'_>, outcome: &Outcome) -> Report {
+        let work = plan.work();
+        let span = plan.span();
+        let objective = &plan.objective;
+        let keys = &outcome.selection.keys;
+        let m = measure(work, objective, keys);
+        let pos = keyed_position_error(&work.motion, &work.skeleton, keys, plan.interp);
+        let (largest, at) = objective.costs().largest_frame_error(keys);
+        let mut warnings = plan.warnings.clone();
+        warnings.extend(outcome.selection.notes.iter().cloned());
+        warnings.extend(gap_warning(plan, keys));
+        let (levels, knee) = match &outcome.levels {
+            Some(l) => {
+                warnings.extend(l.notes.iter().cloned());
+                (Some(l.rows.clone()), l.knee)
+            }
+            None => (None, None),
+        };
+        let params = plan.method.build(&plan.settings, plan.count()).params();
+        let range_frames = span.frames();
         Report {
-            file: clip.path.display().to_string(),
-            frames,
-            channels: clip.motion.channels(),
-            frame_time: clip.frame_time,
-            method: method.to_string(),
+            file: plan.clip.path.display().to_string(),
+            frames: plan.clip.motion.frames(),
+            range_frames,
+            channels: work.motion.channels(),
+            frame_time: work.frame_time,
+            method: plan.method.name().to_string(),
             params,
-            keyframes: selection.keys.clone(),
-            count: selection.keys.len(),
-            compression: selection.keys.len() as f64 / frames as f64,
+            keyframes: keys.iter().map(|&k| span.to_file(k)).collect(),
+            count: keys.len(),
+            compression: keys.len() as f64 / range_frames as f64,
             error: m.error,
             error_max: m.error_max,
             fitness: m.fitness,
+            weight: objective.weight(),
             metric: objective.costs().metric().to_string(),
-            max_gap: Some(objective.costs().max_gap()).filter(|&g| g != usize::MAX),
-            interp: interp.name().to_string(),
+            max_gap: limit(objective),
+            interp: plan.interp.name().to_string(),
             position_rmse: pos.rmse,
             position_max: PositionMax {
                 distance: pos.max,
-                frame: pos.max_frame,
+                frame: span.to_file(pos.max_frame),
                 joint: pos.max_point,
             },
-            evaluations: selection.evaluations,
-            optimal_fitness: None,
-            optimality_gap: None,
-            range: None,
-            unwrap: false,
-            wraps: 0,
-            locks: None,
-            tolerance: None,
-            max_error: None,
-            max_error_frame: None,
-            levels: None,
-            knee: None,
-            warnings: clip.warnings.clone(),
-            elapsed_ms: (elapsed_ms * 1e3).round() / 1e3,
+            evaluations: outcome.selection.evaluations,
+            optimal_fitness: outcome.optimum,
+            optimality_gap: outcome.optimum.map(|best| {
+                if best > 0.0 {
+                    m.fitness / best - 1.0
+                } else {
+                    0.0
+                }
+            }),
+            range: (!span.is_whole(plan.clip.motion.frames())).then_some([span.start, span.end]),
+            unwrap: plan.prepared.unwrapped,
+            wraps: plan.prepared.wraps,
+            locks: (!plan.locks.is_empty()).then(|| plan.locks.clone()),
+            tolerance: match plan.goal {
+                Goal::Tolerance(t) => Some(t),
+                _ => None,
+            },
+            max_error: Some(largest),
+            max_error_frame: Some(span.to_file(at)),
+            levels,
+            knee,
+            warnings,
+            elapsed_ms: (!plan.stable).then(|| (outcome.elapsed_ms * 1e3).round() / 1e3),
             version: crate::VERSION.to_string(),
         }
     }
 
-    /// Records the exact optimum's fitness and this result's gap to it.
-    pub fn set_optimum(&mut self, optimal_fitness: f64) {
-        self.optimal_fitness = Some(optimal_fitness);
-        self.optimality_gap = Some(if optimal_fitness > 0.0 {
-            self.fitness / optimal_fitness - 1.0
-        } else {
-            0.0
-        });
+    /// The key frames as plain indices.
+    pub fn key_indices(&self) -> Vec<usize> {
+        self.keyframes.iter().map(|f| f.0).collect()
+    }
+}
+
+/// The objective's gap limit, when it has one.
+fn limit(objective: &Objective) -> Option<usize> {
+    Some(objective.costs().max_gap()).filter(|&g| g != usize::MAX)
+}
+
+/// A warning when the keys' widest gap reaches or passes the search limit.
+fn gap_warning(plan: &Plan<'_>, keys: &[usize]) -> Option<String> {
+    let limit = limit(&plan.objective)?;
+    let widest = keys.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
+    if widest > limit {
+        Some(format!(
+            "keys are {widest} frames apart, more than --max-gap {limit} allows; the method found no key set within it"
+        ))
+    } else if widest == limit && plan.gaps.from_user {
+        Some(format!(
+            "a gap between keys reached --max-gap {limit}; a larger gap may fit better"
+        ))
+    } else if widest == limit {
+        Some(format!(
+            "a gap between keys reached {limit} frames, the longest this method searches \
+             with --metric positions; --max-gap G raises it (--method optimal needs no limit)"
+        ))
+    } else {
+        None
     }
 }

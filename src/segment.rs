@@ -318,6 +318,27 @@ impl SegmentCosts {
         (interior_sq - 2.0 * (au + dw / len) + fit).max(0.0)
     }
 
+    /// |F(n) - F'(n)|^2 for frame n rebuilt between keys i and j, O(channels).
+    pub fn frame_error(&self, i: usize, j: usize, n: usize) -> f64 {
+        let w = self.width;
+        let a = &self.centred[i * w..(i + 1) * w];
+        let b = &self.centred[j * w..(j + 1) * w];
+        let f = &self.centred[n * w..(n + 1) * w];
+        let t = (n - i) as f64 / (j - i) as f64;
+        f.iter()
+            .zip(a.iter().zip(b))
+            .map(|(&v, (&x, &y))| {
+                let d = v - (x + t * (y - x));
+                d * d
+            })
+            .sum()
+    }
+
+    /// The largest magnitude of a centred value: the scale of rounding.
+    pub fn largest_value(&self) -> f64 {
+        self.centred.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+    }
+
     /// The segment cost summed frame by frame, O((j - i) x channels).
     fn cost_direct(&self, i: usize, j: usize) -> f64 {
         let w = self.width;

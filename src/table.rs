@@ -4,6 +4,7 @@
 use std::fmt::Write;
 
 use crate::compare::{Comparison, MethodResult, Stat};
+use crate::method::registry::MethodKind;
 
 /// Four significant digits, plain notation where it reads well.
 fn sig(x: f64) -> String {
@@ -148,7 +149,7 @@ pub fn markdown_with(c: &Comparison, timings: bool) -> String {
     let optimizers: Vec<&String> = c
         .methods
         .iter()
-        .filter(|m| matches!(m.as_str(), "gwo" | "pso" | "ga"))
+        .filter(|m| MethodKind::parse(m).is_ok_and(MethodKind::is_optimizer))
         .collect();
     if !optimizers.is_empty() {
         let _ = writeln!(

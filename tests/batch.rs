@@ -76,11 +76,16 @@ fn folder_gives_good_records_one_error_record_and_exit_3() {
     let bad = &recs[3];
     assert_eq!(
         bad.as_object().unwrap().keys().collect::<Vec<_>>(),
-        ["error", "file"]
+        ["failure", "file"]
     );
     assert_eq!(
-        bad["error"],
+        bad["failure"],
         format!("{root}/sub/short_row.bvh:20: expected 9 values, found 8")
+    );
+    // Failures are told apart without looking at types: no report has `failure`.
+    assert_eq!(
+        recs.iter().filter(|r| r.get("failure").is_some()).count(),
+        1
     );
     assert!(text.starts_with("{\"file\":"));
     // Each good record is the single-file extract output.
@@ -89,8 +94,15 @@ fn folder_gives_good_records_one_error_record_and_exit_3() {
         records(std::str::from_utf8(&single.stdout).unwrap())[0],
         recs[4]
     );
-    // The summary names the failure; nothing is left but the output.
-    assert!(String::from_utf8_lossy(&run.stderr).contains("4 clips ok, 1 failed"));
+    // The summary counts and names the failure, off a terminal too; nothing is left but the output.
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("4 clips ok, 1 failed"), "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "failed: {root}/sub/short_row.bvh:20: expected 9 values, found 8"
+        )),
+        "{stderr}"
+    );
     assert!(!out.with_file_name("keys.jsonl.partial").exists());
 }
 
@@ -179,11 +191,33 @@ fn out_dir_mirrors_the_tree_and_resume_skips_done_clips() {
         "wave.keys.json",
         "six_channels.keys.json",
         "sub/root_only.keys.json",
-        "sub/short_row.keys.json",
+        "sub/short_row.failed.json",
     ] {
         assert!(keys.join(f).exists(), "{f}");
     }
+    // A failure is never written as if it were a result.
+    assert!(!keys.join("sub/short_row.keys.json").exists());
     let rerun = gwo_keys()
+        .args([
+            "extract",
+            "-r",
+            &src,
+            "--out-dir",
+            keys.to_str().unwrap(),
+            "--resume",
+        ])
+        .output()
+        .unwrap();
+    // The clips done are skipped; the failed one is retried, and fails again.
+    assert_eq!(rerun.status.code(), Some(3));
+    let stderr = String::from_utf8_lossy(&rerun.stderr);
+    assert!(
+        stderr.contains("0 clips ok, 1 failed, 4 skipped"),
+        "{stderr}"
+    );
+    // Once the clip is mended, a resumed run extracts it and drops its failure record.
+    std::fs::copy(fixture("wave.bvh"), dir.path().join("sub/short_row.bvh")).unwrap();
+    gwo_keys()
         .args([
             "extract",
             "-r",
@@ -193,11 +227,10 @@ fn out_dir_mirrors_the_tree_and_resume_skips_done_clips() {
             "--resume",
             "--quiet",
         ])
-        .output()
-        .unwrap();
-    // Nothing is redone, and the earlier failure still sets the exit status.
-    assert_eq!(rerun.status.code(), Some(3));
-    assert!(rerun.stderr.is_empty());
+        .assert()
+        .code(0);
+    assert!(keys.join("sub/short_row.keys.json").exists());
+    assert!(!keys.join("sub/short_row.failed.json").exists());
     // Two clips that would write the same file are refused up front.
     let other = tempfile::tempdir().unwrap();
     std::fs::copy(fixture("wave.bvh"), other.path().join("wave.bvh")).unwrap();
@@ -247,11 +280,20 @@ fn resume_recognises_clips_however_their_path_is_spelled() {
         ])
         .assert()
         .code(3);
-    assert_eq!(
-        std::fs::read_to_string(&out).unwrap(),
-        before,
-        "nothing redone or appended"
-    );
+    // Only the failed clip is redone (its record names it as this run spells
+    // it), and the records stay in input order.
+    let after = std::fs::read_to_string(&out).unwrap();
+    let (a, b): (Vec<&str>, Vec<&str>) = (after.lines().collect(), before.lines().collect());
+    assert_eq!(a.len(), b.len());
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        if k == 3 {
+            assert!(
+                x.contains("\"failure\"") && x.contains(&format!("./{name}/sub/short_row.bvh"))
+            );
+        } else {
+            assert_eq!(x, y, "record {k}");
+        }
+    }
 }
 
 #[test]

@@ -59,7 +59,6 @@ fn extract_prints_every_documented_field() {
         "variant",
         "wolves",
         "iterations",
-        "weight",
         "init_density",
         "refine",
         "refine_window",
@@ -67,6 +66,8 @@ fn extract_prints_every_documented_field() {
         assert!(v["params"].get(knob).is_some(), "params lacks {knob}");
     }
     assert_eq!(v["params"]["wolves"], 30);
+    // The weight belongs to the objective, not to the method.
+    assert_eq!(v["weight"], 0.3);
     assert_eq!(v["params"]["variant"], "bgwo2");
     let keys: Vec<u64> = v["keyframes"]
         .as_array()
@@ -653,13 +654,18 @@ fn positions_count_that_cannot_respect_the_gap_is_refused() {
         .assert()
         .success();
     gwo_keys()
-        .args(["extract", fixture("wave.bvh").to_str().unwrap(), "--metric", "positions"])
+        .args([
+            "extract",
+            fixture("wave.bvh").to_str().unwrap(),
+            "--metric",
+            "positions",
+        ])
         .args(["--method", "optimal", "--count", "3", "--max-gap", "64"])
         .assert()
         .code(2)
         .stderr(
-            "error: --count 3 cannot keep every gap between keys within 64 frames (the gap limit: \
-             --max-gap, 64 by default with --metric positions) and every locked frame a key; use more keys\n",
+            "error: --count must be between 6 and 300 for a clip of 300 frames \
+             (no gap may exceed --max-gap 64), got 3\n",
         );
 }
 
@@ -714,7 +720,7 @@ fn range_locks_and_targets_from_the_command_line() {
     assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
     let out = gwo_keys()
         .args(["extract", path.to_str().unwrap(), "--method", "optimal"])
-        .args(["--tolerance", "30", "--levels", "12"])
+        .args(["--tolerance", "30", "--levels=20"])
         .assert()
         .success()
         .get_output()
@@ -723,6 +729,6 @@ fn range_locks_and_targets_from_the_command_line() {
     let r: Value = serde_json::from_slice(&out).unwrap();
     assert!(r["max_error"].as_f64().unwrap() <= 30.0);
     assert_eq!(r["tolerance"], 30.0);
-    assert_eq!(r["levels"].as_array().unwrap().len(), 11);
+    assert_eq!(r["levels"].as_array().unwrap().len(), 19);
     assert!(r["knee"].as_u64().is_some());
 }

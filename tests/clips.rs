@@ -6,15 +6,15 @@ mod common;
 
 use common::{all_key_sets, fixture, naive_error, naive_fitness, rel_diff, rows_of, shared_mocap};
 use gwo_keys::bvh::{self, Clip};
-use gwo_keys::extract::{ExtractConfig, Method, Target, extract};
+use gwo_keys::extract::{ExtractConfig, Target, extract};
 use gwo_keys::kinematics;
-use gwo_keys::method::gwo::Gwo;
-use gwo_keys::method::optimal::{self, Optimal};
+use gwo_keys::method::optimal;
+use gwo_keys::method::registry::{MethodKind, MethodSettings};
+use gwo_keys::method::search::SearchSettings;
 use gwo_keys::method::tolerance::fewest_keys_within;
-use gwo_keys::method::uniform::Uniform;
 use gwo_keys::motion::Motion;
 use gwo_keys::objective::Objective;
-use gwo_keys::prepare::{self, Preparation};
+use gwo_keys::prepare::{self, FileFrame, Preparation};
 use gwo_keys::skeleton::{Channel, Joint, Skeleton};
 use proptest::prelude::*;
 
@@ -30,12 +30,9 @@ fn exact_optimum(clip: &Clip, unwrap: bool) -> gwo_keys::report::Report {
     extract(clip, &config).unwrap()
 }
 
-/// `--method optimal` at the default weight.
-fn optimal_method() -> Method {
-    Method::Optimal(Optimal {
-        weight: 0.3,
-        count: None,
-    })
+/// `--method optimal`.
+fn optimal_method() -> MethodKind {
+    MethodKind::Optimal
 }
 
 /// A two-joint clip whose root Y rotation turns steadily through +-180
@@ -142,34 +139,30 @@ fn ranges_keep_file_indices_and_match_a_cut_clip() {
         ..ExtractConfig::new(optimal_method())
     };
     let ranged = extract(&clip, &config((Some(start), Some(end)))).unwrap();
-    assert_eq!(ranged.range, Some([start, end]));
-    assert_eq!(ranged.keyframes.first(), Some(&start));
-    assert_eq!(ranged.keyframes.last(), Some(&end));
+    assert_eq!(ranged.range, Some([FileFrame(start), FileFrame(end)]));
+    assert_eq!(ranged.key_indices().first(), Some(&start));
+    assert_eq!(ranged.key_indices().last(), Some(&end));
     let cut = clip.with_motion(clip.motion.between(start, end));
     let whole = extract(&cut, &config((None, None))).unwrap();
-    let shifted: Vec<usize> = whole.keyframes.iter().map(|k| k + start).collect();
-    assert_eq!(ranged.keyframes, shifted);
+    let shifted: Vec<usize> = whole.key_indices().iter().map(|k| k + start).collect();
+    assert_eq!(ranged.key_indices(), shifted);
     assert_eq!(ranged.fitness, whole.fitness);
 }
 
 #[test]
 fn counts_and_ratios_reach_every_method() {
     let clip = bvh::load(&fixture("wave.bvh")).unwrap();
-    let methods = [
-        Method::Gwo(Gwo::default()),
-        Method::Uniform(Uniform { count: None }),
-        optimal_method(),
-    ];
+    let methods = [MethodKind::Gwo, MethodKind::Uniform, optimal_method()];
     for method in methods {
         for (target, want) in [(Target::Count(9), 9), (Target::Ratio(0.05), 15)] {
             let config = ExtractConfig {
                 target,
                 locks: vec![100, 101],
-                ..ExtractConfig::new(method.clone())
+                ..ExtractConfig::new(method)
             };
             let r = extract(&clip, &config).unwrap();
             assert_eq!(r.count, want, "{} {target:?}", r.method);
-            assert!(r.keyframes.contains(&100) && r.keyframes.contains(&101));
+            assert!(r.key_indices().contains(&100) && r.key_indices().contains(&101));
             if r.method == "uniform" {
                 // Evenly spaced keys miss the locks: adding them is reported.
                 assert!(
@@ -251,18 +244,25 @@ proptest! {
             header_frames: n as u64,
             warnings: Vec::new(),
         };
-        let gwo = Gwo { wolves: 6, iterations: 10, seed, ..Gwo::default() };
+        let settings = MethodSettings {
+            search: SearchSettings { population: 6, iterations: 10, seed, ..SearchSettings::default() },
+            ..MethodSettings::default()
+        };
         for method in [
-            Method::Gwo(gwo.clone()),
-            Method::Pso(gwo_keys::method::pso::Pso::like(&gwo)),
-            Method::Ga(gwo_keys::method::ga::Ga::like(&gwo)),
-            Method::Uniform(Uniform { count: None }),
-            Method::Simplify(gwo_keys::method::simplify::Simplify { count: None }),
+            MethodKind::Gwo,
+            MethodKind::Pso,
+            MethodKind::Ga,
+            MethodKind::Uniform,
+            MethodKind::Simplify,
         ] {
-            let config = ExtractConfig { locks: locks.clone(), ..ExtractConfig::new(method) };
+            let config = ExtractConfig {
+                locks: locks.clone(),
+                settings: settings.clone(),
+                ..ExtractConfig::new(method)
+            };
             let r = extract(&clip, &config).unwrap();
             for l in &locks {
-                prop_assert!(r.keyframes.contains(l), "{}: lock {} missing", r.method, l);
+                prop_assert!(r.key_indices().contains(l), "{}: lock {} missing", r.method, l);
             }
         }
     }
@@ -273,7 +273,7 @@ proptest! {
         let n = rows.len();
         let obj = Objective::new(&m, 0.3);
         let t = scale * naive_largest(&rows, &[0, n - 1]);
-        let keys = fewest_keys_within(&obj, &m, t);
+        let keys = fewest_keys_within(&obj, t);
         prop_assert!(naive_largest(&rows, &keys) <= t * (1.0 + 1e-12));
         let fewest = all_key_sets(n)
             .iter()
@@ -374,11 +374,13 @@ fn real_clips_wraps_and_tpose_lead_ins() {
                     skip_tpose: true,
                     ..Preparation::default()
                 },
-                ..ExtractConfig::new(Method::Uniform(Uniform { count: Some(5) }))
+                target: Target::Count(5),
+                ..ExtractConfig::new(MethodKind::Uniform)
             };
             let r = extract(&clip, &config).unwrap();
-            assert_eq!(r.keyframes[0], 1, "{name}");
-            assert_eq!(r.range, Some([1, clip.motion.frames() - 1]));
+            assert_eq!(r.key_indices()[0], 1, "{name}");
+            let last = clip.motion.frames() - 1;
+            assert_eq!(r.range, Some([FileFrame(1), FileFrame(last)]));
         }
     }
 }
@@ -387,7 +389,7 @@ fn real_clips_wraps_and_tpose_lead_ins() {
 fn degenerate_clips_and_static_positions_answer_at_once() {
     let one = bvh::load(&fixture("single_frame.bvh")).unwrap();
     let two = bvh::load(&fixture("two_frames.bvh")).unwrap();
-    let uniform = || Method::Uniform(Uniform { count: None });
+    let uniform = || MethodKind::Uniform;
     let cases = [
         (&one, Target::Count(1), vec![], (None, None)),
         (&one, Target::Ratio(1.0), vec![], (None, None)),
@@ -422,16 +424,14 @@ fn degenerate_clips_and_static_positions_answer_at_once() {
         &still.motion,
         &still.skeleton,
         0.3,
-        gwo_keys::objective::Metric::Positions { max_gap: None },
+        gwo_keys::objective::Metric::Positions,
         gwo_keys::interpolate::Interpolation::Slerp,
+        None,
     );
     let n = still.motion.frames();
     assert_eq!(optimal::minimum_fitness_keys(&obj), vec![0, n - 1]);
     let locked = obj.with_locks(&[7]);
     assert_eq!(optimal::minimum_fitness_keys(&locked), vec![0, 7, n - 1]);
     // Rounding is not error: a tolerance of 0 needs only the ends.
-    assert_eq!(
-        fewest_keys_within(&locked, &still.motion, 0.0),
-        vec![0, 7, n - 1]
-    );
+    assert_eq!(fewest_keys_within(&locked, 0.0), vec![0, 7, n - 1]);
 }

@@ -7,7 +7,6 @@ use assert_cmd::Command;
 use common::{blessing, fixture};
 use gwo_keys::bvh;
 use gwo_keys::compare::{self, CompareConfig};
-use gwo_keys::method::gwo::Gwo;
 use gwo_keys::table;
 use serde_json::Value;
 
@@ -148,10 +147,8 @@ fn golden_markdown_on_fixtures() {
         .map(|f| bvh::load(&std::path::Path::new("fixtures").join(f)).unwrap())
         .collect();
     let config = CompareConfig {
-        methods: compare::METHODS.iter().map(|m| m.to_string()).collect(),
         seeds: 2,
-        weight: 0.3,
-        gwo: Gwo::default(),
+        ..CompareConfig::new()
     };
     let text = table::markdown_with(&compare::compare(&clips, &config).unwrap(), false);
     let golden = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/compare.md");

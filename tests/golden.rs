@@ -20,34 +20,18 @@ fn methods() -> Vec<(&'static str, Box<dyn Selector>)> {
         ("gwo", Box::new(Gwo::default())),
         (
             "gwo seed=7",
-            Box::new(Gwo {
-                seed: 7,
-                ..Gwo::default()
-            }),
+            Box::new(Gwo::default().with_search(|s| s.seed = 7)),
         ),
         ("gwo paper bgwo2", Box::new(Gwo::paper())),
         (
             "gwo paper bgwo1",
             Box::new(Gwo {
                 variant: Variant::Bgwo1,
-                iterations: 40,
-                ..Gwo::paper()
+                ..Gwo::paper().with_search(|s| s.iterations = 40)
             }),
         ),
-        (
-            "optimal",
-            Box::new(Optimal {
-                weight: 0.3,
-                count: None,
-            }),
-        ),
-        (
-            "optimal count=5",
-            Box::new(Optimal {
-                weight: 0.3,
-                count: Some(5),
-            }),
-        ),
+        ("optimal", Box::new(Optimal { count: None })),
+        ("optimal count=5", Box::new(Optimal { count: Some(5) })),
     ]
 }
 

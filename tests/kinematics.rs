@@ -251,8 +251,9 @@ mod positions_metric {
                 &clip.motion,
                 &clip.skeleton,
                 0.3,
-                Metric::Positions { max_gap: Some(20) },
+                Metric::Positions,
                 interp,
+                Some(20),
             );
             for keys in [
                 vec![0, 7, 20, 33, 40, 59],
@@ -288,8 +289,9 @@ mod positions_metric {
                     &clip.motion,
                     &clip.skeleton,
                     0.3,
-                    Metric::Positions { max_gap },
+                    Metric::Positions,
                     interp,
+                    max_gap,
                 );
                 let emax = naive_positions_error(&clip, &[0, frames - 1], interp);
                 let fitness = |keys: &[usize]| {
@@ -306,12 +308,10 @@ mod positions_metric {
                     "{name} {interp:?} {max_gap:?}"
                 );
                 let problem = Problem::with_skeleton(&clip.motion, &clip.skeleton, &obj);
-                let gwo = Gwo {
-                    iterations: 20,
-                    ..Gwo::default()
-                }
-                .select(&problem)
-                .unwrap();
+                let gwo = Gwo::default()
+                    .with_search(|s| s.iterations = 20)
+                    .select(&problem)
+                    .unwrap();
                 assert!(fitness(&gwo.keys) >= best * (1.0 - 1e-9));
             }
         }
@@ -328,8 +328,9 @@ mod positions_metric {
                     &clip.motion,
                     &clip.skeleton,
                     0.3,
-                    Metric::Positions { max_gap },
+                    Metric::Positions,
                     interp,
+                    max_gap,
                 )
             };
             let (full, open) = (build(Some(90)), build(None));
@@ -411,8 +412,9 @@ mod positions_consistency {
                 &clip.motion,
                 &clip.skeleton,
                 0.3,
-                Metric::Positions { max_gap: Some(8) },
+                Metric::Positions,
                 interp,
+                Some(8),
             );
             for keys in [vec![0, 8], vec![0, 3, 8], vec![0, 1, 5, 8]] {
                 let reported = measure(&clip, &obj, &keys).error;

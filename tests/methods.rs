@@ -29,7 +29,7 @@ fn counted(k: usize) -> Vec<Box<dyn Selector>> {
         Box::new(Quaternion { count }),
         Box::new(DistanceCurve { count }),
         Box::new(Simplify { count }),
-        Box::new(Optimal { weight: 0.3, count }),
+        Box::new(Optimal { count }),
     ]
 }
 

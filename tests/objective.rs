@@ -6,9 +6,11 @@ mod common;
 
 use common::{all_key_sets, fixture, naive_error, naive_fitness, rel_diff, rows_of};
 use gwo_keys::bvh;
-use gwo_keys::extract::{ExtractConfig, Method, extract};
-use gwo_keys::method::gwo::{Gwo, InitDensity, Refine, Variant};
-use gwo_keys::method::optimal::{self, Optimal};
+use gwo_keys::extract::{ExtractConfig, extract};
+use gwo_keys::method::gwo::{Gwo, Variant};
+use gwo_keys::method::optimal;
+use gwo_keys::method::registry::MethodKind;
+use gwo_keys::method::search::{InitDensity, Refine, SearchSettings};
 use gwo_keys::method::{Problem, Selector};
 use gwo_keys::motion::Motion;
 use gwo_keys::objective::Objective;
@@ -74,13 +76,7 @@ fn every_reported_number_is_recomputable_from_the_keys() {
         let clip = bvh::load(&fixture(name)).unwrap();
         let rows = rows_of(&clip.motion);
         let n = rows.len();
-        for method in [
-            Method::Gwo(Gwo::default()),
-            Method::Optimal(Optimal {
-                weight: 0.3,
-                count: None,
-            }),
-        ] {
+        for method in [MethodKind::Gwo, MethodKind::Optimal] {
             let config = ExtractConfig {
                 gap: true,
                 ..ExtractConfig::new(method)
@@ -88,8 +84,9 @@ fn every_reported_number_is_recomputable_from_the_keys() {
             let r = extract(&clip, &config).unwrap();
             assert_eq!(r.frames, n);
             assert_eq!(r.count, r.keyframes.len());
+            let keys = r.key_indices();
             assert_eq!(r.compression, r.count as f64 / n as f64);
-            let e = naive_error(&rows, &r.keyframes);
+            let e = naive_error(&rows, &keys);
             assert!(
                 (r.error - e).abs() <= 1e-9 * e + 1e-20,
                 "{name}: E {} vs {e}",
@@ -105,7 +102,7 @@ fn every_reported_number_is_recomputable_from_the_keys() {
                 "{name}: Emax {} vs {emax}",
                 r.error_max
             );
-            let f = naive_fitness(&rows, &r.keyframes, 0.3);
+            let f = naive_fitness(&rows, &keys, 0.3);
             assert!(
                 rel_diff(r.fitness, f) <= 1e-9,
                 "{name}: f {} vs {f}",
@@ -187,13 +184,15 @@ proptest! {
         let n = rows.len();
         let obj = Objective::new(&m, 0.3);
         let gwo = Gwo {
-            wolves: 6,
-            iterations: 15,
-            seed,
+            search: SearchSettings {
+                population: 6,
+                iterations: 15,
+                seed,
+                init_density: if refine == 0 { InitDensity::Fixed(0.5) } else { InitDensity::Auto },
+                refine: [Refine::None, Refine::Final, Refine::Alpha][refine],
+                ..SearchSettings::default()
+            },
             variant: if bgwo1 { Variant::Bgwo1 } else { Variant::Bgwo2 },
-            init_density: if refine == 0 { InitDensity::Fixed(0.5) } else { InitDensity::Auto },
-            refine: [Refine::None, Refine::Final, Refine::Alpha][refine],
-            ..Gwo::default()
         };
         let sel = gwo.select(&Problem::new(&m, &obj)).unwrap();
         prop_assert_eq!(sel.keys[0], 0);
@@ -207,11 +206,8 @@ proptest! {
     fn same_seed_same_keys_on_one_and_two_threads(m in motion_strategy(), seed in 0u64..1000, bgwo1 in any::<bool>()) {
         let obj = Objective::new(&m, 0.3);
         let gwo = Gwo {
-            wolves: 8,
-            iterations: 20,
-            seed,
+            search: SearchSettings { population: 8, iterations: 20, seed, ..SearchSettings::default() },
             variant: if bgwo1 { Variant::Bgwo1 } else { Variant::Bgwo2 },
-            ..Gwo::default()
         };
         let on = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -253,12 +249,10 @@ fn refined_gwo_reaches_the_optimum_on_the_wave_fixture() {
     let obj = Objective::new(&clip.motion, 0.3);
     let best = obj.fitness(&optimal::minimum_fitness_keys(&obj));
     for seed in 0..3 {
-        let sel = Gwo {
-            seed,
-            ..Gwo::default()
-        }
-        .select(&Problem::new(&clip.motion, &obj))
-        .unwrap();
+        let sel = Gwo::default()
+            .with_search(|s| s.seed = seed)
+            .select(&Problem::new(&clip.motion, &obj))
+            .unwrap();
         let gap = obj.fitness(&sel.keys) / best - 1.0;
         assert!(gap < 0.01, "seed {seed}: gap {gap}");
     }

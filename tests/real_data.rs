@@ -174,12 +174,10 @@ fn default_gwo_is_within_bounds_of_the_optimum_on_every_clip() {
         let best: f64 = row["optimal_fitness"].parse().unwrap();
         let mut gaps = Vec::new();
         for seed in 0..3 {
-            let sel = Gwo {
-                seed,
-                ..Gwo::default()
-            }
-            .select(&Problem::new(&clip.motion, &obj))
-            .unwrap();
+            let sel = Gwo::default()
+                .with_search(|s| s.seed = seed)
+                .select(&Problem::new(&clip.motion, &obj))
+                .unwrap();
             assert_eq!(
                 (sel.keys[0], *sel.keys.last().unwrap()),
                 (0, rows.len() - 1)
@@ -213,8 +211,9 @@ fn unlimited_positions_optimum_is_not_beaten_by_the_banded_solver() {
                 &clip.motion,
                 &clip.skeleton,
                 0.3,
-                Metric::Positions { max_gap },
+                Metric::Positions,
                 interp,
+                max_gap,
             )
         };
         let unlimited = build(None);
@@ -239,7 +238,8 @@ fn unlimited_positions_optimum_is_not_beaten_by_the_banded_solver() {
 #[test]
 #[ignore = "prints a report; takes about a minute"]
 fn gap_table() {
-    use gwo_keys::method::gwo::{InitDensity, Refine, Variant};
+    use gwo_keys::method::gwo::Variant;
+    use gwo_keys::method::search::{InitDensity, Refine};
     let Some(dir) = shared_mocap("gap_table") else {
         return;
     };
@@ -249,10 +249,7 @@ fn gap_table() {
         ("paper bGWO2, 100 iterations", paper.clone()),
         (
             "paper bGWO2, 500 iterations",
-            Gwo {
-                iterations: 500,
-                ..paper.clone()
-            },
+            paper.clone().with_search(|s| s.iterations = 500),
         ),
         (
             "paper bGWO1, 100 iterations",
@@ -263,31 +260,21 @@ fn gap_table() {
         ),
         (
             "bGWO2, init auto, no refinement",
-            Gwo {
-                init_density: InitDensity::Auto,
-                ..paper.clone()
-            },
+            paper
+                .clone()
+                .with_search(|s| s.init_density = InitDensity::Auto),
         ),
         (
             "+ refine alpha, single-key moves",
-            Gwo {
-                refine_window: 0,
-                ..Gwo::default()
-            },
+            Gwo::default().with_search(|s| s.refine_window = 0),
         ),
         (
             "+ final windows of 2",
-            Gwo {
-                refine_window: 2,
-                ..Gwo::default()
-            },
+            Gwo::default().with_search(|s| s.refine_window = 2),
         ),
         (
             "+ final windows of 3",
-            Gwo {
-                refine_window: 3,
-                ..Gwo::default()
-            },
+            Gwo::default().with_search(|s| s.refine_window = 3),
         ),
         ("default (windows of 4)", Gwo::default()),
         (
@@ -299,10 +286,7 @@ fn gap_table() {
         ),
         (
             "default, refine final only",
-            Gwo {
-                refine: Refine::Final,
-                ..Gwo::default()
-            },
+            Gwo::default().with_search(|s| s.refine = Refine::Final),
         ),
     ];
     let clips: Vec<(String, Objective, f64)> = optima
@@ -327,12 +311,11 @@ fn gap_table() {
         for (_, obj, best) in &clips {
             let mut gaps: Vec<f64> = (0..5)
                 .map(|seed| {
-                    let keys = Gwo {
-                        seed,
-                        ..config.clone()
-                    }
-                    .run(obj, &mut |_, _| {})
-                    .keys;
+                    let keys = config
+                        .clone()
+                        .with_search(|s| s.seed = seed)
+                        .run(obj, &mut |_, _| {})
+                        .keys;
                     obj.fitness(&keys) / best - 1.0
                 })
                 .collect();

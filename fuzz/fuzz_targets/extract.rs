@@ -4,10 +4,10 @@
 //! stay within the range, hold its ends and every locked frame.
 #![no_main]
 
-use gwo_keys::extract::{ExtractConfig, Method, Target, extract};
+use gwo_keys::extract::{ExtractConfig, Target, extract};
 use gwo_keys::interpolate::Interpolation;
-use gwo_keys::method::gwo::Gwo;
-use gwo_keys::method::optimal::Optimal;
+use gwo_keys::method::registry::{MethodKind, MethodSettings};
+use gwo_keys::method::search::SearchSettings;
 use gwo_keys::objective::Metric;
 use gwo_keys::prepare::Preparation;
 use libfuzzer_sys::fuzz_target;
@@ -27,10 +27,14 @@ fuzz_target!(|data: &[u8]| {
         2 => Target::Ratio(0.3),
         _ => Target::Tolerance(1.0),
     };
-    let gwo = Method::Gwo(Gwo { wolves: 5, iterations: 5, ..Gwo::default() });
-    let optimal = Method::Optimal(Optimal { weight: 0.3, count: None });
-    for method in [gwo, optimal] {
+    let settings = MethodSettings {
+        search: SearchSettings { population: 5, iterations: 5, ..SearchSettings::default() },
+        ..MethodSettings::default()
+    };
+    for method in [MethodKind::Gwo, MethodKind::Optimal] {
+        // The library validates what the command line validates.
         let config = ExtractConfig {
+            settings: settings.clone(),
             interp: Interpolation::Slerp,
             metric: Metric::Channels,
             prepare: Preparation { range, skip_tpose: b & 2 != 0, unwrap: b & 1 != 0 },
@@ -40,11 +44,12 @@ fuzz_target!(|data: &[u8]| {
             ..ExtractConfig::new(method)
         };
         if let Ok(report) = extract(&clip, &config) {
-            let [start, end] = report.range.unwrap_or([0, n - 1]);
-            assert_eq!(report.keyframes.first(), Some(&start));
-            assert_eq!(report.keyframes.last(), Some(&end));
-            assert!(report.keyframes.windows(2).all(|w| w[0] < w[1]));
-            assert!(locks.iter().all(|l| report.keyframes.contains(l)));
+            let [start, end] = report.range.map(|r| [r[0].0, r[1].0]).unwrap_or([0, n - 1]);
+            let keys = report.key_indices();
+            assert_eq!(keys.first(), Some(&start));
+            assert_eq!(keys.last(), Some(&end));
+            assert!(keys.windows(2).all(|w| w[0] < w[1]));
+            assert!(locks.iter().all(|l| keys.contains(l)));
             assert!(report.fitness.is_finite() && report.error >= 0.0);
         }
     }

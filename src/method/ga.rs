@@ -10,9 +10,9 @@
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::gwo::{Gwo, InitDensity, Refine};
 use super::random::Uniforms;
-use super::{Problem, Selection, Selector, lock_in, refine, search_params, trivial_keys};
+use super::search::{SearchSettings, Step, drive};
+use super::{Problem, Selection, Selector, lock_in, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
 
@@ -26,6 +26,9 @@ pub enum Crossover {
 }
 
 impl Crossover {
+    /// Every operator, in the order `--help` lists them.
+    pub const ALL: [Crossover; 2] = [Crossover::Uniform, Crossover::OnePoint];
+
     /// Name used on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -35,17 +38,9 @@ impl Crossover {
     }
 }
 
-/// Settings of one GA run.
+/// The breeding operators.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Ga {
-    /// Population size.
-    pub population: usize,
-    /// Generations.
-    pub generations: usize,
-    /// The weight `l` of the objective (recorded in the report).
-    pub weight: f64,
-    /// Seed of the ChaCha8 generator.
-    pub seed: u64,
+pub struct Operators {
     /// Crossover operator.
     pub crossover: Crossover,
     /// Probability that a child is a crossover rather than a copy of one parent.
@@ -56,66 +51,70 @@ pub struct Ga {
     pub tournament: usize,
     /// Best individuals copied unchanged into the next generation.
     pub elitism: usize,
-    /// Initial key density.
-    pub init_density: InitDensity,
-    /// When to refine the best individual.
-    pub refine: Refine,
-    /// Segments per window of the final refinement.
-    pub refine_window: usize,
 }
 
-impl Default for Ga {
+impl Default for Operators {
     fn default() -> Self {
-        Ga {
-            population: 30,
-            generations: 100,
-            weight: 0.3,
-            seed: 0,
+        Operators {
             crossover: Crossover::Uniform,
             crossover_rate: 0.9,
             mutation_rate: None,
             tournament: 2,
             elitism: 2,
-            init_density: InitDensity::Auto,
-            refine: Refine::Alpha,
-            refine_window: 4,
         }
     }
+}
+
+/// Settings of one GA run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Ga {
+    /// Population size, generations (`iterations`), seed, start and refinement.
+    pub search: SearchSettings,
+    /// Selection, crossover and mutation.
+    pub operators: Operators,
 }
 
 impl Ga {
     /// A plain GA: half the frames keyed at start, no refinement.
     pub fn paper() -> Self {
         Ga {
-            init_density: InitDensity::Fixed(0.5),
-            refine: Refine::None,
-            refine_window: 0,
+            search: SearchSettings::paper(),
             ..Ga::default()
         }
     }
 
-    /// A population the size of `gwo`'s pack, with its iterations (as
-    /// generations), seed, weight and improvements, and this module's
-    /// defaults for the rest.
-    pub fn like(gwo: &Gwo) -> Self {
-        Ga {
-            population: gwo.wolves,
-            generations: gwo.iterations,
-            weight: gwo.weight,
-            seed: gwo.seed,
-            init_density: gwo.init_density,
-            refine: gwo.refine,
-            refine_window: gwo.refine_window,
-            ..Ga::default()
-        }
+    /// This method with its shared settings changed by `change`.
+    pub fn with_search(mut self, change: impl FnOnce(&mut SearchSettings)) -> Self {
+        change(&mut self.search);
+        self
     }
 
     /// Checks ranges; messages name the flag.
     pub fn validate(&self) -> Result<()> {
-        if self.population < 2 || self.elitism >= self.population || self.tournament < 1 {
+        let o = &self.operators;
+        self.search.validate(2, "a population to breed")?;
+        if o.elitism >= self.search.population {
             return Err(Error::Config(format!(
-                "--wolves (population) must exceed the {} elites and be at least 2, got {}",
-                self.elitism, self.population
+                "--elitism must be below --wolves (the population), got {} of {}",
+                o.elitism, self.search.population
+            )));
+        }
+        if o.tournament < 1 {
+            return Err(Error::Config(
+                "--tournament must be at least 1, got 0".into(),
+            ));
+        }
+        if !(0.0..=1.0).contains(&o.crossover_rate) {
+            return Err(Error::Config(format!(
+                "--crossover-rate must be between 0 and 1, got {}",
+                o.crossover_rate
+            )));
+        }
+        if let Some(m) = o.mutation_rate
+            && !(m > 0.0 && m <= 0.5)
+        {
+            return Err(Error::Config(format!(
+                "--mutation-rate must be in (0, 0.5], got {m}"
             )));
         }
         Ok(())
@@ -123,96 +122,119 @@ impl Ga {
 
     /// Runs the GA.
     pub fn run(&self, objective: &Objective) -> Selection {
-        let n = objective.frames();
-        if let Some(keys) = trivial_keys(n) {
+        if let Some(keys) = trivial_keys(objective.frames()) {
             return Selection::direct(keys);
         }
-        let mut streams: Vec<Uniforms> = (0..self.population)
-            .map(|i| Uniforms::stream(self.seed, i as u64 + 1))
+        let mut state = Population::new(self, objective);
+        drive(&mut state, &self.search, objective, &mut |_, _| {})
+    }
+}
+
+/// The population between generations.
+struct Population {
+    operators: Operators,
+    streams: Vec<Uniforms>,
+    members: Vec<(f64, Vec<usize>)>,
+    best: (f64, Vec<usize>),
+    log_q: f64,
+    evaluations: u64,
+}
+
+impl Population {
+    fn new(config: &Ga, objective: &Objective) -> Self {
+        let n = objective.frames();
+        let size = config.search.population;
+        let mut streams: Vec<Uniforms> = (0..size)
+            .map(|i| Uniforms::stream(config.search.seed, i as u64 + 1))
             .collect();
-        let mut pop: Vec<(f64, Vec<usize>)> = streams
+        let mut members: Vec<(f64, Vec<usize>)> = streams
             .iter_mut()
             .enumerate()
             .map(|(i, r)| {
-                (
-                    f64::INFINITY,
-                    r.key_set(n, self.init_density.for_wolf(i, self.population)),
-                )
+                let density = config.search.init_density.for_member(i, size);
+                (f64::INFINITY, r.key_set(n, density))
             })
             .collect();
-        pop.par_iter_mut()
-            .for_each(|(f, k)| *f = objective.fitness(k));
-        let mut evaluations = pop.len() as u64;
-        let mut best = best_of(&pop);
-        if self.refine == Refine::Alpha {
-            refine::improve_best(objective, &mut best, 0);
-        }
-        let rate = self
+        members.par_iter_mut().for_each(|(f, k)| {
+            lock_in(objective, k);
+            *f = objective.fitness(k);
+        });
+        let rate = config
+            .operators
             .mutation_rate
             .unwrap_or(1.0 / n as f64)
             .clamp(1e-12, 0.5);
-        let log_q = (1.0 - rate).ln();
-        for _ in 0..self.generations {
-            let mut order: Vec<usize> = (0..pop.len()).collect();
-            order.sort_by(|&a, &b| pop[a].0.total_cmp(&pop[b].0).then(a.cmp(&b)));
-            let elites: Vec<(f64, Vec<usize>)> = order[..self.elitism]
-                .iter()
-                .map(|&i| pop[i].clone())
-                .collect();
-            let parents = &pop;
-            let children: Vec<(f64, Vec<usize>)> = streams[self.elitism..]
-                .par_iter_mut()
-                .map(|random| {
-                    let a = self.pick(parents, random);
-                    let b = self.pick(parents, random);
-                    let mut child = if random.fraction() < self.crossover_rate {
-                        match self.crossover {
-                            Crossover::Uniform => {
-                                uniform_cross(&parents[a].1, &parents[b].1, random)
-                            }
-                            Crossover::OnePoint => {
-                                one_point(&parents[a].1, &parents[b].1, n, random)
-                            }
-                        }
-                    } else {
-                        parents[a].1.clone()
-                    };
-                    mutate(&mut child, n, log_q, random);
-                    lock_in(objective, &mut child);
-                    (objective.fitness(&child), child)
-                })
-                .collect();
-            evaluations += children.len() as u64;
-            pop = elites.into_iter().chain(children).collect();
-            let candidate = best_of(&pop);
-            if candidate.0 < best.0 {
-                best = candidate;
-                if self.refine == Refine::Alpha {
-                    refine::improve_best(objective, &mut best, 0);
-                }
-            }
-        }
-        if self.refine != Refine::None {
-            refine::improve_best(objective, &mut best, self.refine_window);
-        }
-        Selection {
-            keys: best.1,
-            evaluations,
-            iterations: self.generations as u64,
-            notes: Vec::new(),
+        Population {
+            operators: config.operators.clone(),
+            streams,
+            evaluations: members.len() as u64,
+            best: best_of(&members),
+            members,
+            log_q: (1.0 - rate).ln(),
         }
     }
 
     /// Tournament selection: the fittest of `tournament` random individuals.
-    fn pick(&self, pop: &[(f64, Vec<usize>)], random: &mut Uniforms) -> usize {
+    fn pick(tournament: usize, pop: &[(f64, Vec<usize>)], random: &mut Uniforms) -> usize {
         let mut winner = random.index(pop.len());
-        for _ in 1..self.tournament {
+        for _ in 1..tournament {
             let other = random.index(pop.len());
             if pop[other].0 < pop[winner].0 {
                 winner = other;
             }
         }
         winner
+    }
+}
+
+impl Step for Population {
+    fn step(&mut self, objective: &Objective) {
+        let n = objective.frames();
+        let o = &self.operators;
+        let pop = &self.members;
+        let mut order: Vec<usize> = (0..pop.len()).collect();
+        order.sort_by(|&a, &b| pop[a].0.total_cmp(&pop[b].0).then(a.cmp(&b)));
+        let elites: Vec<(f64, Vec<usize>)> =
+            order[..o.elitism].iter().map(|&i| pop[i].clone()).collect();
+        let log_q = self.log_q;
+        let children: Vec<(f64, Vec<usize>)> = self.streams[o.elitism..]
+            .par_iter_mut()
+            .map(|random| {
+                let a = Self::pick(o.tournament, pop, random);
+                let b = Self::pick(o.tournament, pop, random);
+                let mut child = if random.fraction() < o.crossover_rate {
+                    match o.crossover {
+                        Crossover::Uniform => uniform_cross(&pop[a].1, &pop[b].1, random),
+                        Crossover::OnePoint => one_point(&pop[a].1, &pop[b].1, n, random),
+                    }
+                } else {
+                    pop[a].1.clone()
+                };
+                mutate(&mut child, n, log_q, random);
+                lock_in(objective, &mut child);
+                (objective.fitness(&child), child)
+            })
+            .collect();
+        self.evaluations += children.len() as u64;
+        self.members = elites.into_iter().chain(children).collect();
+        let candidate = best_of(&self.members);
+        if candidate.0 < self.best.0 {
+            self.best = candidate;
+        }
+    }
+
+    fn best(&self) -> (f64, &[usize]) {
+        (self.best.0, &self.best.1)
+    }
+
+    fn offer(&mut self, keys: Vec<usize>, fitness: f64) {
+        if fitness < self.best.0 {
+            self.best = (fitness, keys);
+        }
+    }
+
+    fn evaluations(&self) -> u64 {
+        self.evaluations
     }
 }
 
@@ -305,21 +327,13 @@ impl Selector for Ga {
 
     fn params(&self) -> Map<String, Value> {
         let mut p = Map::new();
-        p.insert("population".into(), json!(self.population));
-        p.insert("generations".into(), json!(self.generations));
-        p.insert("crossover".into(), json!(self.crossover.name()));
-        p.insert("crossover_rate".into(), json!(self.crossover_rate));
-        p.insert("mutation_rate".into(), json!(self.mutation_rate));
-        p.insert("tournament".into(), json!(self.tournament));
-        p.insert("elitism".into(), json!(self.elitism));
-        search_params(
-            &mut p,
-            self.seed,
-            self.weight,
-            self.init_density,
-            self.refine,
-            self.refine_window,
-        );
+        self.search.record(&mut p, "population", "generations");
+        let o = &self.operators;
+        p.insert("crossover".into(), json!(o.crossover.name()));
+        p.insert("crossover_rate".into(), json!(o.crossover_rate));
+        p.insert("mutation_rate".into(), json!(o.mutation_rate));
+        p.insert("tournament".into(), json!(o.tournament));
+        p.insert("elitism".into(), json!(o.elitism));
         p
     }
 

@@ -5,7 +5,7 @@
 //! [`Objective`] (segment costs and weight). It returns sorted key indices
 //! that include the first and last frame. The optimizers (GWO, PSO, GA) and
 //! the exact solver minimise the fitness; the classic methods and `optimal
-//! --count` are driven by a key count.
+//! --count` are driven by a key count. [`registry`] lists them all by name.
 
 pub mod curves;
 pub mod distance_curve;
@@ -16,7 +16,9 @@ pub mod pso;
 pub mod quaternion;
 pub(crate) mod random;
 pub(crate) mod refine;
+pub mod registry;
 pub mod saliency;
+pub mod search;
 pub mod simplify;
 pub mod tolerance;
 pub mod uniform;
@@ -110,23 +112,6 @@ pub trait Selector: Sync {
 
     /// Chooses keys for `problem`.
     fn select(&self, problem: &Problem<'_>) -> Result<Selection>;
-}
-
-/// Records the knobs GWO, PSO and GA share under `params`.
-pub(crate) fn search_params(
-    params: &mut serde_json::Map<String, serde_json::Value>,
-    seed: u64,
-    weight: f64,
-    init_density: gwo::InitDensity,
-    refine: gwo::Refine,
-    refine_window: usize,
-) {
-    use serde_json::json;
-    params.insert("seed".into(), json!(seed));
-    params.insert("weight".into(), json!(weight));
-    params.insert("init_density".into(), json!(init_density.to_string()));
-    params.insert("refine".into(), json!(refine.name()));
-    params.insert("refine_window".into(), json!(refine_window));
 }
 
 /// The trivial answers every method shares: N = 1 gives [0], N = 2 gives [0, 1].

@@ -19,10 +19,9 @@ use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
 use super::{Problem, Selection, Selector, trivial_keys};
+use crate::costs::Costs;
 use crate::error::{Error, Result};
-use crate::locks::Locks;
-use crate::objective::{Costs, Objective, weighted};
-use crate::positions::PositionCosts;
+use crate::objective::{Objective, weighted};
 
 /// Rows of segment costs computed together.
 const BLOCK: usize = 64;
@@ -32,10 +31,8 @@ const TRIANGLE_LIMIT: usize = 16 << 20;
 const PARENT_LIMIT: usize = 1 << 28;
 
 /// The exact solver: minimum fitness, or minimum error with exactly `count` keys.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Optimal {
-    /// The weight `l` the objective was built with (recorded in the report).
-    pub weight: f64,
     /// Exactly this many keys, minimising E; `None` minimises the fitness.
     pub count: Option<usize>,
 }
@@ -47,45 +44,18 @@ impl Selector for Optimal {
 
     fn params(&self) -> Map<String, Value> {
         let mut params = Map::new();
-        params.insert("weight".into(), json!(self.weight));
         params.insert("count".into(), json!(self.count));
         params
     }
 
     fn select(&self, problem: &Problem<'_>) -> Result<Selection> {
-        check_size(problem.objective)?;
+        problem.objective.costs().check_exact_size()?;
         let keys = match self.count {
             None => minimum_fitness_keys(problem.objective),
             Some(count) => minimum_error_keys(problem.objective, count)?,
         };
         Ok(Selection::direct(keys))
     }
-}
-
-/// Clips above this many frames need a gap limit for the exact solver.
-pub const UNBOUNDED_LIMIT: usize = 20_000;
-
-/// Clips above this many frames need a gap limit for the exact solver with `--metric positions`.
-pub const UNBOUNDED_POSITIONS_LIMIT: usize = 5_000;
-
-/// Refuses an O(N^2) solve on a long clip without `--max-gap`.
-pub fn check_size(objective: &Objective) -> Result<()> {
-    let n = objective.frames();
-    let unlimited = objective.costs().max_gap() >= n;
-    if objective.costs().positions().is_some() && unlimited && n > UNBOUNDED_POSITIONS_LIMIT {
-        return Err(Error::Config(format!(
-            "the exact solver with --metric positions rebuilds frames for every pair of frames and \
-             this clip has {n} frames (at most {UNBOUNDED_POSITIONS_LIMIT}): give --max-gap G for an \
-             answer exact within it"
-        )));
-    }
-    if n > UNBOUNDED_LIMIT && unlimited {
-        return Err(Error::Config(format!(
-            "the exact solver is O(N^2) and this clip has {n} frames: give --max-gap G \
-             (the longest distance between keys, e.g. 1000) for an answer exact within it"
-        )));
-    }
-    Ok(())
 }
 
 /// The key set of least fitness (eq. 9). Ties go to the longer last segment.
@@ -100,10 +70,8 @@ pub fn minimum_fitness_keys(objective: &Objective) -> Vec<usize> {
     if segment_weight == 0.0 {
         return fewest_allowed_keys(objective.costs());
     }
-    if let Some(p) = objective.costs().positions()
-        && p.max_gap() == usize::MAX
-    {
-        return pruned_fitness_keys(p, objective.costs().locks(), key_weight, segment_weight);
+    if objective.costs().evaluates_on_demand() {
+        return pruned_fitness_keys(objective.costs(), key_weight, segment_weight);
     }
     let mut best = vec![f64::INFINITY; n];
     let mut parent = vec![0usize; n];
@@ -154,7 +122,7 @@ fn fewest_allowed_keys(costs: &Costs) -> Vec<usize> {
 const PRUNED_CHUNK: usize = 32;
 
 /// [`minimum_fitness_keys`] over segments of any length whose costs are
-/// evaluated frame by frame (the unlimited positions metric): the best key
+/// evaluated frame by frame ([`Costs::evaluates_on_demand`]): the best key
 /// set ending at j is found from j - 1 down to 0, and each candidate segment
 /// i..j is only evaluated as far as it can still beat the best so far at j.
 /// The first candidate, i = j - 1, costs nothing to evaluate, so the bound is
@@ -162,17 +130,13 @@ const PRUNED_CHUNK: usize = 32;
 /// exceeds the best, and every partial sum is a lower bound of its cost.
 /// Ties go to the longer last segment, as in [`minimum_fitness_keys`]; the
 /// answer does not depend on how the start frames are split between threads.
-fn pruned_fitness_keys(
-    costs: &PositionCosts,
-    locks: Option<&Locks>,
-    key_weight: f64,
-    segment_weight: f64,
-) -> Vec<usize> {
+fn pruned_fitness_keys(costs: &Costs, key_weight: f64, segment_weight: f64) -> Vec<usize> {
     let n = costs.frames();
+    let locks = costs.locks();
     let mut best = vec![f64::INFINITY; n];
     let mut parent = vec![0usize; n];
     best[0] = key_weight;
-    let mut work = costs.workspace();
+    let mut work = costs.work();
     for j in 1..n {
         // Seed the bound with the candidate that is usually best: the last
         // key before j - 1 in the best set ending at j - 1.
@@ -202,7 +166,7 @@ fn pruned_fitness_keys(
         let (value, from) = starts
             .par_chunks(PRUNED_CHUNK)
             .map_init(
-                || costs.workspace(),
+                || costs.work(),
                 |work, chunk| {
                     let (mut value, mut from) = (f64::INFINITY, usize::MAX);
                     for &i in chunk {

@@ -11,23 +11,15 @@
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::gwo::{Gwo, InitDensity, Refine};
 use super::random::Uniforms;
-use super::{Problem, Selection, Selector, lock_in, refine, search_params, trivial_keys};
+use super::search::{SearchSettings, Step, drive};
+use super::{Problem, Selection, Selector, lock_in, trivial_keys};
 use crate::error::{Error, Result};
 use crate::objective::Objective;
 
-/// Settings of one PSO run.
+/// The coefficients of the velocity update.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Pso {
-    /// Swarm size.
-    pub particles: usize,
-    /// Iterations; with `particles` equal to GWO's wolves, the same number of evaluations.
-    pub iterations: usize,
-    /// The weight `l` of the objective (recorded in the report).
-    pub weight: f64,
-    /// Seed of the ChaCha8 generator.
-    pub seed: u64,
+pub struct Coefficients {
     /// Inertia w.
     pub inertia: f64,
     /// Cognitive coefficient c1.
@@ -36,88 +28,98 @@ pub struct Pso {
     pub c2: f64,
     /// Velocity clamp vmax.
     pub vmax: f64,
-    /// Initial key density.
-    pub init_density: InitDensity,
-    /// When to refine the global best.
-    pub refine: Refine,
-    /// Segments per window of the final refinement.
-    pub refine_window: usize,
 }
 
-impl Default for Pso {
+impl Default for Coefficients {
     fn default() -> Self {
-        Pso {
-            particles: 30,
-            iterations: 100,
-            weight: 0.3,
-            seed: 0,
+        Coefficients {
             inertia: 0.9,
             c1: 2.0,
             c2: 2.0,
             vmax: 6.0,
-            init_density: InitDensity::Auto,
-            refine: Refine::Alpha,
-            refine_window: 4,
         }
     }
+}
+
+/// Settings of one PSO run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Pso {
+    /// Swarm size (`population`), iterations, seed, start and refinement;
+    /// with GWO's settings, the same number of evaluations.
+    pub search: SearchSettings,
+    /// The velocity update.
+    pub coefficients: Coefficients,
 }
 
 impl Pso {
     /// Binary PSO as published: half the frames keyed at start, no refinement.
     pub fn paper() -> Self {
         Pso {
-            init_density: InitDensity::Fixed(0.5),
-            refine: Refine::None,
-            refine_window: 0,
+            search: SearchSettings::paper(),
             ..Pso::default()
         }
     }
 
-    /// A swarm the size of `gwo`'s pack, with its iterations, seed, weight
-    /// and improvements, and this module's defaults for the rest.
-    pub fn like(gwo: &Gwo) -> Self {
-        Pso {
-            particles: gwo.wolves,
-            iterations: gwo.iterations,
-            weight: gwo.weight,
-            seed: gwo.seed,
-            init_density: gwo.init_density,
-            refine: gwo.refine,
-            refine_window: gwo.refine_window,
-            ..Pso::default()
-        }
+    /// This method with its shared settings changed by `change`.
+    pub fn with_search(mut self, change: impl FnOnce(&mut SearchSettings)) -> Self {
+        change(&mut self.search);
+        self
     }
 
     /// Checks ranges; messages name the flag.
     pub fn validate(&self) -> Result<()> {
-        if self.particles < 1 {
-            return Err(Error::Config(
-                "--wolves (particles) must be at least 1".into(),
-            ));
-        }
-        if self.vmax.is_nan() || self.vmax <= 0.0 {
+        self.search.validate(1, "particles")?;
+        let vmax = self.coefficients.vmax;
+        if vmax.is_nan() || vmax <= 0.0 {
             return Err(Error::Config(format!(
-                "--vmax must be positive, got {}",
-                self.vmax
+                "--vmax must be positive, got {vmax}"
             )));
+        }
+        for (flag, v) in [
+            ("--inertia", self.coefficients.inertia),
+            ("--c1", self.coefficients.c1),
+            ("--c2", self.coefficients.c2),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::Config(format!(
+                    "{flag} must be a finite number, got {v}"
+                )));
+            }
         }
         Ok(())
     }
 
     /// Runs the swarm.
     pub fn run(&self, objective: &Objective) -> Selection {
-        let n = objective.frames();
-        if let Some(keys) = trivial_keys(n) {
+        if let Some(keys) = trivial_keys(objective.frames()) {
             return Selection::direct(keys);
         }
-        let mut swarm: Vec<Particle> = (0..self.particles)
+        let mut state = Swarm::new(self, objective);
+        drive(&mut state, &self.search, objective, &mut |_, _| {})
+    }
+}
+
+/// The swarm between iterations.
+struct Swarm {
+    coefficients: Coefficients,
+    particles: Vec<Particle>,
+    best: (f64, Vec<usize>),
+    evaluations: u64,
+}
+
+impl Swarm {
+    fn new(config: &Pso, objective: &Objective) -> Self {
+        let n = objective.frames();
+        let size = config.search.population;
+        let vmax = config.coefficients.vmax;
+        let mut particles: Vec<Particle> = (0..size)
             .map(|p| {
-                let mut random = Uniforms::stream(self.seed, p as u64 + 1);
-                let density = self.init_density.for_wolf(p, self.particles);
+                let mut random = Uniforms::stream(config.search.seed, p as u64 + 1);
+                let density = config.search.init_density.for_member(p, size);
                 let keys = random.key_set(n, density);
                 let v0 = (density / (1.0 - density).max(1e-12))
                     .ln()
-                    .clamp(-self.vmax, self.vmax);
+                    .clamp(-vmax, vmax);
                 let bits = to_bits(n, &keys);
                 Particle {
                     velocity: vec![v0; n],
@@ -130,81 +132,91 @@ impl Pso {
                 }
             })
             .collect();
-        swarm.par_iter_mut().for_each(|p| {
+        particles.par_iter_mut().for_each(|p| {
             lock_in(objective, &mut p.keys);
             p.fitness = objective.fitness(&p.keys);
         });
-        let mut evaluations = swarm.len() as u64;
-        let mut best = (f64::INFINITY, Vec::new());
-        self.absorb(&mut swarm, &mut best);
-        if self.refine == Refine::Alpha {
-            refine::improve_best(objective, &mut best, 0);
-        }
-        for _ in 0..self.iterations {
-            let global = to_bits(n, &best.1);
-            let (w, c1, c2, vmax) = (self.inertia, self.c1, self.c2, self.vmax);
-            swarm.par_iter_mut().for_each(|p| {
-                let Particle {
-                    bits,
-                    velocity,
-                    best_bits,
-                    keys,
-                    random,
-                    fitness,
-                    ..
-                } = p;
-                keys.clear();
-                let lanes = bits
-                    .iter_mut()
-                    .zip(velocity.iter_mut())
-                    .zip(best_bits.iter().zip(&global));
-                for (d, ((bit, vel), (&own, &all))) in lanes.enumerate() {
-                    let r = random.fractions::<3>();
-                    let x = f64::from(*bit);
-                    let v = w * *vel
-                        + c1 * r[0] * (f64::from(own) - x)
-                        + c2 * r[1] * (f64::from(all) - x);
-                    let v = v.clamp(-vmax, vmax);
-                    *vel = v;
-                    let on =
-                        d == 0 || d == n - 1 || (r[2] as f32) * (1.0 + (-v as f32).exp()) < 1.0;
-                    *bit = u8::from(on);
-                    if on {
-                        keys.push(d);
-                    }
-                }
-                lock_in(objective, keys);
-                *fitness = objective.fitness(keys);
-            });
-            evaluations += swarm.len() as u64;
-            let before = best.0;
-            self.absorb(&mut swarm, &mut best);
-            if self.refine == Refine::Alpha && best.0 < before {
-                refine::improve_best(objective, &mut best, 0);
-            }
-        }
-        if self.refine != Refine::None {
-            refine::improve_best(objective, &mut best, self.refine_window);
-        }
-        Selection {
-            keys: best.1,
-            evaluations,
-            iterations: self.iterations as u64,
-            notes: Vec::new(),
-        }
+        let mut swarm = Swarm {
+            coefficients: config.coefficients.clone(),
+            evaluations: particles.len() as u64,
+            particles,
+            best: (f64::INFINITY, Vec::new()),
+        };
+        swarm.absorb();
+        swarm
     }
 
     /// Updates personal bests and the global best, in swarm order.
-    fn absorb(&self, swarm: &mut [Particle], best: &mut (f64, Vec<usize>)) {
-        for p in swarm {
+    fn absorb(&mut self) {
+        for p in &mut self.particles {
             if p.fitness < p.best_fitness {
                 p.best_fitness = p.fitness;
                 p.best_bits.clone_from(&p.bits);
             }
-            if p.fitness < best.0 {
-                *best = (p.fitness, p.keys.clone());
+            if p.fitness < self.best.0 {
+                self.best = (p.fitness, p.keys.clone());
             }
         }
+    }
+}
+
+impl Step for Swarm {
+    fn step(&mut self, objective: &Objective) {
+        let n = objective.frames();
+        let global = to_bits(n, &self.best.1);
+        let Coefficients {
+            inertia: w,
+            c1,
+            c2,
+            vmax,
+        } = self.coefficients;
+        self.particles.par_iter_mut().for_each(|p| {
+            let Particle {
+                bits,
+                velocity,
+                best_bits,
+                keys,
+                random,
+                fitness,
+                ..
+            } = p;
+            keys.clear();
+            let lanes = bits
+                .iter_mut()
+                .zip(velocity.iter_mut())
+                .zip(best_bits.iter().zip(&global));
+            for (d, ((bit, vel), (&own, &all))) in lanes.enumerate() {
+                let r = random.fractions::<3>();
+                let x = f64::from(*bit);
+                let v =
+                    w * *vel + c1 * r[0] * (f64::from(own) - x) + c2 * r[1] * (f64::from(all) - x);
+                let v = v.clamp(-vmax, vmax);
+                *vel = v;
+                let on = d == 0 || d == n - 1 || (r[2] as f32) * (1.0 + (-v as f32).exp()) < 1.0;
+                *bit = u8::from(on);
+                if on {
+                    keys.push(d);
+                }
+            }
+            lock_in(objective, keys);
+            *fitness = objective.fitness(keys);
+        });
+        self.evaluations += self.particles.len() as u64;
+        self.absorb();
+    }
+
+    fn best(&self) -> (f64, &[usize]) {
+        (self.best.0, &self.best.1)
+    }
+
+    fn offer(&mut self, keys: Vec<usize>, fitness: f64) {
+        if fitness < self.best.0 {
+            self.best = (fitness, keys);
+        }
+    }
+
+    fn evaluations(&self) -> u64 {
+        self.evaluations
     }
 }
 
@@ -233,20 +245,12 @@ impl Selector for Pso {
 
     fn params(&self) -> Map<String, Value> {
         let mut p = Map::new();
-        p.insert("particles".into(), json!(self.particles));
-        p.insert("iterations".into(), json!(self.iterations));
-        p.insert("inertia".into(), json!(self.inertia));
-        p.insert("c1".into(), json!(self.c1));
-        p.insert("c2".into(), json!(self.c2));
-        p.insert("vmax".into(), json!(self.vmax));
-        search_params(
-            &mut p,
-            self.seed,
-            self.weight,
-            self.init_density,
-            self.refine,
-            self.refine_window,
-        );
+        self.search.record(&mut p, "particles", "iterations");
+        let c = &self.coefficients;
+        p.insert("inertia".into(), json!(c.inertia));
+        p.insert("c1".into(), json!(c.c1));
+        p.insert("c2".into(), json!(c.c2));
+        p.insert("vmax".into(), json!(c.vmax));
         p
     }
 

@@ -13,19 +13,11 @@
 //! once a pass gains almost nothing, see [`PASS_GAIN`]), so the result is
 //! close to a local optimum under both. Deterministic; no random numbers.
 
-use crate::objective::{Costs, Objective, weighted};
+use crate::costs::Costs;
+use crate::objective::{Objective, weighted};
 
 /// Largest number of refinement rounds per call.
 const ROUNDS: usize = 100;
-
-/// Replaces `best` (fitness, keys) by its refinement when that is better.
-pub(crate) fn improve_best(objective: &Objective, best: &mut (f64, Vec<usize>), window: usize) {
-    let keys = polish(objective, &best.1, window);
-    let f = objective.fitness(&keys);
-    if f < best.0 {
-        *best = (f, keys);
-    }
-}
 
 /// `keys` refined for `objective` with windows of `window` segments (below 2: single-key moves only).
 pub(crate) fn polish(objective: &Objective, keys: &[usize], window: usize) -> Vec<usize> {
@@ -53,6 +45,19 @@ pub(crate) fn to_count(costs: &Costs, keys: &[usize], count: usize) -> Vec<usize
             .is_some_and(|l| l.frames().binary_search(&f).is_ok())
     };
     let cost = |a: usize, b: usize| costs.cost(a, b);
+    // Forbidden segments are split first (at their lock, else in the middle),
+    // so no later step starts from a key set that breaks the limits.
+    while let Some(p) = keys
+        .windows(2)
+        .position(|w| w[1] - w[0] >= 2 && cost(w[0], w[1]).is_infinite())
+    {
+        let (a, b) = (keys[p], keys[p + 1]);
+        let q = costs
+            .locks()
+            .and_then(|l| l.inside(a, b))
+            .unwrap_or(a + (b - a) / 2);
+        keys.insert(p + 1, q);
+    }
     while keys.len() > count.max(2) {
         // Only removals that leave an allowed segment; the cheapest first.
         let best = (1..keys.len() - 1)
@@ -74,30 +79,16 @@ pub(crate) fn to_count(costs: &Costs, keys: &[usize], count: usize) -> Vec<usize
     }
     let refiner = Refiner::new(costs, 0.0, 1.0, 0);
     while keys.len() < count {
-        // A forbidden segment is split first (at its lock, else in the
-        // middle); otherwise the insertion that removes the most error.
-        let forbidden = keys
+        // The insertion that removes the most error.
+        let pick = keys
             .windows(2)
-            .position(|w| w[1] - w[0] >= 2 && cost(w[0], w[1]).is_infinite());
-        let pick = match forbidden {
-            Some(p) => {
-                let (a, b) = (keys[p], keys[p + 1]);
-                let q = costs
-                    .locks()
-                    .and_then(|l| l.inside(a, b))
-                    .unwrap_or(a + (b - a) / 2);
-                Some((p, q))
-            }
-            None => keys
-                .windows(2)
-                .enumerate()
-                .filter_map(|(p, w)| {
-                    let (q, v) = refiner.best_split(w[0], w[1], None)?;
-                    Some((v - cost(w[0], w[1]), p, q))
-                })
-                .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
-                .map(|(_, p, q)| (p, q)),
-        };
+            .enumerate()
+            .filter_map(|(p, w)| {
+                let (q, v) = refiner.best_split(w[0], w[1], None)?;
+                Some((v - cost(w[0], w[1]), p, q))
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)))
+            .map(|(_, p, q)| (p, q));
         match pick {
             Some((p, q)) => keys.insert(p + 1, q),
             None => break,

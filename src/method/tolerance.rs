@@ -13,38 +13,21 @@
 
 use rayon::prelude::*;
 
-use crate::motion::Motion;
 use crate::objective::Objective;
-use crate::positions::coarse_to_fine;
 
 /// Start frames checked per parallel task.
 const CHUNK: usize = 64;
 
 /// Sorted keys (first and last frame included) of the fewest-key set whose
 /// every frame is within `tolerance`; ties go to the least summed squared error.
-pub fn fewest_keys_within(objective: &Objective, motion: &Motion, tolerance: f64) -> Vec<usize> {
-    let n = motion.frames();
+pub fn fewest_keys_within(objective: &Objective, tolerance: f64) -> Vec<usize> {
+    let costs = objective.costs();
+    let n = costs.frames();
     if n <= 2 {
         return (0..n).collect();
     }
     // Rounding alone must not make a tolerance of 0 key every frame.
-    let tolerance = tolerance + noise_floor(objective, motion);
-    let costs = objective.costs();
-    let gap = costs.max_gap();
-    // Per thread: the positions workspace, or the channels' error buffer.
-    type Work = (Option<crate::positions::Workspace>, Vec<f64>);
-    let feasible = |i: usize, j: usize, work: &mut Work| {
-        if j - i > gap || costs.locks().is_some_and(|l| l.jumps(i, j)) {
-            return None;
-        }
-        match costs.positions() {
-            Some(p) => {
-                let work = work.0.get_or_insert_with(|| p.workspace());
-                p.cost_within(i, j, tolerance, work)
-            }
-            None => channel_cost_within(motion, i, j, tolerance, &mut work.1),
-        }
-    };
+    let tolerance = tolerance + costs.noise_floor();
     // best[j] = (keys, squared error) of the best set covering 0..=j.
     let mut best = vec![(usize::MAX, f64::INFINITY); n];
     let mut parent = vec![0usize; n];
@@ -54,7 +37,7 @@ pub fn fewest_keys_within(objective: &Objective, motion: &Motion, tolerance: f64
         let found = starts
             .par_chunks(CHUNK)
             .map_init(
-                || (None, Vec::new()),
+                || costs.work(),
                 |work, chunk| {
                     let mut local: Option<((usize, f64), usize)> = None;
                     for &i in chunk {
@@ -62,7 +45,7 @@ pub fn fewest_keys_within(objective: &Objective, motion: &Motion, tolerance: f64
                         if local.is_some_and(|(b, _)| keys > b.0) {
                             continue;
                         }
-                        if let Some(c) = feasible(i, j, work) {
+                        if let Some(c) = costs.cost_within(i, j, tolerance, work) {
                             let candidate = (keys, best[i].1 + c);
                             // Start frames come in falling order: on a tie the earlier wins.
                             if local.is_none_or(|(b, _)| !lexically_below(b, candidate)) {
@@ -102,52 +85,7 @@ pub fn fewest_keys_within(objective: &Objective, motion: &Motion, tolerance: f64
     keys
 }
 
-/// Per-frame errors up to this are rounding, not error: 1e-10 of the
-/// largest channel value (or joint coordinate with the positions metric).
-pub fn noise_floor(objective: &Objective, motion: &Motion) -> f64 {
-    match objective.costs().positions() {
-        Some(p) => p.noise(),
-        None => {
-            let largest = motion.values().iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            1e-10 * (1.0 + largest)
-        }
-    }
-}
-
 /// Fewer keys, or as many with less error.
 fn lexically_below(a: (usize, f64), b: (usize, f64)) -> bool {
     a.0 < b.0 || (a.0 == b.0 && a.1 < b.1)
-}
-
-/// The summed squared channel error of `i..j` when every interior frame's
-/// error vector is at most `tolerance` long, else `None`. `errors` is scratch.
-fn channel_cost_within(
-    motion: &Motion,
-    i: usize,
-    j: usize,
-    tolerance: f64,
-    errors: &mut Vec<f64>,
-) -> Option<f64> {
-    let (a, b) = (motion.frame(i), motion.frame(j));
-    let limit = tolerance * tolerance;
-    let len = j - i;
-    errors.clear();
-    errors.resize(len + 1, 0.0);
-    for offset in coarse_to_fine(len) {
-        let t = offset as f64 / len as f64;
-        let f = motion.frame(i + offset);
-        let e: f64 = f
-            .iter()
-            .zip(a.iter().zip(b))
-            .map(|(&v, (&x, &y))| {
-                let d = v - (x + t * (y - x));
-                d * d
-            })
-            .sum();
-        if e > limit {
-            return None;
-        }
-        errors[offset] = e;
-    }
-    Some(errors.iter().sum())
 }

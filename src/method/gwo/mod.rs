@@ -10,32 +10,34 @@
 //! The paper-faithful form is `--variant bgwo2|bgwo1 --init-density 0.5
 //! --refine none`. The improvements, each a named switch recorded in the
 //! report, are a sparse initial pack (`--init-density auto`) and a local
-//! refinement of new alphas ([`refine`], `--refine alpha`) or of the final
+//! refinement of new alphas (`--refine alpha`, driven by [`super::search::drive`]) or of the final
 //! one only (`--refine final`).
 
 mod update;
-
-use std::fmt;
 
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
 use super::random::Uniforms;
-use super::refine;
-use super::{Problem, Selection, Selector, lock_in, search_params, trivial_keys};
-use crate::error::{Error, Result};
+use super::search::{SearchSettings, Step, drive};
+use super::{Problem, Selection, Selector, lock_in, trivial_keys};
+use crate::error::Result;
 use crate::objective::Objective;
 
 /// Which binary form of the position update to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Variant {
     /// Emary et al. 2016 bGWO1: per-leader sigmoid step, then stochastic crossover.
     Bgwo1,
     /// Emary et al. 2016 bGWO2: sigmoid of the averaged continuous position.
+    #[default]
     Bgwo2,
 }
 
 impl Variant {
+    /// Every variant, in the order `--help` lists them.
+    pub const ALL: [Variant; 2] = [Variant::Bgwo2, Variant::Bgwo1];
+
     /// Name used on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -45,82 +47,13 @@ impl Variant {
     }
 }
 
-/// Density of keys in the initial pack.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum InitDensity {
-    /// Every interior frame is a key with this probability (the paper: 0.5).
-    Fixed(f64),
-    /// Wolf w of K gets density 2^(-1 - 5w/(K-1)): from 1/2 down to 1/64, so
-    /// the pack spans dense to sparse key sets.
-    Auto,
-}
-
-impl InitDensity {
-    pub(crate) fn for_wolf(self, wolf: usize, wolves: usize) -> f64 {
-        match self {
-            InitDensity::Fixed(d) => d,
-            InitDensity::Auto => {
-                let t = if wolves > 1 {
-                    wolf as f64 / (wolves - 1) as f64
-                } else {
-                    0.0
-                };
-                0.5f64.powf(1.0 + 5.0 * t)
-            }
-        }
-    }
-}
-
-impl fmt::Display for InitDensity {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            InitDensity::Fixed(d) => write!(f, "{d}"),
-            InitDensity::Auto => f.write_str("auto"),
-        }
-    }
-}
-
-/// When to apply the local refinement.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Refine {
-    /// Never (the paper).
-    None,
-    /// Once, to the final alpha.
-    Final,
-    /// To every new alpha during the run (a memetic GWO), and the final one.
-    Alpha,
-}
-
-impl Refine {
-    /// Name used on the command line and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Refine::None => "none",
-            Refine::Final => "final",
-            Refine::Alpha => "alpha",
-        }
-    }
-}
-
 /// Settings of one GWO run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gwo {
-    /// Pack size K.
-    pub wolves: usize,
-    /// Iterations M.
-    pub iterations: usize,
-    /// The weight `l` the objective was built with (recorded in the report).
-    pub weight: f64,
-    /// Seed of the ChaCha8 generator.
-    pub seed: u64,
+    /// Pack size K (`population`), iterations M, seed, start and refinement.
+    pub search: SearchSettings,
     /// Position update.
     pub variant: Variant,
-    /// Initial key density.
-    pub init_density: InitDensity,
-    /// When to refine alpha.
-    pub refine: Refine,
-    /// Segments per window of the final refinement (below 2: single-key moves only).
-    pub refine_window: usize,
 }
 
 impl Default for Gwo {
@@ -128,14 +61,8 @@ impl Default for Gwo {
     /// and a final window refinement over 4 segments.
     fn default() -> Self {
         Gwo {
-            wolves: 30,
-            iterations: 100,
-            weight: 0.3,
-            seed: 0,
+            search: SearchSettings::default(),
             variant: Variant::Bgwo2,
-            init_density: InitDensity::Auto,
-            refine: Refine::Alpha,
-            refine_window: 4,
         }
     }
 }
@@ -144,29 +71,20 @@ impl Gwo {
     /// The paper-faithful form: bGWO2, half the frames keyed at start, no refinement.
     pub fn paper() -> Self {
         Gwo {
-            init_density: InitDensity::Fixed(0.5),
-            refine: Refine::None,
-            refine_window: 0,
-            ..Gwo::default()
+            search: SearchSettings::paper(),
+            variant: Variant::Bgwo2,
         }
+    }
+
+    /// This method with its shared settings changed by `change`.
+    pub fn with_search(mut self, change: impl FnOnce(&mut SearchSettings)) -> Self {
+        change(&mut self.search);
+        self
     }
 
     /// Checks ranges; messages name the flag.
     pub fn validate(&self) -> Result<()> {
-        if self.wolves < 3 {
-            return Err(Error::Config(format!(
-                "--wolves must be at least 3 (alpha, beta and delta), got {}",
-                self.wolves
-            )));
-        }
-        if let InitDensity::Fixed(d) = self.init_density
-            && !(d > 0.0 && d <= 1.0)
-        {
-            return Err(Error::Config(format!(
-                "--init-density must be in (0, 1] or 'auto', got {d}"
-            )));
-        }
-        Ok(())
+        self.search.validate(3, "alpha, beta and delta")
     }
 
     /// Runs the optimizer, telling `observer` the alpha fitness after each iteration.
@@ -175,11 +93,7 @@ impl Gwo {
             return Selection::direct(keys);
         }
         let mut state = GwoState::new(self, objective);
-        for t in 0..self.iterations {
-            state.step(objective);
-            observer(t, state.alpha_fitness());
-        }
-        state.finish(objective)
+        drive(&mut state, &self.search, objective, observer)
     }
 }
 
@@ -191,16 +105,7 @@ impl Selector for Gwo {
     fn params(&self) -> Map<String, Value> {
         let mut params = Map::new();
         params.insert("variant".into(), json!(self.variant.name()));
-        params.insert("wolves".into(), json!(self.wolves));
-        params.insert("iterations".into(), json!(self.iterations));
-        search_params(
-            &mut params,
-            self.seed,
-            self.weight,
-            self.init_density,
-            self.refine,
-            self.refine_window,
-        );
+        self.search.record(&mut params, "wolves", "iterations");
         params
     }
 
@@ -234,10 +139,11 @@ impl GwoState {
     pub fn new(config: &Gwo, objective: &Objective) -> Self {
         let frames = objective.frames();
         assert!(frames >= 3, "GwoState needs at least 3 frames");
-        let pack: Vec<Wolf> = (0..config.wolves)
+        let size = config.search.population;
+        let pack: Vec<Wolf> = (0..size)
             .map(|w| {
-                let mut random = Uniforms::stream(config.seed, w as u64 + 1);
-                let density = config.init_density.for_wolf(w, config.wolves);
+                let mut random = Uniforms::stream(config.search.seed, w as u64 + 1);
+                let density = config.search.init_density.for_member(w, size);
                 let keys = random.key_set(frames, density);
                 Wolf {
                     keys,
@@ -259,17 +165,16 @@ impl GwoState {
             wolf.fitness = objective.fitness(&wolf.keys);
         });
         state.offer_pack();
-        if config.refine == Refine::Alpha {
-            state.refine_alpha(objective, 0);
-        }
         state
     }
+}
 
+impl Step for GwoState {
     /// One iteration: every wolf moves towards the leaders (drawing from its
     /// own stream) and is scored, in parallel; then the leaders are updated in
-    /// pack order and a new alpha is refined.
-    pub fn step(&mut self, objective: &Objective) {
-        let m = self.config.iterations;
+    /// pack order.
+    fn step(&mut self, objective: &Objective) {
+        let m = self.config.search.iterations;
         // a falls linearly from 2 (first iteration) to 0 (last).
         let a = if m > 1 {
             2.0 * (1.0 - (self.iteration.min(m - 1)) as f64 / (m - 1) as f64)
@@ -294,46 +199,31 @@ impl GwoState {
             lock_in(objective, &mut wolf.keys);
             wolf.fitness = objective.fitness(&wolf.keys);
         });
-        let before = self.leaders.alpha_fitness();
         self.offer_pack();
-        if self.config.refine == Refine::Alpha && self.leaders.alpha_fitness() < before {
-            self.refine_alpha(objective, 0);
-        }
         self.iteration += 1;
     }
 
-    /// Fitness of the best key set found so far.
-    pub fn alpha_fitness(&self) -> f64 {
-        self.leaders.alpha_fitness()
+    fn best(&self) -> (f64, &[usize]) {
+        (self.leaders.alpha_fitness(), self.leaders.alpha())
     }
 
-    /// Applies the final refinement and returns alpha.
-    pub fn finish(mut self, objective: &Objective) -> Selection {
-        if self.config.refine != Refine::None {
-            let window = self.config.refine_window;
-            self.refine_alpha(objective, window);
-        }
-        Selection {
-            keys: self.leaders.alpha().to_vec(),
-            evaluations: self.evaluations,
-            iterations: self.iteration as u64,
-            notes: Vec::new(),
-        }
+    /// A refined key set becomes a leader if it ranks among the three best.
+    fn offer(&mut self, keys: Vec<usize>, fitness: f64) {
+        self.leaders.offer(&keys, fitness);
     }
 
+    fn evaluations(&self) -> u64 {
+        self.evaluations
+    }
+}
+
+impl GwoState {
     /// Offers every wolf to the leaders, in pack order (so ties resolve the same way always).
     fn offer_pack(&mut self) {
         self.evaluations += self.pack.len() as u64;
         for wolf in &self.pack {
             self.leaders.offer(&wolf.keys, wolf.fitness);
         }
-    }
-
-    /// Offers alpha's refinement (windows of `window` segments) as a leader.
-    fn refine_alpha(&mut self, objective: &Objective, window: usize) {
-        let keys = refine::polish(objective, self.leaders.alpha(), window);
-        let f = objective.fitness(&keys);
-        self.leaders.offer(&keys, f);
     }
 }
 
@@ -374,6 +264,7 @@ impl Leaders {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::method::search::Refine;
     use crate::motion::Motion;
 
     fn wavy(frames: usize) -> Motion {
@@ -391,8 +282,11 @@ mod tests {
         let obj = Objective::new(&wavy(120), 0.3);
         for refine in [Refine::None, Refine::Alpha] {
             let gwo = Gwo {
-                iterations: 40,
-                refine,
+                search: SearchSettings {
+                    iterations: 40,
+                    refine,
+                    ..SearchSettings::default()
+                },
                 ..Gwo::default()
             };
             let mut history = Vec::new();
@@ -424,7 +318,10 @@ mod tests {
     #[test]
     fn too_few_wolves_is_a_config_error() {
         let gwo = Gwo {
-            wolves: 2,
+            search: SearchSettings {
+                population: 2,
+                ..SearchSettings::default()
+            },
             ..Gwo::default()
         };
         assert_eq!(

@@ -1,0 +1,284 @@
+//! Extracting keys from many clips: input discovery, shards, parallel runs
+//! with output in input order, failure records, resumable JSON Lines.
+//!
+//! Clips run in parallel; a writer puts their records out in the sorted input
+//! order, one flushed line at a time, into `<output>.partial`, which is
+//! renamed to `<output>` when the batch completes. An interrupted run thus
+//! keeps every finished record and never half a line, and `--resume` carries
+//! on from the partial (or finished) file, skipping the clips it records
+//! as done and retrying the ones it records as failed.
+//! A clip that fails becomes `{"file": ..., "failure": ...}` (a record no
+//! report has a `failure` field in) and the batch goes on; with `--out-dir`
+//! its record is `<name>.failed.json`, never a `.keys.json`.
+
+mod inputs;
+mod records;
+
+use std::collections::{BTreeMap, HashSet};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::extract::ExtractConfig;
+use crate::output::write_atomic;
+pub use inputs::{
+    Input, check_folder_collisions, discover, failure_path, folder_path, parse_shard, shard,
+};
+pub use records::{Record, failure_line, is_failure, record};
+use records::{identity, read_recorded};
+
+/// Where records go.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Destination {
+    /// JSON Lines on stdout.
+    Stdout,
+    /// JSON Lines in this file.
+    JsonLines(PathBuf),
+    /// One `<name>.keys.json` per clip below this folder, mirroring the inputs.
+    Folder(PathBuf),
+}
+
+/// How a batch ended.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Summary {
+    /// Clips extracted.
+    pub ok: usize,
+    /// Clips that failed (their records carry the error).
+    pub failed: usize,
+    /// The files that failed and why, in input order.
+    pub failures: Vec<(String, String)>,
+    /// Clips skipped because an earlier run recorded them.
+    pub skipped: usize,
+    /// Frames of the clips extracted.
+    pub frames: usize,
+    /// Wall time, seconds.
+    pub seconds: f64,
+    /// True when a stop signal ended the batch early.
+    pub interrupted: bool,
+    /// Outputs that could not be written (their clips count as failed).
+    pub write_errors: Vec<String>,
+}
+
+/// Observes progress (a progress bar, or nothing).
+pub trait Progress: Sync {
+    /// The batch is about to run `clips` clips.
+    fn start(&self, clips: usize);
+    /// One clip finished; `failed` counts failures so far.
+    fn clip_done(&self, frames: usize, failed: usize);
+}
+
+impl Progress for () {
+    fn start(&self, _: usize) {}
+    fn clip_done(&self, _: usize, _: usize) {}
+}
+
+/// Where the writer puts lines.
+enum Sink {
+    Stdout(std::io::Stdout),
+    File(std::fs::File, PathBuf),
+    /// Folder outputs are written by the workers.
+    Nowhere,
+}
+
+impl Sink {
+    fn put(&mut self, line: &str) -> Result<()> {
+        let (w, name): (&mut dyn Write, PathBuf) = match self {
+            Sink::Stdout(s) => (s, PathBuf::from("<stdout>")),
+            Sink::File(f, p) => (f, p.clone()),
+            Sink::Nowhere => return Ok(()),
+        };
+        w.write_all(line.as_bytes())
+            .and_then(|()| w.write_all(b"\n"))
+            .and_then(|()| w.flush())
+            .map_err(|e| Error::write(&name, &e))
+    }
+}
+
+/// Runs `inputs`, writing records to `destination` in input order, until done or `stop` is set.
+pub fn run(
+    inputs: &[Input],
+    config: &ExtractConfig,
+    destination: &Destination,
+    resume: bool,
+    stop: &AtomicBool,
+    progress: &dyn Progress,
+) -> Result<Summary> {
+    let start = Instant::now();
+    config.validate()?;
+    let mut done: HashSet<PathBuf> = HashSet::new();
+    let mut finish: Option<(PathBuf, PathBuf)> = None;
+    let mut sink = match destination {
+        Destination::Stdout => {
+            if resume {
+                return Err(Error::Config(
+                    "--resume needs -o FILE or --out-dir DIR".into(),
+                ));
+            }
+            Sink::Stdout(std::io::stdout())
+        }
+        Destination::Folder(root) => {
+            check_folder_collisions(root, inputs)?;
+            if resume {
+                for input in inputs {
+                    if let Some(rec) = read_recorded(&folder_path(root, input))?
+                        && !rec.kept.is_empty()
+                    {
+                        done.insert(identity(&input.path));
+                    }
+                }
+            }
+            Sink::Nowhere
+        }
+        Destination::JsonLines(out) => {
+            let partial = partial_path(out);
+            let earlier = if resume {
+                match read_recorded(&partial)? {
+                    Some(rec) => Some(rec),
+                    None => read_recorded(out)?,
+                }
+            } else {
+                None
+            };
+            // Carry on from the clips recorded as done: their lines are kept
+            // (the finished output stays intact until the final rename), a
+            // half-written last line and failure records are dropped.
+            let kept = match earlier {
+                Some(rec) => {
+                    done = rec.done;
+                    rec.kept
+                }
+                None => Vec::new(),
+            };
+            write_atomic(&partial, &kept)?;
+            let file = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&partial)
+                .map_err(|e| Error::write(&partial, &e))?;
+            finish = Some((partial.clone(), out.clone()));
+            Sink::File(file, partial)
+        }
+    };
+    let todo: Vec<&Input> = inputs
+        .iter()
+        .filter(|i| !done.contains(&identity(&i.path)))
+        .collect();
+    let skipped = inputs.len() - todo.len();
+    progress.start(todo.len());
+    let failed = AtomicUsize::new(0);
+    let abort = AtomicBool::new(false);
+    let write_errors = std::sync::Mutex::new(Vec::<String>::new());
+    let (send, receive) = mpsc::channel::<(usize, Option<(Record, &Input)>)>();
+    let outcome: Result<Summary> = std::thread::scope(|scope| {
+        let sink = &mut sink;
+        let abort = &abort;
+        let writer = scope.spawn(move || -> Result<Summary> {
+            let mut pending = BTreeMap::new();
+            let mut next = 0;
+            let mut s = Summary::default();
+            for (k, item) in receive {
+                pending.insert(k, item);
+                while let Some(item) = pending.remove(&next) {
+                    let Some((rec, input)) = item else {
+                        s.interrupted = true;
+                        return Ok(s);
+                    };
+                    if let Err(e) = sink.put(&rec.line) {
+                        abort.store(true, Ordering::SeqCst);
+                        return Err(e);
+                    }
+                    match (rec.frames, rec.failure) {
+                        (Some(f), _) => {
+                            s.ok += 1;
+                            s.frames += f;
+                        }
+                        (None, failure) => {
+                            s.failed += 1;
+                            s.failures.push((
+                                input.path.display().to_string(),
+                                failure.unwrap_or_default(),
+                            ));
+                        }
+                    }
+                    next += 1;
+                }
+            }
+            Ok(s)
+        });
+        todo.par_iter()
+            .enumerate()
+            .for_each_with(send, |send, (k, input)| {
+                if stop.load(Ordering::SeqCst) || abort.load(Ordering::SeqCst) {
+                    let _ = send.send((k, None));
+                    return;
+                }
+                let mut rec = record(input, config);
+                if let Destination::Folder(root) = destination
+                    && let Err(e) = write_folder_record(root, input, &rec)
+                {
+                    write_errors
+                        .lock()
+                        .expect("no panics while locked")
+                        .push(e.to_string());
+                    rec = Record::failed(&input.path, e.to_string());
+                }
+                if rec.frames.is_none() {
+                    failed.fetch_add(1, Ordering::SeqCst);
+                }
+                progress.clip_done(rec.frames.unwrap_or(0), failed.load(Ordering::SeqCst));
+                let _ = send.send((k, Some((rec, *input))));
+            });
+        writer.join().expect("the writer thread does not panic")
+    });
+    let mut summary = outcome?;
+    let complete = summary.ok + summary.failed == todo.len();
+    if let Sink::File(file, partial) = &sink {
+        file.sync_all().map_err(|e| Error::write(partial, &e))?;
+    }
+    if let Some((partial, out)) = finish
+        && complete
+        && !summary.interrupted
+    {
+        if skipped > 0 {
+            // Resumed: earlier records came first; put all in input order.
+            records::reorder(&partial, inputs)?;
+        }
+        std::fs::rename(&partial, &out).map_err(|e| Error::write(&out, &e))?;
+    }
+    summary.skipped = skipped;
+    summary.write_errors = write_errors.into_inner().expect("no panics while locked");
+    summary.seconds = start.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+/// Writes a clip's record below `root`: `<name>.keys.json` when it was
+/// extracted, `<name>.failed.json` when it failed; the other is removed, so
+/// the folder never holds a stale result beside a new failure.
+fn write_folder_record(root: &Path, input: &Input, rec: &Record) -> Result<()> {
+    let (path, stale) = match rec.frames {
+        Some(_) => (folder_path(root, input), failure_path(root, input)),
+        None => (failure_path(root, input), folder_path(root, input)),
+    };
+    path.parent()
+        .map_or(Ok(()), std::fs::create_dir_all)
+        .map_err(|e| Error::write(&path, &e))?;
+    write_atomic(&path, format!("{}\n", rec.line).as_bytes())?;
+    match std::fs::remove_file(&stale) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::write(&stale, &e)),
+        _ => Ok(()),
+    }
+}
+
+/// `<output>.partial`, beside the output.
+pub fn partial_path(out: &Path) -> PathBuf {
+    let mut name = out
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    name.push(".partial");
+    out.with_file_name(name)
+}

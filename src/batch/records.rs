@@ -1,0 +1,164 @@
+//! One JSON line per clip: the extract report, or a failure record, and
+//! reading back what an earlier run recorded (for `--resume`).
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use super::inputs::Input;
+use crate::bvh;
+use crate::error::{Error, Result};
+use crate::extract::{ExtractConfig, extract};
+
+/// The outcome of one clip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// The JSON line (without its newline).
+    pub line: String,
+    /// Frames of the clip when it was extracted.
+    pub frames: Option<usize>,
+    /// Why it failed, when it did.
+    pub failure: Option<String>,
+}
+
+impl Record {
+    /// The record of `file` failing with `message`.
+    pub fn failed(file: &Path, message: String) -> Record {
+        Record {
+            line: failure_line(&file.display().to_string(), &message),
+            frames: None,
+            failure: Some(message),
+        }
+    }
+}
+
+/// The one-line record of one clip: the extract report, or the error.
+/// A panic inside the method is caught and recorded as an internal error,
+/// so one clip cannot end the batch.
+pub fn record(input: &Input, config: &ExtractConfig) -> Record {
+    let run = || {
+        bvh::load(&input.path).and_then(|clip| {
+            let frames = clip.motion.frames();
+            extract(&clip, config).map(|r| (r, frames))
+        })
+    };
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)).unwrap_or_else(|_| {
+        Err(Error::format(
+            &input.path,
+            None,
+            "internal error: the method panicked (please report it)",
+        ))
+    });
+    match result {
+        Ok((report, frames)) => Record {
+            line: serde_json::to_string(&report).expect("reports serialise"),
+            frames: Some(frames),
+            failure: None,
+        },
+        Err(e) => Record::failed(&input.path, e.to_string()),
+    }
+}
+
+/// The record of a clip that failed.
+pub fn failure_line(file: &str, failure: &str) -> String {
+    #[derive(serde::Serialize)]
+    struct Failure<'a> {
+        file: &'a str,
+        failure: &'a str,
+    }
+    serde_json::to_string(&Failure { file, failure }).expect("failures serialise")
+}
+
+/// Whether a record says its clip failed: it has `failure` (or, as written
+/// before version 0.2, a string `error`).
+pub fn is_failure(record: &serde_json::Value) -> bool {
+    record.get("failure").is_some()
+        || record
+            .get("error")
+            .is_some_and(serde_json::Value::is_string)
+}
+
+/// A path made comparable however it was spelled (`data/x.bvh`, `./data/x.bvh`, absolute).
+pub(super) fn identity(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// What complete records of a JSON Lines file say: the clips recorded as
+/// done (by identity), the complete lines of those clips (failures are left
+/// out, to be retried), and whether anything else was there (a failure, or a
+/// trailing partial line).
+pub(super) struct Recorded {
+    pub(super) done: HashSet<PathBuf>,
+    pub(super) kept: Vec<u8>,
+    pub(super) dropped: bool,
+}
+
+pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::read(path, &e)),
+    };
+    let complete = match bytes.iter().rposition(|&b| b == b'\n') {
+        Some(end) => &bytes[..=end],
+        None => &[][..],
+    };
+    let mut rec = Recorded {
+        done: HashSet::new(),
+        kept: Vec::with_capacity(complete.len()),
+        dropped: complete.len() != bytes.len(),
+    };
+    for (k, line) in complete
+        .split(|&b| b == b'\n')
+        .filter(|l| !l.is_empty())
+        .enumerate()
+    {
+        let v: serde_json::Value = serde_json::from_slice(line).map_err(|e| {
+            Error::format(
+                path,
+                Some(k + 1),
+                format!("not a gwo-keys JSON Lines record ({e})"),
+            )
+        })?;
+        if is_failure(&v) {
+            rec.dropped = true;
+            continue;
+        }
+        if let Some(f) = v.get("file").and_then(|f| f.as_str()) {
+            rec.done.insert(identity(Path::new(f)));
+        }
+        rec.kept.extend_from_slice(line);
+        rec.kept.push(b'\n');
+    }
+    Ok(Some(rec))
+}
+
+/// Rewrites the JSON Lines file at `path` with its records in the order of
+/// `inputs` (records of other files keep their order, after them).
+pub(super) fn reorder(path: &Path, inputs: &[Input]) -> Result<()> {
+    let text = std::fs::read(path).map_err(|e| Error::read(path, &e))?;
+    let rank: std::collections::HashMap<PathBuf, usize> = inputs
+        .iter()
+        .enumerate()
+        .map(|(k, i)| (identity(&i.path), k))
+        .collect();
+    let mut lines: Vec<(usize, &[u8])> = text
+        .split(|&b| b == b'\n')
+        .filter(|l| !l.is_empty())
+        .map(|line| {
+            let file = serde_json::from_slice::<serde_json::Value>(line)
+                .ok()
+                .and_then(|v| v.get("file").and_then(|f| f.as_str()).map(PathBuf::from));
+            let at = file
+                .and_then(|f| rank.get(&identity(&f)).copied())
+                .unwrap_or(usize::MAX);
+            (at, line)
+        })
+        .collect();
+    lines.sort_by_key(|(at, _)| *at);
+    let mut out = Vec::with_capacity(text.len());
+    for (_, line) in lines {
+        out.extend_from_slice(line);
+        out.push(b'\n');
+    }
+    crate::output::write_atomic(path, &out)
+}

@@ -1,0 +1,265 @@
+//! Arguments several subcommands share, and how the library's enums become
+//! command-line choices (named by the library, described here).
+
+use clap::Args;
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+
+use gwo_keys::Result;
+use gwo_keys::interpolate::Interpolation;
+use gwo_keys::method::ga::{Crossover, Operators};
+use gwo_keys::method::gwo::Variant;
+use gwo_keys::method::pso::Coefficients;
+use gwo_keys::method::registry::{MethodKind, MethodSettings};
+use gwo_keys::method::search::{InitDensity, Refine, SearchSettings};
+use gwo_keys::objective::Metric;
+use gwo_keys::plot::View;
+
+/// A library enum offered as a command-line choice.
+pub(crate) trait Choice: Copy + Send + Sync + 'static {
+    /// Every value, in the order `--help` lists them.
+    fn all() -> &'static [Self];
+    /// The value on the command line.
+    fn name(self) -> &'static str;
+    /// One line for `--help`.
+    fn help(self) -> &'static str;
+}
+
+/// A clap parser accepting the names of `T`'s values.
+pub(crate) fn choice<T: Choice>() -> impl TypedValueParser<Value = T> {
+    let values = T::all()
+        .iter()
+        .map(|v| PossibleValue::new(v.name()).help(v.help()));
+    PossibleValuesParser::new(values).map(|name: String| {
+        *T::all()
+            .iter()
+            .find(|v| v.name() == name)
+            .expect("clap only passes listed names")
+    })
+}
+
+impl Choice for MethodKind {
+    fn all() -> &'static [Self] {
+        &MethodKind::ALL
+    }
+    fn name(self) -> &'static str {
+        MethodKind::name(self)
+    }
+    fn help(self) -> &'static str {
+        self.summary()
+    }
+}
+
+impl Choice for Metric {
+    fn all() -> &'static [Self] {
+        &[Metric::Channels, Metric::Positions]
+    }
+    fn name(self) -> &'static str {
+        Metric::name(self)
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Metric::Channels => "Squared channel-space interpolation error (the paper's E)",
+            Metric::Positions => "Squared joint-position error, world space, file units",
+        }
+    }
+}
+
+impl Choice for Interpolation {
+    fn all() -> &'static [Self] {
+        &[Interpolation::Linear, Interpolation::Slerp]
+    }
+    fn name(self) -> &'static str {
+        Interpolation::name(self)
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Interpolation::Linear => "Every channel linearly (the paper)",
+            Interpolation::Slerp => {
+                "Positions linearly, joint rotations by quaternion slerp on the shorter arc"
+            }
+        }
+    }
+}
+
+impl Choice for View {
+    fn all() -> &'static [Self] {
+        &[View::Auto, View::Side, View::Front, View::Top]
+    }
+    fn name(self) -> &'static str {
+        match self {
+            View::Auto => "auto",
+            View::Side => "side",
+            View::Front => "front",
+            View::Top => "top",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            View::Auto => "The side, front or top plane, whichever holds the most joint motion",
+            View::Side => "Looking along X (Z right, Y up)",
+            View::Front => "Looking along Z (X right, Y up)",
+            View::Top => "Looking down Y (X right, Z up)",
+        }
+    }
+}
+
+impl Choice for Variant {
+    fn all() -> &'static [Self] {
+        &Variant::ALL
+    }
+    fn name(self) -> &'static str {
+        Variant::name(self)
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Variant::Bgwo2 => "Sigmoid of the averaged position (Emary et al. bGWO2)",
+            Variant::Bgwo1 => {
+                "Per-leader sigmoid step, then stochastic crossover (Emary et al. bGWO1)"
+            }
+        }
+    }
+}
+
+impl Choice for Refine {
+    fn all() -> &'static [Self] {
+        &Refine::ALL
+    }
+    fn name(self) -> &'static str {
+        Refine::name(self)
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Refine::Alpha => "Refine every new best during the run, and the final one",
+            Refine::Final => "Refine only the final best",
+            Refine::None => "No refinement (the paper)",
+        }
+    }
+}
+
+impl Choice for Crossover {
+    fn all() -> &'static [Self] {
+        &Crossover::ALL
+    }
+    fn name(self) -> &'static str {
+        Crossover::name(self)
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Crossover::Uniform => "Each differing key from either parent with probability 1/2",
+            Crossover::OnePoint => "One random cut",
+        }
+    }
+}
+
+/// Knobs of the optimizers (GWO, and PSO/GA where they apply).
+#[derive(Debug, Args)]
+pub(crate) struct SearchArgs {
+    /// GWO/PSO/GA: pack, swarm or population size.
+    #[arg(long, default_value_t = 30, value_name = "K")]
+    wolves: usize,
+
+    /// GWO/PSO/GA: iterations or generations M (GWO: a falls linearly from 2 to 0 over them).
+    #[arg(long, default_value_t = 100, value_name = "M")]
+    iterations: usize,
+
+    /// GWO/PSO/GA: seed of the ChaCha8 random generator.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+
+    /// GWO: binary form of the position update.
+    #[arg(long, value_parser = choice::<Variant>(), default_value = "bgwo2")]
+    variant: Variant,
+
+    /// GWO/PSO/GA: key density of the initial population, in (0, 1], or 'auto' (wolves spread from 1/2 to 1/64).
+    #[arg(
+        long,
+        default_value = "auto",
+        value_name = "D|auto",
+        allow_negative_numbers = true
+    )]
+    init_density: String,
+
+    /// GWO/PSO/GA: local refinement of the best key set.
+    #[arg(long, value_parser = choice::<Refine>(), default_value = "alpha")]
+    refine: Refine,
+
+    /// GWO/PSO/GA: segments per window of the final exact re-solve of the best (0 or 1: single-key moves only).
+    #[arg(long, default_value_t = 4, value_name = "W")]
+    refine_window: usize,
+
+    /// PSO: inertia w.
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
+    inertia: f64,
+
+    /// PSO: cognitive coefficient c1.
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    c1: f64,
+
+    /// PSO: social coefficient c2.
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    c2: f64,
+
+    /// PSO: velocity clamp vmax.
+    #[arg(long, default_value_t = 6.0, allow_negative_numbers = true)]
+    vmax: f64,
+
+    /// GA: crossover operator.
+    #[arg(long, value_parser = choice::<Crossover>(), default_value = "uniform")]
+    crossover: Crossover,
+
+    /// GA: probability that a child is a crossover rather than a copy.
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
+    crossover_rate: f64,
+
+    /// GA: per-frame bit-flip probability (default 1/N).
+    #[arg(long, allow_negative_numbers = true)]
+    mutation_rate: Option<f64>,
+
+    /// GA: tournament size.
+    #[arg(long, default_value_t = 2)]
+    tournament: usize,
+
+    /// GA: individuals copied unchanged into the next generation.
+    #[arg(long, default_value_t = 2)]
+    elitism: usize,
+}
+
+impl SearchArgs {
+    /// The methods' settings these flags give (`plain`: the optimizers as
+    /// published, keeping size, iterations, seed and variant).
+    pub(crate) fn settings(&self, plain: bool) -> Result<MethodSettings> {
+        let mut search = SearchSettings {
+            population: self.wolves,
+            iterations: self.iterations,
+            seed: self.seed,
+            init_density: InitDensity::parse(&self.init_density)?,
+            refine: self.refine,
+            refine_window: self.refine_window,
+        };
+        if plain {
+            search = SearchSettings {
+                population: search.population,
+                iterations: search.iterations,
+                seed: search.seed,
+                ..SearchSettings::paper()
+            };
+        }
+        Ok(MethodSettings {
+            search,
+            variant: self.variant,
+            pso: Coefficients {
+                inertia: self.inertia,
+                c1: self.c1,
+                c2: self.c2,
+                vmax: self.vmax,
+            },
+            ga: Operators {
+                crossover: self.crossover,
+                crossover_rate: self.crossover_rate,
+                mutation_rate: self.mutation_rate,
+                tournament: self.tournament,
+                elitism: self.elitism,
+            },
+        })
+    }
+}

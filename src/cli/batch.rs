@@ -1,0 +1,125 @@
+//! `gwo-keys extract` over many clips: a progress bar on a terminal, Ctrl-C
+//! and SIGTERM as a clean stop, and a summary that names the failed clips.
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use super::extract::ExtractArgs;
+use super::{EXIT_INTERRUPTED, EXIT_SOME_FAILED};
+use gwo_keys::batch::{self, Destination};
+use gwo_keys::{Error, Result};
+
+/// Failed clips named in the summary; the rest are counted.
+const NAMED_FAILURES: usize = 10;
+
+/// Shows a progress bar on a terminal.
+struct Bar {
+    bar: indicatif::ProgressBar,
+    frames: AtomicUsize,
+    start: Instant,
+}
+
+impl batch::Progress for Bar {
+    fn start(&self, clips: usize) {
+        self.bar.set_length(clips as u64);
+    }
+
+    fn clip_done(&self, frames: usize, failed: usize) {
+        let total = self.frames.fetch_add(frames, Ordering::SeqCst) + frames;
+        let rate = total as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
+        self.bar
+            .set_message(format!("{rate:.0} frames/s, {failed} failed"));
+        self.bar.inc(1);
+    }
+}
+
+pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
+    let config = args.config()?;
+    let mut inputs = batch::discover(&args.inputs, args.recursive)?;
+    if let Some(text) = &args.shard {
+        let (i, n) = batch::parse_shard(text)?;
+        inputs = batch::shard(inputs, i, n);
+    }
+    let destination = match (&args.output, &args.out_dir) {
+        (Some(file), _) => {
+            let target = std::fs::canonicalize(file).ok();
+            let partial = std::fs::canonicalize(batch::partial_path(file)).ok();
+            for input in &inputs {
+                let canon = std::fs::canonicalize(&input.path).ok();
+                if canon.is_some() && (canon == target || canon == partial) {
+                    return Err(Error::Config(format!(
+                        "-o {} is one of the inputs; refusing to overwrite it",
+                        file.display()
+                    )));
+                }
+            }
+            Destination::JsonLines(file.clone())
+        }
+        (None, Some(dir)) => Destination::Folder(dir.clone()),
+        (None, None) => Destination::Stdout,
+    };
+    static STOP: AtomicBool = AtomicBool::new(false);
+    // A second handler cannot be installed in one process; the first one stays.
+    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    let terminal = std::io::stderr().is_terminal() && !args.quiet;
+    let bar = Bar {
+        bar: if terminal {
+            let b = indicatif::ProgressBar::new(inputs.len() as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:30} {pos}/{len} clips, {msg}, ETA {eta}",
+                )
+                .expect("valid template"),
+            );
+            b
+        } else {
+            indicatif::ProgressBar::hidden()
+        },
+        frames: AtomicUsize::new(0),
+        start: Instant::now(),
+    };
+    let summary = batch::run(&inputs, &config, &destination, args.resume, &STOP, &bar)?;
+    bar.bar.finish_and_clear();
+    for e in &summary.write_errors {
+        eprintln!("error: {e}");
+    }
+    if summary.interrupted {
+        eprintln!(
+            "gwo-keys: interrupted after {} clips; finished records are kept, rerun with --resume",
+            summary.ok + summary.failed
+        );
+        return Ok(EXIT_INTERRUPTED);
+    }
+    if terminal || (summary.failed > 0 && !args.quiet) {
+        eprintln!(
+            "gwo-keys: {} clips ok, {} failed, {} skipped, {} frames in {:.2} s ({:.0} frames/s)",
+            summary.ok,
+            summary.failed,
+            summary.skipped,
+            summary.frames,
+            summary.seconds,
+            summary.frames as f64 / summary.seconds.max(1e-9)
+        );
+    }
+    if !args.quiet {
+        for (file, why) in summary.failures.iter().take(NAMED_FAILURES) {
+            if why.starts_with(file.as_str()) {
+                eprintln!("failed: {why}");
+            } else {
+                eprintln!("failed: {file}: {why}");
+            }
+        }
+        if summary.failures.len() > NAMED_FAILURES {
+            eprintln!(
+                "failed: {} more (records with \"failure\" in the output name them all)",
+                summary.failures.len() - NAMED_FAILURES
+            );
+        }
+    }
+    Ok(if summary.failed > 0 {
+        EXIT_SOME_FAILED
+    } else {
+        0
+    })
+}

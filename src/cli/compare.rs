@@ -1,0 +1,123 @@
+//! `gwo-keys compare`: every method on every file, as the paper's tables.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use super::args::SearchArgs;
+use super::{emit, svg_path};
+use gwo_keys::bvh::{self, Clip};
+use gwo_keys::compare::{self, CompareConfig};
+use gwo_keys::method::registry::MethodKind;
+use gwo_keys::output::write_atomic;
+use gwo_keys::{Error, Result, table};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Format {
+    /// Markdown tables.
+    Markdown,
+    /// One CSV row per file and method.
+    Csv,
+    /// Every number, as JSON.
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct CompareArgs {
+    /// BVH files to compare on.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+
+    /// Write the tables here (atomically) instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Markdown)]
+    format: Format,
+
+    /// Methods to run, comma-separated, in column order (default: all).
+    #[arg(long, value_delimiter = ',', value_name = "M,M,...")]
+    methods: Vec<String>,
+
+    /// Seeds 0..N for the stochastic methods.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    seeds: u64,
+
+    /// Weight l of the error term.
+    #[arg(
+        long,
+        default_value_t = 0.3,
+        value_name = "L",
+        allow_negative_numbers = true
+    )]
+    weight: f64,
+
+    /// Run GWO, PSO and GA as published: half-keyed start, no refinement.
+    #[arg(long)]
+    plain: bool,
+
+    /// Leave timings out (Markdown: the evaluation and ms columns; JSON and CSV: zero), so
+    /// runs compare byte for byte.
+    #[arg(long)]
+    stable: bool,
+
+    /// Also draw every method's keys on one timeline, to this SVG file (one input file).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+
+    #[command(flatten)]
+    search: SearchArgs,
+}
+
+pub(crate) fn run(args: CompareArgs) -> Result<()> {
+    let methods = if args.methods.is_empty() {
+        MethodKind::ALL.to_vec()
+    } else {
+        args.methods
+            .iter()
+            .map(|m| MethodKind::parse(m).map_err(|e| Error::Config(format!("--methods: {e}"))))
+            .collect::<Result<Vec<_>>>()?
+    };
+    let config = CompareConfig {
+        methods,
+        seeds: args.seeds,
+        weight: args.weight,
+        settings: args.search.settings(args.plain)?,
+    };
+    config.validate()?;
+    if let Some(path) = &args.plot {
+        svg_path("--plot", path)?;
+        if args.inputs.len() > 1 {
+            return Err(Error::Config(
+                "compare --plot takes a single input file".into(),
+            ));
+        }
+    }
+    let clips = args
+        .inputs
+        .iter()
+        .map(|p| bvh::load(p))
+        .collect::<Result<Vec<Clip>>>()?;
+    let mut comparison = compare::compare(&clips, &config)?;
+    if args.stable {
+        comparison.leave_out_timings();
+    }
+    if let Some(path) = &args.plot {
+        let file = &comparison.files[0];
+        let rows: Vec<(String, Vec<usize>)> = file
+            .methods
+            .iter()
+            .map(|m| (m.method.clone(), m.runs[0].keyframes.clone()))
+            .collect();
+        let title = format!("{}: keys of every method (seed 0)", file.file);
+        let svg = gwo_keys::plot::methods_timeline(&title, file.frames, &rows)?;
+        write_atomic(path, svg.as_bytes())?;
+    }
+    let text = match args.format {
+        Format::Markdown => table::markdown_with(&comparison, !args.stable),
+        Format::Csv => table::csv(&comparison),
+        Format::Json => super::json_line(&comparison),
+    };
+    emit(args.output.as_ref(), text.as_bytes())
+}

@@ -1,0 +1,157 @@
+//! `gwo-keys info`: what a BVH file holds, and what `extract` will warn about.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::emit;
+use gwo_keys::bvh::{self, Clip};
+use gwo_keys::prepare::{Preparation, Prepared};
+use gwo_keys::{Error, Result, kinematics};
+
+#[derive(Debug, Args)]
+pub(crate) struct InfoArgs {
+    /// BVH file to read.
+    input: PathBuf,
+
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+
+    /// Also give the world position of every joint and End Site at this frame.
+    #[arg(long, value_name = "N")]
+    frame: Option<usize>,
+}
+
+pub(crate) fn run(args: InfoArgs) -> Result<()> {
+    let clip = bvh::load(&args.input)?;
+    // The warnings extract gives with its default preparation.
+    let prepared = Prepared::new(&clip, &Preparation::default())?;
+    let mut warnings = clip.warnings.clone();
+    warnings.extend(prepared.warnings.iter().cloned());
+    let positions = match args.frame {
+        Some(frame) if frame >= clip.motion.frames() => {
+            return Err(Error::Config(format!(
+                "--frame must be below {} (the clip's frame count), got {frame}",
+                clip.motion.frames()
+            )));
+        }
+        Some(frame) => {
+            let pose = kinematics::pose(&clip.skeleton, clip.motion.frame(frame));
+            let names = kinematics::point_names(&clip.skeleton);
+            Some((frame, names.into_iter().zip(pose).collect::<Vec<_>>()))
+        }
+        None => None,
+    };
+    let text = if args.json {
+        let mut v = info_json(&clip, &warnings);
+        if let Some((frame, points)) = positions {
+            let points: serde_json::Map<String, serde_json::Value> = points
+                .into_iter()
+                .map(|(n, p)| (n, serde_json::json!([p.x, p.y, p.z])))
+                .collect();
+            v["frame"] = serde_json::json!(frame);
+            v["positions"] = serde_json::Value::Object(points);
+        }
+        super::json_line(&v)
+    } else {
+        let mut text = info_text(&clip, &warnings);
+        if let Some((frame, points)) = positions {
+            text.push_str(&format!("positions at frame {frame} (file units):\n"));
+            for (name, p) in points {
+                text.push_str(&format!(
+                    "  {name:<24} {:>12.4} {:>12.4} {:>12.4}\n",
+                    p.x, p.y, p.z
+                ));
+            }
+        }
+        text
+    };
+    emit(None, text.as_bytes())
+}
+
+fn rotation_orders(clip: &Clip) -> Vec<(String, usize)> {
+    let mut orders: std::collections::BTreeMap<String, usize> = Default::default();
+    for j in 0..clip.skeleton.joints.len() {
+        let order = clip.skeleton.rotation_order(j);
+        if !order.is_empty() {
+            *orders.entry(order).or_default() += 1;
+        }
+    }
+    orders.into_iter().collect()
+}
+
+fn info_json(clip: &Clip, warnings: &[String]) -> serde_json::Value {
+    let joints: Vec<serde_json::Value> = clip
+        .skeleton
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(j, joint)| {
+            serde_json::json!({
+                "name": joint.name,
+                "parent": joint.parent.map(|p| clip.skeleton.joints[p].name.clone()),
+                "channels": joint.channels.iter().map(|c| c.name()).collect::<Vec<_>>(),
+                "rotation_order": clip.skeleton.rotation_order(j),
+                "end_site": joint.end_site.is_some(),
+            })
+        })
+        .collect();
+    let orders: serde_json::Map<String, serde_json::Value> = rotation_orders(clip)
+        .into_iter()
+        .map(|(o, n)| (o, serde_json::json!(n)))
+        .collect();
+    serde_json::json!({
+        "file": clip.path.display().to_string(),
+        "joints": clip.skeleton.joints.len(),
+        "end_sites": clip.skeleton.end_site_count(),
+        "channels": clip.motion.channels(),
+        "frames": clip.motion.frames(),
+        "header_frames": clip.header_frames,
+        "frame_time": clip.frame_time,
+        "duration_s": clip.frame_time * clip.motion.frames() as f64,
+        "rotation_orders": orders,
+        "joint_list": joints,
+        "warnings": warnings,
+        "version": gwo_keys::VERSION,
+    })
+}
+
+fn info_text(clip: &Clip, warnings: &[String]) -> String {
+    let s = &clip.skeleton;
+    let roots: Vec<&str> = s.roots().map(|j| j.name.as_str()).collect();
+    let orders: Vec<String> = rotation_orders(clip)
+        .into_iter()
+        .map(|(o, n)| format!("{o} x{n}"))
+        .collect();
+    let mut out = String::new();
+    let frames = clip.motion.frames();
+    out.push_str(&format!("file:        {}\n", clip.path.display()));
+    out.push_str(&format!(
+        "joints:      {} ({} with End Site), root {}\n",
+        s.joints.len(),
+        s.end_site_count(),
+        roots.join(", ")
+    ));
+    out.push_str(&format!("channels:    {}\n", clip.motion.channels()));
+    out.push_str(&format!("rotations:   {}\n", orders.join(", ")));
+    out.push_str(&format!("frames:      {frames}"));
+    if clip.header_frames != frames as u64 {
+        out.push_str(&format!(" (header says {})", clip.header_frames));
+    }
+    out.push('\n');
+    out.push_str(&format!(
+        "frame time:  {} s ({:.3} fps), duration {:.3} s\n",
+        clip.frame_time,
+        1.0 / clip.frame_time,
+        clip.frame_time * frames as f64
+    ));
+    if warnings.is_empty() {
+        out.push_str("warnings:    none\n");
+    } else {
+        for w in warnings {
+            out.push_str(&format!("warning:     {w}\n"));
+        }
+    }
+    out
+}

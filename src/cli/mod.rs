@@ -1,0 +1,131 @@
+//! Command-line interface: clap definitions, turned into the library's
+//! validated configs, one file per subcommand.
+//!
+//! Nothing below a subcommand's `run` sees a clap type. Output goes to
+//! stdout or, with `-o`, to a file written atomically; errors are returned
+//! for `main` to print as one line.
+
+mod args;
+mod batch;
+mod compare;
+mod extract;
+mod info;
+mod plot;
+mod reconstruct;
+mod score;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use clap::{Parser, Subcommand};
+
+use gwo_keys::output::write_atomic;
+use gwo_keys::{Error, Result};
+
+/// Exit status of a run that could not finish for reasons not the input's
+/// (e.g. the output file cannot be written).
+pub const EXIT_FAILURE: u8 = 1;
+/// Exit status for bad input: an unreadable or malformed file, or a bad flag.
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit status when some clips of a batch failed.
+pub const EXIT_SOME_FAILED: u8 = 3;
+/// Exit status when `score` finds keys over a threshold.
+pub const EXIT_OVER_THRESHOLD: u8 = 4;
+/// Exit status when a batch was stopped by SIGINT or SIGTERM.
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+/// Keyframe extraction for BVH motion capture (binary Grey Wolf Optimizer and the exact optimum).
+#[derive(Debug, Parser)]
+#[command(name = "gwo-keys", version, about, long_about = None)]
+pub struct Cli {
+    /// Worker threads for scoring (0 = one per core). Results do not depend on it.
+    #[arg(long, global = true, default_value_t = 0, value_name = "N")]
+    threads: usize,
+
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Extract keyframes from BVH files: one file gives a JSON object, several (or -r folders) JSON Lines.
+    Extract(extract::ExtractArgs),
+    /// Score stored keys on a clip (the extract report's figures); exit 4 when over a threshold.
+    Score(score::ScoreArgs),
+    /// Show a BVH file's joints, channels, frames, frame time and warnings.
+    Info(info::InfoArgs),
+    /// Run every method on BVH files and print the paper's Tables 1 and 2 and an optimizer fitness table.
+    Compare(compare::CompareArgs),
+    /// Rebuild a full-length BVH from a clip and its keys (as written by extract).
+    Reconstruct(reconstruct::ReconstructArgs),
+    /// Draw the key poses as stick figures above a timeline of error and speed, as SVG.
+    Plot(plot::PlotArgs),
+}
+
+/// Runs a parsed command line; returns the exit status of a run that did not fail outright.
+pub fn run(cli: Cli) -> Result<u8> {
+    let threads = match &cli.command {
+        Command::Extract(args) => args.jobs().unwrap_or(cli.threads),
+        _ => cli.threads,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Config(format!("--threads/--jobs: {e}")))?;
+    pool.install(|| match cli.command {
+        Command::Extract(args) => extract::run(args),
+        Command::Score(args) => score::run(args),
+        Command::Info(args) => info::run(args).map(|()| 0),
+        Command::Compare(args) => compare::run(args).map(|()| 0),
+        Command::Reconstruct(args) => reconstruct::run(args).map(|()| 0),
+        Command::Plot(args) => plot::run(args).map(|()| 0),
+    })
+}
+
+/// Writes to `path` atomically, or to stdout.
+fn emit(path: Option<&PathBuf>, bytes: &[u8]) -> Result<()> {
+    match path {
+        Some(path) => write_atomic(path, bytes),
+        None => {
+            let mut out = std::io::stdout().lock();
+            out.write_all(bytes)
+                .and_then(|()| out.flush())
+                .map_err(|e| Error::write(Path::new("<stdout>"), &e))
+        }
+    }
+}
+
+/// A one-line JSON document.
+fn json_line(value: &impl serde::Serialize) -> String {
+    let mut s = serde_json::to_string(value).expect("reports serialise");
+    s.push('\n');
+    s
+}
+
+/// Refuses an output that is one of the inputs.
+fn refuse_overwrite(input: &Path, outputs: &[&PathBuf]) -> Result<()> {
+    let canon = std::fs::canonicalize(input).ok();
+    for out in outputs {
+        if canon.is_some() && std::fs::canonicalize(out).ok() == canon {
+            return Err(Error::Config(format!(
+                "{} is the input; refusing to overwrite it",
+                out.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a picture file whose name says it is not SVG.
+fn svg_path(flag: &str, path: &Path) -> Result<()> {
+    let svg = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    if !svg {
+        return Err(Error::Config(format!(
+            "{flag} {}: the picture is SVG; give the file a .svg name",
+            path.display()
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,62 @@
+//! `gwo-keys plot`: the key poses as stick figures above a timeline, as SVG.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::args::choice;
+use super::{emit, svg_path};
+use gwo_keys::Result;
+use gwo_keys::bvh::{self, Clip};
+use gwo_keys::interpolate::Interpolation;
+use gwo_keys::keyfile::StoredKeys;
+use gwo_keys::plot::View;
+
+#[derive(Debug, Args)]
+pub(crate) struct PlotArgs {
+    /// BVH file the keys belong to.
+    input: PathBuf,
+
+    /// Keys: a JSON report from extract (its `keyframes`) or a JSON array of frame indices.
+    #[arg(long, value_name = "FILE")]
+    keys: PathBuf,
+
+    /// Write the SVG here (atomically) instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+
+    /// Plane of the stick figures.
+    #[arg(long, value_parser = choice::<View>(), default_value = "auto")]
+    view: View,
+
+    /// How frames between keys are rebuilt for the error curve.
+    #[arg(long, value_parser = choice::<Interpolation>(), default_value = "linear")]
+    interp: Interpolation,
+}
+
+pub(crate) fn run(args: PlotArgs) -> Result<()> {
+    if let Some(path) = &args.output {
+        svg_path("-o", path)?;
+    }
+    let clip = bvh::load(&args.input)?;
+    let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
+    let svg = sheet(&clip, &stored.keys, args.interp, args.view)?;
+    emit(args.output.as_ref(), svg.as_bytes())
+}
+
+/// The contact sheet of `keys`, over the frames from the first key to the
+/// last (the range of a ranged report).
+pub(super) fn sheet(
+    clip: &Clip,
+    keys: &[usize],
+    interp: Interpolation,
+    view: View,
+) -> Result<String> {
+    let (start, end) = (keys[0], keys[keys.len() - 1]);
+    if start == 0 && end + 1 == clip.motion.frames() {
+        return gwo_keys::plot::keyframe_sheet(clip, keys, interp, view);
+    }
+    let local: Vec<usize> = keys.iter().map(|k| k - start).collect();
+    let range = clip.with_motion(clip.motion.between(start, end));
+    gwo_keys::plot::keyframe_sheet(&range, &local, interp, view)
+}

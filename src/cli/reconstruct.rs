@@ -1,0 +1,69 @@
+//! `gwo-keys reconstruct`: a full-length BVH rebuilt from a clip and its keys.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::args::choice;
+use super::{emit, refuse_overwrite};
+use gwo_keys::Result;
+use gwo_keys::bvh;
+use gwo_keys::interpolate::{Interpolation, reconstruct_with};
+use gwo_keys::keyfile::StoredKeys;
+
+#[derive(Debug, Args)]
+pub(crate) struct ReconstructArgs {
+    /// BVH file the keys were extracted from.
+    input: PathBuf,
+
+    /// Keys: a JSON report from extract (its `keyframes`) or a JSON array of frame indices.
+    #[arg(long, value_name = "FILE")]
+    keys: PathBuf,
+
+    /// Write the BVH here (atomically) instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+
+    /// How frames between keys are rebuilt.
+    #[arg(long, value_parser = choice::<Interpolation>(), default_value = "linear")]
+    interp: Interpolation,
+}
+
+pub(crate) fn run(args: ReconstructArgs) -> Result<()> {
+    refuse_overwrite(&args.input, &args.output.iter().collect::<Vec<_>>())?;
+    let clip = bvh::load(&args.input)?;
+    let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
+    warn_outside(&stored, &args.keys.display().to_string());
+    let rebuilt = reconstruct_with(
+        &clip.motion,
+        &clip.skeleton,
+        &stored.spanning(),
+        args.interp,
+    );
+    let text = bvh::to_bvh_string(&clip.skeleton, &rebuilt, clip.frame_time);
+    emit(args.output.as_ref(), text.as_bytes())
+}
+
+/// Says which frames keys that do not span the clip leave as they are.
+pub(super) fn warn_outside(stored: &StoredKeys, name: &str) {
+    let parts: Vec<String> = stored
+        .outside()
+        .iter()
+        .map(|(a, b)| {
+            if a == b {
+                format!("{a}")
+            } else {
+                format!("{a}..={b}")
+            }
+        })
+        .collect();
+    if !parts.is_empty() {
+        eprintln!(
+            "warning: {name}: the keys cover frames {}..={} of {}; frames {} are copied unchanged",
+            stored.keys[0],
+            stored.keys[stored.keys.len() - 1],
+            stored.frames,
+            parts.join(" and ")
+        );
+    }
+}

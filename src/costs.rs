@@ -1,0 +1,273 @@
+//! Segment costs: what a segment between two keys costs in the chosen
+//! metric, with the segments that jump a locked frame forbidden.
+//!
+//! [`Costs`] is the one oracle every method and solver asks, whatever the
+//! metric: a segment's cost, that cost only as far as it stays under a bound
+//! (so the exact solver can refute long segments early), whether a segment
+//! keeps every frame within a tolerance, the largest per-frame error of a key
+//! set, and whether the exact solver can afford the clip. The metrics
+//! themselves live in [`crate::segment`] (channels, prefix sums) and
+//! [`crate::positions`] (joint positions after forward kinematics).
+
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::locks::Locks;
+use crate::positions::{self, PositionCosts};
+use crate::segment::SegmentCosts;
+
+/// Clips above this many frames need a gap limit for the exact solver.
+pub const UNBOUNDED_LIMIT: usize = 20_000;
+
+/// Clips above this many frames need a gap limit for the exact solver when
+/// long segments are rebuilt frame by frame (`--metric positions`).
+pub const UNBOUNDED_ON_DEMAND_LIMIT: usize = 5_000;
+
+/// The error measure, as segment costs (sums over a segment's interior
+/// frames), with the segments that jump a locked frame forbidden.
+#[derive(Debug, Clone)]
+pub struct Costs {
+    measure: Measure,
+    locks: Option<Arc<Locks>>,
+}
+
+/// The segment cost tables of one metric.
+#[derive(Debug, Clone)]
+pub enum Measure {
+    /// Squared channel-space interpolation error (the paper's E).
+    Channels(SegmentCosts),
+    /// Squared joint-position error after forward kinematics.
+    Positions(PositionCosts),
+}
+
+/// Per-thread scratch space for [`Costs::bounded_cost`] and [`Costs::cost_within`].
+#[derive(Debug, Default)]
+pub struct Work {
+    positions: Option<positions::Workspace>,
+}
+
+impl Costs {
+    /// Costs of `measure`, no frame locked.
+    pub fn new(measure: Measure) -> Self {
+        Costs {
+            measure,
+            locks: None,
+        }
+    }
+
+    /// These costs with segments longer than `gap` frames forbidden too.
+    pub fn with_max_gap(mut self, gap: usize) -> Self {
+        self.measure = match self.measure {
+            Measure::Channels(c) => {
+                let limit = c.max_gap().min(gap);
+                Measure::Channels(c.with_max_gap(limit))
+            }
+            Measure::Positions(p) => Measure::Positions(p.with_limit(gap)),
+        };
+        self
+    }
+
+    /// These costs with `locks` forbidding the segments that jump them.
+    pub fn with_locks(mut self, locks: Option<Locks>) -> Self {
+        self.locks = locks.map(Arc::new);
+        self
+    }
+
+    /// Cost of the interior of segment i..j (i < j); infinite when the
+    /// segment is too long or jumps a locked frame.
+    #[inline]
+    pub fn cost(&self, i: usize, j: usize) -> f64 {
+        if self.forbids(i, j) {
+            return f64::INFINITY;
+        }
+        match &self.measure {
+            Measure::Channels(c) => c.cost(i, j),
+            Measure::Positions(p) => p.cost(i, j),
+        }
+    }
+
+    /// Whether segment i..j jumps a locked frame.
+    #[inline]
+    fn forbids(&self, i: usize, j: usize) -> bool {
+        self.locks.as_ref().is_some_and(|l| l.jumps(i, j))
+    }
+
+    /// The cost of i..j when it is at most `bound`, else `None` (also for a
+    /// forbidden segment); when `Some`, equal to [`Self::cost`]. Segments
+    /// rebuilt frame by frame stop as soon as they are certainly over the bound.
+    pub fn bounded_cost(&self, i: usize, j: usize, bound: f64, work: &mut Work) -> Option<f64> {
+        if self.forbids(i, j) {
+            return None;
+        }
+        match &self.measure {
+            Measure::Channels(c) => {
+                let cost = c.cost(i, j);
+                (cost <= bound).then_some(cost)
+            }
+            Measure::Positions(p) => {
+                let w = work.positions.get_or_insert_with(|| p.workspace());
+                p.bounded_cost(i, j, bound, w)
+            }
+        }
+    }
+
+    /// The cost of i..j when the segment is allowed and none of its interior
+    /// frames has a per-frame error (see [`Self::largest_frame_error`]) above
+    /// `tolerance`, else `None`. Frames are checked coarse to fine, so a
+    /// segment that fails usually fails after a frame or two.
+    pub fn cost_within(&self, i: usize, j: usize, tolerance: f64, work: &mut Work) -> Option<f64> {
+        if j - i > self.max_gap() || self.forbids(i, j) {
+            return None;
+        }
+        match &self.measure {
+            Measure::Channels(c) => {
+                let limit = tolerance * tolerance;
+                let within = coarse_to_fine(j - i).all(|k| c.frame_error(i, j, i + k) <= limit);
+                within.then(|| c.cost(i, j))
+            }
+            Measure::Positions(p) => {
+                let w = work.positions.get_or_insert_with(|| p.workspace());
+                p.cost_within(i, j, tolerance, w)
+            }
+        }
+    }
+
+    /// The largest per-frame error of sorted `keys` and its frame: the
+    /// length of the channel error vector |F(n) - F'(n)|, or with the
+    /// positions metric the largest single joint displacement.
+    pub fn largest_frame_error(&self, keys: &[usize]) -> (f64, usize) {
+        let (mut largest, mut at) = (0.0f64, keys.first().copied().unwrap_or(0));
+        let mut work = self.work();
+        for w in keys.windows(2) {
+            let (e, n) = match &self.measure {
+                Measure::Channels(c) => {
+                    let (e, n) = (w[0] + 1..w[1])
+                        .map(|n| (c.frame_error(w[0], w[1], n), n))
+                        .fold((0.0f64, 0), |b, x| if x.0 > b.0 { x } else { b });
+                    (e.sqrt(), n)
+                }
+                Measure::Positions(p) => {
+                    let ws = work.positions.get_or_insert_with(|| p.workspace());
+                    p.largest_in(w[0], w[1], ws)
+                }
+            };
+            if e > largest {
+                (largest, at) = (e, n);
+            }
+        }
+        (largest, at)
+    }
+
+    /// Per-frame errors up to this are rounding, not error: 1e-10 of the
+    /// largest (centred) channel value, or of the largest joint coordinate.
+    pub fn noise_floor(&self) -> f64 {
+        match &self.measure {
+            Measure::Channels(c) => 1e-10 * (1.0 + c.largest_value()),
+            Measure::Positions(p) => p.noise(),
+        }
+    }
+
+    /// Refuses an exact solve this clip cannot afford without a gap limit:
+    /// O(N^2) segment costs above [`UNBOUNDED_LIMIT`] frames, and segments
+    /// rebuilt frame by frame above [`UNBOUNDED_ON_DEMAND_LIMIT`].
+    pub fn check_exact_size(&self) -> Result<()> {
+        let n = self.frames();
+        let unlimited = self.max_gap() >= n;
+        if self.evaluates_on_demand() && unlimited && n > UNBOUNDED_ON_DEMAND_LIMIT {
+            return Err(Error::Config(format!(
+                "the exact solver with --metric positions rebuilds frames for every pair of frames and \
+                 this clip has {n} frames (at most {UNBOUNDED_ON_DEMAND_LIMIT}): give --max-gap G for an \
+                 answer exact within it"
+            )));
+        }
+        if n > UNBOUNDED_LIMIT && unlimited {
+            return Err(Error::Config(format!(
+                "the exact solver is O(N^2) and this clip has {n} frames: give --max-gap G \
+                 (the longest distance between keys, e.g. 1000) for an answer exact within it"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Whether long segments are evaluated frame by frame when asked (so a
+    /// solver should bound them, [`Self::bounded_cost`]) rather than looked up.
+    pub fn evaluates_on_demand(&self) -> bool {
+        match &self.measure {
+            Measure::Channels(_) => false,
+            Measure::Positions(p) => p.max_gap() == usize::MAX,
+        }
+    }
+
+    /// Fresh scratch space for one thread.
+    pub fn work(&self) -> Work {
+        Work::default()
+    }
+
+    /// The metric's tables.
+    pub fn measure(&self) -> &Measure {
+        &self.measure
+    }
+
+    /// The locked frames, if any.
+    pub fn locks(&self) -> Option<&Locks> {
+        self.locks.as_deref()
+    }
+
+    /// Number of frames N.
+    pub fn frames(&self) -> usize {
+        match &self.measure {
+            Measure::Channels(c) => c.frames(),
+            Measure::Positions(p) => p.frames(),
+        }
+    }
+
+    /// Sum of segment costs over consecutive keys.
+    pub fn total(&self, keys: &[usize]) -> f64 {
+        keys.windows(2).map(|w| self.cost(w[0], w[1])).sum()
+    }
+
+    /// Longest allowed segment (`usize::MAX`: no limit).
+    pub fn max_gap(&self) -> usize {
+        match &self.measure {
+            Measure::Channels(c) => c.max_gap(),
+            Measure::Positions(p) => p.max_gap(),
+        }
+    }
+
+    /// The metric's name in reports.
+    pub fn metric(&self) -> &'static str {
+        match &self.measure {
+            Measure::Channels(_) => "channels",
+            Measure::Positions(_) => "positions",
+        }
+    }
+}
+
+/// The interior offsets 1..len of a segment, the middle first, then the
+/// quarters, and so on.
+pub fn coarse_to_fine(len: usize) -> impl Iterator<Item = usize> {
+    let top = len.next_power_of_two() / 2;
+    std::iter::successors((top > 0).then_some(top), |&s| (s > 1).then_some(s / 2)).flat_map(
+        move |stride| {
+            let step = if stride == top { stride } else { 2 * stride };
+            (stride..len).step_by(step.max(1))
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn coarse_to_fine_visits_every_interior_offset_once() {
+        for len in 0..40 {
+            let mut seen: Vec<usize> = coarse_to_fine(len).collect();
+            if len >= 2 {
+                assert_eq!(seen[0], len.next_power_of_two() / 2, "{len}");
+            }
+            seen.sort_unstable();
+            assert_eq!(seen, (1..len).collect::<Vec<_>>(), "{len}");
+        }
+    }
+}

@@ -1,0 +1,279 @@
+//! Every selection method by name: what it is, whether it chooses its own
+//! key count, and how to build it from the settings.
+//!
+//! This is the one list the CLI, `extract` and `compare` read, so adding a
+//! method is its own file plus an entry here.
+
+use super::Selector;
+use super::distance_curve::DistanceCurve;
+use super::ga::{self, Ga};
+use super::gwo::{Gwo, Variant};
+use super::optimal::Optimal;
+use super::pso::{self, Pso};
+use super::quaternion::Quaternion;
+use super::saliency::Saliency;
+use super::search::SearchSettings;
+use super::simplify::Simplify;
+use super::uniform::Uniform;
+use crate::error::{Error, Result};
+
+/// A selection method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum MethodKind {
+    /// The binary Grey Wolf Optimizer (the paper's method).
+    Gwo,
+    /// Binary particle swarm optimisation.
+    Pso,
+    /// A binary genetic algorithm.
+    Ga,
+    /// Evenly spaced keys.
+    Uniform,
+    /// Multiscale motion saliency.
+    Saliency,
+    /// Quaternion pose-distance threshold walk.
+    Quaternion,
+    /// Extrema of the distance-to-first-frame curve.
+    DistanceCurve,
+    /// Ramer-Douglas-Peucker curve simplification.
+    Simplify,
+    /// The exact optimum of the same fitness.
+    Optimal,
+}
+
+/// What the registry knows of one method.
+struct Entry {
+    kind: MethodKind,
+    name: &'static str,
+    summary: &'static str,
+    /// A population search: seeded, and it chooses its own count.
+    optimizer: bool,
+}
+
+const ENTRIES: [Entry; 9] = [
+    Entry {
+        kind: MethodKind::Gwo,
+        name: "gwo",
+        summary: "Binary Grey Wolf Optimizer (the paper's method)",
+        optimizer: true,
+    },
+    Entry {
+        kind: MethodKind::Pso,
+        name: "pso",
+        summary: "Binary particle swarm optimisation, same fitness",
+        optimizer: true,
+    },
+    Entry {
+        kind: MethodKind::Ga,
+        name: "ga",
+        summary: "Binary genetic algorithm, same fitness",
+        optimizer: true,
+    },
+    Entry {
+        kind: MethodKind::Uniform,
+        name: "uniform",
+        summary: "K evenly spaced keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::Saliency,
+        name: "saliency",
+        summary: "Multiscale motion saliency (Halit and Capin 2011), K keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::Quaternion,
+        name: "quaternion",
+        summary: "Quaternion pose-distance threshold walk (Li et al. 2015), K keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::DistanceCurve,
+        name: "distance-curve",
+        summary: "Most prominent extrema of the distance-to-first-frame curve, K keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::Simplify,
+        name: "simplify",
+        summary: "Ramer-Douglas-Peucker curve simplification (Lim and Thalmann 2001), K keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::Optimal,
+        name: "optimal",
+        summary: "The exact minimum of the same fitness (or of the error, with a count)",
+        optimizer: false,
+    },
+];
+
+/// The settings every method may draw on; each takes what it needs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MethodSettings {
+    /// What GWO, PSO and GA share: size, iterations, seed, start, refinement.
+    pub search: SearchSettings,
+    /// GWO's binary position update.
+    pub variant: Variant,
+    /// PSO's velocity update.
+    pub pso: pso::Coefficients,
+    /// GA's operators.
+    pub ga: ga::Operators,
+}
+
+impl MethodSettings {
+    /// The optimizers as published: half the frames keyed at start, no refinement.
+    pub fn paper() -> Self {
+        MethodSettings {
+            search: SearchSettings::paper(),
+            ..MethodSettings::default()
+        }
+    }
+
+    /// These settings with another seed.
+    pub fn with_seed(&self, seed: u64) -> Self {
+        MethodSettings {
+            search: self.search.with_seed(seed),
+            ..self.clone()
+        }
+    }
+
+    /// Checks the settings `kind` uses; messages name the flag.
+    pub fn validate(&self, kind: MethodKind) -> Result<()> {
+        match kind {
+            MethodKind::Gwo => self.gwo().validate(),
+            MethodKind::Pso => self.pso().validate(),
+            MethodKind::Ga => self.ga().validate(),
+            _ => Ok(()),
+        }
+    }
+
+    /// GWO with these settings.
+    pub fn gwo(&self) -> Gwo {
+        Gwo {
+            search: self.search.clone(),
+            variant: self.variant,
+        }
+    }
+
+    /// PSO with these settings.
+    pub fn pso(&self) -> Pso {
+        Pso {
+            search: self.search.clone(),
+            coefficients: self.pso.clone(),
+        }
+    }
+
+    /// GA with these settings.
+    pub fn ga(&self) -> Ga {
+        Ga {
+            search: self.search.clone(),
+            operators: self.ga.clone(),
+        }
+    }
+}
+
+impl MethodKind {
+    /// Every method, in the order tables list them.
+    pub const ALL: [MethodKind; 9] = [
+        MethodKind::Gwo,
+        MethodKind::Pso,
+        MethodKind::Ga,
+        MethodKind::Uniform,
+        MethodKind::Saliency,
+        MethodKind::Quaternion,
+        MethodKind::DistanceCurve,
+        MethodKind::Simplify,
+        MethodKind::Optimal,
+    ];
+
+    fn entry(self) -> &'static Entry {
+        ENTRIES
+            .iter()
+            .find(|e| e.kind == self)
+            .expect("every method has an entry")
+    }
+
+    /// The name used by `--method` and in reports.
+    pub fn name(self) -> &'static str {
+        self.entry().name
+    }
+
+    /// One line for `--help`.
+    pub fn summary(self) -> &'static str {
+        self.entry().summary
+    }
+
+    /// A population search (GWO, PSO, GA): it draws on a seed, and chooses
+    /// its own key count by the fitness.
+    pub fn is_optimizer(self) -> bool {
+        self.entry().optimizer
+    }
+
+    /// Whether, without a count, the method chooses its own (by the
+    /// fitness); the others then use the exact optimum's count.
+    pub fn chooses_count(self) -> bool {
+        self.is_optimizer() || self == MethodKind::Optimal
+    }
+
+    /// The method named `name`; the error lists the choices.
+    pub fn parse(name: &str) -> Result<MethodKind> {
+        ENTRIES
+            .iter()
+            .find(|e| e.name == name)
+            .map(|e| e.kind)
+            .ok_or_else(|| {
+                Error::Config(format!(
+                    "unknown method '{name}' (choose from {})",
+                    Self::names().join(", ")
+                ))
+            })
+    }
+
+    /// Every method's name, in table order.
+    pub fn names() -> Vec<&'static str> {
+        Self::ALL.iter().map(|m| m.name()).collect()
+    }
+
+    /// The method, ready to run: with `count`, count-driven methods (and the
+    /// exact solver) keep exactly that many keys; the optimizers ignore it
+    /// (their result is brought to the count afterwards).
+    pub fn build(self, settings: &MethodSettings, count: Option<usize>) -> Box<dyn Selector> {
+        match self {
+            MethodKind::Gwo => Box::new(settings.gwo()),
+            MethodKind::Pso => Box::new(settings.pso()),
+            MethodKind::Ga => Box::new(settings.ga()),
+            MethodKind::Uniform => Box::new(Uniform { count }),
+            MethodKind::Saliency => Box::new(Saliency { count }),
+            MethodKind::Quaternion => Box::new(Quaternion { count }),
+            MethodKind::DistanceCurve => Box::new(DistanceCurve { count }),
+            MethodKind::Simplify => Box::new(Simplify { count }),
+            MethodKind::Optimal => Box::new(Optimal { count }),
+        }
+    }
+}
+
+impl std::fmt::Display for MethodKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_method_is_listed_once_and_builds_under_its_name() {
+        assert_eq!(ENTRIES.len(), MethodKind::ALL.len());
+        for (kind, entry) in MethodKind::ALL.iter().zip(&ENTRIES) {
+            assert_eq!(*kind, entry.kind, "table order");
+            assert_eq!(MethodKind::parse(kind.name()).unwrap(), *kind);
+            let built = kind.build(&MethodSettings::default(), Some(3));
+            assert_eq!(built.name(), kind.name());
+        }
+        assert_eq!(
+            MethodKind::parse("wolf").unwrap_err().to_string(),
+            "unknown method 'wolf' (choose from gwo, pso, ga, uniform, saliency, quaternion, \
+             distance-curve, simplify, optimal)"
+        );
+    }
+}

@@ -1,0 +1,186 @@
+//! The continuity bound that lets a long segment be refuted after a few
+//! rebuilt frames: how far a frame's error can change from one frame to the
+//! next, from the original points' steps and the rebuilt pose's drift.
+
+use glam::DVec3;
+
+use super::Workspace;
+use super::model::Model;
+use crate::interpolate::Interpolation;
+
+impl Model {
+    /// The cost of i..j if at most `bound` (summed in frame order, as
+    /// [`Self::segment`]), else `None`.
+    ///
+    /// Write D(n) for the length of frame n's error vector E(n) (all points'
+    /// displacements stacked), so the cost is the sum of D(n)^2. From one
+    /// frame to the next, |D(n+1) - D(n)| <= |E(n+1) - E(n)|, which is at
+    /// most the original points' move relative to the first root
+    /// (`relative_steps`), plus sqrt(points) times the gap between that
+    /// root's move and its lerped move v, plus the rebuilt points' drift
+    /// from v (see [`Self::rate`]). Frames are rebuilt at the middle, then the quarters,
+    /// and so on; after each level every frame not rebuilt yet gets the lower
+    /// bound max(0, D(s) - that distance) from its two nearest rebuilt frames
+    /// s, and the sum of exact and bounded terms is compared with `bound`.
+    pub(super) fn bounded_segment(
+        &self,
+        i: usize,
+        j: usize,
+        bound: f64,
+        w: &mut Workspace,
+    ) -> Option<f64> {
+        let len = j - i;
+        let drift = self.rate(i, j, w);
+        w.errors.clear();
+        w.errors.resize(len + 1, f64::NAN);
+        w.errors[0] = 0.0;
+        w.errors[len] = 0.0;
+        let mut stride = len.next_power_of_two() / 2;
+        let mut first = true;
+        while stride >= 1 {
+            let step = if first { stride } else { 2 * stride };
+            let mut offset = stride;
+            while offset < len {
+                let e = self.frame_error(i, j, i + offset, w);
+                w.errors[offset] = e;
+                offset += step;
+            }
+            first = false;
+            if stride > 1 && self.exceeds(i, drift, w, bound) {
+                return None;
+            }
+            stride /= 2;
+        }
+        let total: f64 = w.errors[1..len].iter().sum();
+        (total <= bound).then_some(total)
+    }
+
+    /// Whether the segment starting at `i` certainly costs more than `bound`:
+    /// the sum over its interior of the squared errors where known
+    /// (`errors[offset]`, NaN where not) and, where not, of the squared
+    /// continuity bound from the nearest known frames on either side.
+    fn exceeds(&self, i: usize, drift: (DVec3, f64), w: &mut Workspace, bound: f64) -> bool {
+        let (v, rate) = drift;
+        let len = w.errors.len() - 1;
+        let root_weight = (self.points as f64).sqrt();
+        // How much D can change from frame i + s to i + s + 1.
+        // Relative margin, plus an absolute one for the rounding of positions
+        // (about 1e-16 of their size) when the steps themselves are near 0.
+        let step = |s: usize| {
+            (self.relative_steps[i + s]
+                + root_weight * (self.root_steps[i + s] - v).length()
+                + rate)
+                * (1.0 + 1e-9)
+                + self.slack
+        };
+        // Compared against the sum with a margin, so rounding cannot refute a segment that fits.
+        let limit = bound * (1.0 + 1e-9);
+        let errors = &w.errors;
+        let lows = &mut w.lows;
+        let mut total = 0.0;
+        let mut left = 0;
+        while left < len {
+            let right = (left + 1..=len)
+                .find(|&k| !errors[k].is_nan())
+                .expect("the last frame is known");
+            let (da, db) = (errors[left].sqrt(), errors[right].sqrt());
+            // The bound from the left falls with m and the one from the right
+            // rises, so each is positive on one stretch at its own end.
+            lows.clear();
+            let mut reach = da;
+            let mut m = left + 1;
+            while m < right {
+                reach -= step(m - 1);
+                if reach <= 0.0 {
+                    break;
+                }
+                lows.push(reach);
+                m += 1;
+            }
+            let mut reach = db;
+            let mut k = right;
+            while k > left + 1 {
+                reach -= step(k - 1);
+                k -= 1;
+                if reach <= 0.0 {
+                    break;
+                }
+                match lows.get_mut(k - left - 1) {
+                    Some(low) => *low = low.max(reach),
+                    None => total += reach * reach,
+                }
+            }
+            total += lows.iter().map(|l| l * l).sum::<f64>();
+            if right < len {
+                total += errors[right];
+            }
+            if total > limit {
+                return true;
+            }
+            left = right;
+        }
+        false
+    }
+
+    /// The rebuilt pose's motion between keys i and j, relative to the
+    /// first root's: that root moves by the constant `v` per frame (it is
+    /// lerped), and every point moves by `v` plus at most `rate` (stacked
+    /// length over all points) from one frame to the next. Every factor of a
+    /// joint's rotation turns by a fixed angle per frame (each Euler angle
+    /// linearly, or the slerp arc), and rotation angles add along the chain,
+    /// so a point's drift is at most (its parent's drift) + (the parent's
+    /// turn) x (its offset) + (its own translation's move).
+    fn rate(&self, i: usize, j: usize, w: &mut Workspace) -> (DVec3, f64) {
+        let joints = self.joints;
+        let per_frame = 1.0 / (j - i) as f64;
+        let (fa, fb) = (self.motion.frame(i), self.motion.frame(j));
+        let v = (self.translations[j * joints] - self.translations[i * joints]) * per_frame;
+        let mut total = 0.0;
+        for (k, joint) in self.skeleton.joints.iter().enumerate() {
+            let (ta, tb) = (
+                self.translations[i * joints + k],
+                self.translations[j * joints + k],
+            );
+            let slerp = self.interp == Interpolation::Slerp && self.slerp_joint[k];
+            let turn = if slerp {
+                let (qa, qb) = (
+                    self.rotations[i * joints + k],
+                    self.rotations[j * joints + k],
+                );
+                // The angle of qa^-1 qb, by atan2 (well conditioned near 0,
+                // unlike acos of the dot product). glam blends nearly equal
+                // quaternions linearly, which turns up to about 1e-4 faster
+                // than slerp at mid-segment: allow 1e-3.
+                let d = qa.conjugate() * qb;
+                2.0 * d.xyz().length().atan2(d.w.abs()) * 1.001
+            } else {
+                joint
+                    .channels
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| c.is_rotation())
+                    .map(|(c, _)| {
+                        let col = joint.first_column + c;
+                        (fb[col] - fa[col]).to_radians().abs()
+                    })
+                    .sum()
+            } * per_frame;
+            let shift = ta.distance(tb) * per_frame;
+            let (moved, turned) = match joint.parent {
+                None if k == 0 => (0.0, turn),
+                None => (shift + v.length(), turn),
+                Some(p) => {
+                    let (pm, pt) = w.drift[p];
+                    (pm + pt * ta.length().max(tb.length()) + shift, pt + turn)
+                }
+            };
+            w.drift[k] = (moved, turned);
+            total += moved * moved;
+            if let Some(e) = joint.end_site {
+                let end = moved + turned * DVec3::from_array(e).length();
+                total += end * end;
+            }
+        }
+        (v, total.sqrt() * (1.0 + 1e-9))
+    }
+}
