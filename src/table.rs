@@ -50,39 +50,75 @@ fn count(x: f64) -> String {
 }
 
 fn with_sd(s: Stat, runs: usize, f: impl Fn(f64) -> String) -> String {
-    if runs > 1 {
+    if runs > 1 && s.sd > 0.0 {
         format!("{} ± {}", f(s.mean), f(s.sd).trim_start_matches('+'))
     } else {
         f(s.mean)
     }
 }
 
-fn error_cell(m: &MethodResult, k: usize) -> String {
-    let runs = m.runs.len();
-    let mut cell = format!(
-        "{} ({})",
-        with_sd(m.error, runs, sig),
-        pct(m.excess_percent.mean)
-    );
-    if m.chooses_count || (m.count.mean - k as f64).abs() > 1e-9 {
-        let _ = write!(cell, " [{} keys]", count(m.count.mean));
+/// A method's excess over the exact minimum at its own count, with that
+/// count when it is not K.
+fn excess_cell(m: &MethodResult, k: usize) -> String {
+    let mut cell = with_sd(m.excess_percent, m.runs.len(), pct);
+    if (m.count.mean - k as f64).abs() > 1e-9 {
+        let _ = write!(cell, " [{}]", count(m.count.mean));
     }
     cell
 }
 
-/// The three Markdown tables and a one-line tally of who wins Table 2.
+/// Mean excesses this close count as a tie.
+const TIE: f64 = 1e-9;
+
+/// The methods (not `optimal`) with the lowest mean excess on a file: one
+/// name, or several that tie.
+fn winners(methods: &[MethodResult]) -> Vec<&str> {
+    let candidates: Vec<&MethodResult> = methods.iter().filter(|m| m.method != "optimal").collect();
+    let Some(best) = candidates
+        .iter()
+        .map(|m| m.excess_percent.mean)
+        .min_by(f64::total_cmp)
+    else {
+        return Vec::new();
+    };
+    candidates
+        .iter()
+        .filter(|m| m.excess_percent.mean - best <= TIE * (1.0 + best.abs()))
+        .map(|m| m.method.as_str())
+        .collect()
+}
+
+/// A table's heading row and its alignment row, numbers right-aligned.
+fn header(out: &mut String, first: &[&str], columns: &[String]) {
+    let _ = write!(out, "|");
+    for c in first
+        .iter()
+        .copied()
+        .chain(columns.iter().map(String::as_str))
+    {
+        let _ = write!(out, " {c} |");
+    }
+    let _ = write!(out, "\n|---|");
+    for _ in 1..first.len() + columns.len() {
+        let _ = write!(out, "---:|");
+    }
+    out.push('\n');
+}
+
+/// The Markdown tables and a one-line tally of who wins Table 2.
 pub fn markdown(c: &Comparison) -> String {
     markdown_with(c, true)
 }
 
-/// [`markdown`], optionally without the evaluation and time columns (which
-/// vary from run to run), for golden files.
+/// [`markdown`], optionally without the evaluation and time table (which
+/// varies from run to run), for golden files and `--stable`.
 pub fn markdown_with(c: &Comparison, timings: bool) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "## Table 1: key count found by GWO\n");
-    let _ = writeln!(
-        out,
-        "| file | frames | keys (K) | compression |\n|---|---:|---:|---:|"
+    header(
+        &mut out,
+        &["file", "frames", "keys (K)", "compression"],
+        &[],
     );
     for f in &c.files {
         let _ = writeln!(
@@ -94,24 +130,21 @@ pub fn markdown_with(c: &Comparison, timings: bool) -> String {
             100.0 * f.compression
         );
     }
+    // `optimal` at K is the exact minimum column itself.
+    let shown: Vec<String> = c
+        .methods
+        .iter()
+        .filter(|m| *m != "optimal")
+        .cloned()
+        .collect();
     let _ = writeln!(
         out,
         "\n## Table 2: reconstruction error E at GWO's key count\n\n\
-         Each cell: E, then its excess over the exact minimum error with the same number of keys. \
-         Count-driven methods run with K keys; the optimizers choose their own count, shown in brackets. \
-         Stochastic methods: mean ± sd over {} seeds.\n",
+         Count-driven methods run with K keys; the optimizers choose their own count\n\
+         (Table 2b gives it when it is not K). Stochastic methods: mean over {} seeds.\n",
         c.seeds
     );
-    let _ = write!(out, "| file | K | exact min E at K |");
-    for m in &c.methods {
-        let _ = write!(out, " {m} |");
-    }
-    let _ = write!(out, "\n|---|---:|---:|");
-    for _ in &c.methods {
-        let _ = write!(out, "---|");
-    }
-    out.push('\n');
-    let mut wins: Vec<(String, usize)> = Vec::new();
+    header(&mut out, &["file", "K", "exact min E"], &shown);
     for f in &c.files {
         let _ = write!(
             out,
@@ -120,30 +153,43 @@ pub fn markdown_with(c: &Comparison, timings: bool) -> String {
             f.count,
             sig(f.optimal_error_at_count)
         );
-        for m in &f.methods {
-            let _ = write!(out, " {} |", error_cell(m, f.count));
+        for m in f.methods.iter().filter(|m| m.method != "optimal") {
+            let _ = write!(out, " {} |", sig(m.error.mean));
         }
         out.push('\n');
-        // Lowest mean excess among the non-exact methods wins the file.
-        if let Some(best) = f
-            .methods
-            .iter()
-            .filter(|m| m.method != "optimal")
-            .min_by(|a, b| a.excess_percent.mean.total_cmp(&b.excess_percent.mean))
-        {
-            match wins.iter_mut().find(|w| w.0 == best.method) {
+    }
+    let _ = writeln!(
+        out,
+        "\n## Table 2b: excess of E over the exact minimum error with as many keys\n\n\
+         In brackets: the method's key count, when it is not K. Stochastic methods: mean ± sd.\n"
+    );
+    header(&mut out, &["file"], &shown);
+    let mut wins: Vec<(String, usize)> = Vec::new();
+    for f in &c.files {
+        let _ = write!(out, "| {} |", short(&f.file));
+        for m in f.methods.iter().filter(|m| m.method != "optimal") {
+            let _ = write!(out, " {} |", excess_cell(m, f.count));
+        }
+        out.push('\n');
+        let best = winners(&f.methods);
+        if !best.is_empty() {
+            let key = match best.as_slice() {
+                [one] => one.to_string(),
+                many => format!("tie of {}", many.join(", ")),
+            };
+            match wins.iter_mut().find(|w| w.0 == key) {
                 Some(w) => w.1 += 1,
-                None => wins.push((best.method.clone(), 1)),
+                None => wins.push((key, 1)),
             }
         }
     }
     if !wins.is_empty() {
         wins.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-        let tally: Vec<String> = wins.iter().map(|(m, n)| format!("{m} {n}")).collect();
+        let tally: Vec<String> = wins.iter().map(|(m, n)| format!("{m}: {n}")).collect();
         let _ = writeln!(
             out,
             "\nLowest excess (excluding optimal), files won: {}",
-            tally.join(", ")
+            tally.join("; ")
         );
     }
     let optimizers: Vec<&String> = c
@@ -151,44 +197,37 @@ pub fn markdown_with(c: &Comparison, timings: bool) -> String {
         .iter()
         .filter(|m| MethodKind::parse(m).is_ok_and(MethodKind::is_optimizer))
         .collect();
-    if !optimizers.is_empty() {
-        let _ = writeln!(
-            out,
-            "\n## Fitness of the optimizers (eq. 9, lower is better)\n"
-        );
-        let _ = write!(out, "| file | exact min f |");
-        for m in &optimizers {
-            let _ = write!(out, " {m} f | {m} gap |");
-            if timings {
-                let _ = write!(out, " {m} evals | {m} ms |");
-            }
-        }
-        let _ = write!(out, "\n|---|---:|");
-        for _ in &optimizers {
-            let _ = write!(
-                out,
-                "{}",
-                if timings {
-                    "---:|---:|---:|---:|"
-                } else {
-                    "---:|---:|"
-                }
-            );
+    if optimizers.is_empty() {
+        return out;
+    }
+    let _ = writeln!(
+        out,
+        "\n## Fitness of the optimizers (eq. 9, lower is better)\n\n\
+         Each optimizer's cell: the gap of its fitness to the exact minimum fitness.\n"
+    );
+    let gaps: Vec<String> = optimizers.iter().map(|m| format!("{m} gap")).collect();
+    header(&mut out, &["file", "exact min f"], &gaps);
+    for f in &c.files {
+        let _ = write!(out, "| {} | {} |", short(&f.file), sig(f.optimal_fitness));
+        for m in f.methods.iter().filter(|m| m.chooses_count) {
+            let _ = write!(out, " {} |", with_sd(m.gap_percent, m.runs.len(), pct));
         }
         out.push('\n');
+    }
+    if timings {
+        let _ = writeln!(
+            out,
+            "\n## Cost of the optimizers: fitness evaluations and milliseconds per run\n"
+        );
+        let costs: Vec<String> = optimizers
+            .iter()
+            .flat_map(|m| [format!("{m} evals"), format!("{m} ms")])
+            .collect();
+        header(&mut out, &["file"], &costs);
         for f in &c.files {
-            let _ = write!(out, "| {} | {} |", short(&f.file), sig(f.optimal_fitness));
+            let _ = write!(out, "| {} |", short(&f.file));
             for m in f.methods.iter().filter(|m| m.chooses_count) {
-                let runs = m.runs.len();
-                let _ = write!(
-                    out,
-                    " {} | {} |",
-                    with_sd(m.fitness, runs, sig),
-                    with_sd(m.gap_percent, runs, pct)
-                );
-                if timings {
-                    let _ = write!(out, " {} | {} |", m.evaluations, sig(m.elapsed_ms));
-                }
+                let _ = write!(out, " {} | {} |", m.evaluations, sig(m.elapsed_ms));
             }
             out.push('\n');
         }

@@ -308,8 +308,52 @@ fn levels_match_the_fixed_count_solver_and_suggest_a_knee() {
         );
     }
     assert!(levels.windows(2).all(|w| w[1].error <= w[0].error));
+    // The knee, by its definition: the first count after which one more key
+    // gains less than 1% of the two-key error.
     let knee = r.knee.unwrap();
-    assert!((3..20).contains(&knee), "{knee}");
+    let at = levels.iter().position(|l| l.count == knee).unwrap();
+    let gain = |k: usize| levels[k].error - levels[k + 1].error;
+    assert!(gain(at) < 0.01 * levels[0].error);
+    assert!((0..at).all(|k| gain(k) >= 0.01 * levels[0].error));
+}
+
+#[test]
+fn the_knee_does_not_move_with_the_largest_count_asked_for() {
+    let clip = bvh::load(&fixture("wave.bvh")).unwrap();
+    let knee = |max: usize| {
+        let config = ExtractConfig {
+            levels: Some(max),
+            ..ExtractConfig::new(optimal_method())
+        };
+        extract(&clip, &config).unwrap()
+    };
+    let knees: Vec<Option<usize>> = [20, 50, 100, 200].iter().map(|&m| knee(m).knee).collect();
+    assert!(knees[0].is_some());
+    assert!(knees.iter().all(|k| *k == knees[0]), "{knees:?}");
+    // A table that stops before the knee says so instead of guessing one.
+    let short = knee(8);
+    assert_eq!(short.knee, None);
+    assert!(
+        short
+            .warnings
+            .iter()
+            .any(|w| w.contains("give a larger MAX"))
+    );
+}
+
+#[test]
+fn elapsed_time_counts_the_search_objective_build() {
+    let clip = bvh::load(&fixture("wave.bvh")).unwrap();
+    let config = ExtractConfig {
+        metric: gwo_keys::objective::Metric::Positions,
+        ..ExtractConfig::new(MethodKind::Gwo)
+    };
+    let plan = gwo_keys::plan::Plan::resolve(&clip, &config).unwrap();
+    let outcome = gwo_keys::extract::run(&plan).unwrap();
+    assert!(plan.build_ms > 0.0);
+    assert!(outcome.elapsed_ms >= plan.build_ms);
+    let report = gwo_keys::report::Report::assemble(&plan, &outcome);
+    assert!(report.elapsed_ms.unwrap() >= plan.build_ms - 1e-3);
 }
 
 #[test]

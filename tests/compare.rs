@@ -51,14 +51,56 @@ fn markdown_has_the_three_tables() {
         String::from_utf8_lossy(&out.stderr)
     );
     let text = String::from_utf8(out.stdout).unwrap();
-    for heading in ["## Table 1", "## Table 2", "## Fitness of the optimizers"] {
+    for heading in [
+        "## Table 1",
+        "## Table 2:",
+        "## Table 2b:",
+        "## Fitness of the optimizers",
+        "## Cost of the optimizers",
+    ] {
         assert!(text.contains(heading), "{heading} missing");
     }
     assert!(text.contains("| wave.bvh | 300 |"), "{text}");
     assert!(text.contains(
-        "| file | K | exact min E at K | gwo | pso | ga | uniform | saliency | quaternion | distance-curve | simplify | optimal |"
+        "| file | K | exact min E | gwo | pso | ga | uniform | saliency | quaternion | distance-curve | simplify |"
     ));
-    assert!(text.contains("Lowest excess (excluding optimal), files won:"));
+    // Readable in a terminal: no line wider than 130 characters on these files.
+    let widest = text.lines().map(|l| l.chars().count()).max().unwrap();
+    assert!(widest <= 130, "a line of {widest} characters");
+    // GWO, PSO and GA reach the optimum on every fixture: they tie, and the tally says so.
+    assert!(
+        text.contains("Lowest excess (excluding optimal), files won: tie of gwo, pso, ga: 3"),
+        "{text}"
+    );
+}
+
+#[test]
+fn plot_with_several_files_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("c.svg");
+    let table = dir.path().join("t.md");
+    let out = run(&[
+        "--plot",
+        svg.to_str().unwrap(),
+        "-o",
+        table.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "error: compare --plot takes a single input file\n"
+    );
+    assert!(!svg.exists() && !table.exists());
+}
+
+#[test]
+fn stable_output_is_byte_identical_across_runs_and_threads() {
+    let a = run(&["--stable", "--format", "json"]);
+    let b = run(&["--stable", "--format", "json", "--threads", "1"]);
+    assert!(a.status.success());
+    assert_eq!(a.stdout, b.stdout);
+    let text = run(&["--stable"]);
+    assert!(!String::from_utf8_lossy(&text.stdout).contains("## Cost of the optimizers"));
 }
 
 #[test]
