@@ -1,4 +1,5 @@
-//! The JSON result of one extraction (schema documented in README.md).
+//! The JSON result of one extraction (its schema is docs/report.md), assembled
+//! once from the plan and the outcome of selection.
 //!
 //! Field order is the struct's; optional fields are omitted when absent. The
 //! error, error_max and fitness come from the direct reconstruction in

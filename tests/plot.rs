@@ -157,7 +157,7 @@ fn real_clips_render() {
     }
 }
 
-/// The README's picture: `gwo-keys extract fixtures/wave.bvh --plot tests/golden/wave.svg`,
+/// The README's picture (and the guide's): `gwo-keys extract fixtures/wave.bvh --plot tests/golden/wave.svg`,
 /// kept as a golden file (`GWO_KEYS_BLESS=1 cargo test --release --test plot` regenerates it).
 #[test]
 fn readme_picture_is_current() {

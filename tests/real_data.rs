@@ -233,7 +233,7 @@ fn unlimited_positions_optimum_is_not_beaten_by_the_banded_solver() {
     }
 }
 
-/// The ablation table of README.md ("Quality and speed"): run with
+/// The ablation table of docs/methods.md ("Quality and speed"): run with
 /// `cargo test --release --test real_data -- --ignored --nocapture gap_table`.
 #[test]
 #[ignore = "prints a report; takes about a minute"]
