@@ -17,7 +17,7 @@ use serde::Serialize;
 use crate::bvh::Clip;
 use crate::error::Result;
 use crate::method::optimal;
-use crate::method::registry::{MethodKind, MethodSettings};
+use crate::method::{MethodKind, MethodSettings};
 use crate::method::{Problem, Selector};
 use crate::objective::Objective;
 use crate::report::measure;

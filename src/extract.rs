@@ -8,7 +8,7 @@ use std::time::Instant;
 use crate::bvh::Clip;
 use crate::error::{Error, Result};
 use crate::interpolate::Interpolation;
-use crate::method::registry::{MethodKind, MethodSettings};
+use crate::method::{MethodKind, MethodSettings};
 use crate::method::{Problem, Selection, refine, tolerance};
 use crate::objective::Metric;
 use crate::plan::{Goal, Plan};

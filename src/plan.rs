@@ -14,7 +14,7 @@ use crate::bvh::Clip;
 use crate::error::{Error, Result};
 use crate::extract::{ExtractConfig, Target};
 use crate::interpolate::Interpolation;
-use crate::method::registry::{MethodKind, MethodSettings};
+use crate::method::{MethodKind, MethodSettings};
 use crate::objective::{Metric, Objective};
 use crate::positions::{DEFAULT_SEARCH_GAP, TABLE_LIMIT};
 use crate::prepare::{FileFrame, Prepared, Span};

@@ -20,6 +20,20 @@ pub struct Thresholds {
 }
 
 impl Thresholds {
+    /// Checks the limits; errors name the flag.
+    pub fn validate(&self) -> Result<()> {
+        for (flag, limit) in [("--max-rmse", self.rmse), ("--max-error", self.max_error)] {
+            if let Some(v) = limit
+                && !(v >= 0.0 && v.is_finite())
+            {
+                return Err(crate::Error::Config(format!(
+                    "{flag} must be a finite number of at least 0, got {v}"
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// Why `report` breaks these limits, in one line, or `None` when it keeps them.
     pub fn broken(&self, report: &Report) -> Option<String> {
         let mut why = Vec::new();

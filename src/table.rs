@@ -4,7 +4,7 @@
 use std::fmt::Write;
 
 use crate::compare::{Comparison, MethodResult, Stat};
-use crate::method::registry::MethodKind;
+use crate::method::MethodKind;
 
 /// Four significant digits, plain notation where it reads well.
 fn sig(x: f64) -> String {

@@ -134,7 +134,7 @@ fn compare_plot_has_a_row_per_method() {
         String::from_utf8_lossy(&out.stderr)
     );
     let svg = std::fs::read_to_string(&svg_path).unwrap();
-    for m in gwo_keys::method::registry::MethodKind::names() {
+    for m in gwo_keys::method::MethodKind::names() {
         assert!(svg.lines().any(|l| l.trim() == m), "{m} row missing");
     }
     render(&svg, "wave_compare");

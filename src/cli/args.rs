@@ -9,8 +9,8 @@ use gwo_keys::interpolate::Interpolation;
 use gwo_keys::method::ga::{Crossover, Operators};
 use gwo_keys::method::gwo::Variant;
 use gwo_keys::method::pso::Coefficients;
-use gwo_keys::method::registry::{MethodKind, MethodSettings};
 use gwo_keys::method::search::{InitDensity, Refine, SearchSettings};
+use gwo_keys::method::{MethodKind, MethodSettings};
 use gwo_keys::objective::Metric;
 use gwo_keys::plot::View;
 

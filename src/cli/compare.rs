@@ -8,7 +8,7 @@ use super::args::SearchArgs;
 use super::{emit, svg_path};
 use gwo_keys::bvh::{self, Clip};
 use gwo_keys::compare::{self, CompareConfig};
-use gwo_keys::method::registry::MethodKind;
+use gwo_keys::method::MethodKind;
 use gwo_keys::output::write_atomic;
 use gwo_keys::{Error, Result, table};
 

@@ -9,7 +9,7 @@ use super::{emit, json_line, refuse_overwrite, svg_path};
 use gwo_keys::bvh;
 use gwo_keys::extract::{ExtractConfig, Target, extract};
 use gwo_keys::interpolate::Interpolation;
-use gwo_keys::method::registry::MethodKind;
+use gwo_keys::method::MethodKind;
 use gwo_keys::motion::Motion;
 use gwo_keys::objective::Metric;
 use gwo_keys::output::write_atomic;

@@ -12,7 +12,7 @@ use gwo_keys::bvh;
 use gwo_keys::extract::ExtractConfig;
 use gwo_keys::interpolate::Interpolation;
 use gwo_keys::keyfile::StoredKeys;
-use gwo_keys::method::registry::MethodKind;
+use gwo_keys::method::MethodKind;
 use gwo_keys::objective::Metric;
 use gwo_keys::score::{Thresholds, score};
 

@@ -2,10 +2,14 @@
 //! `compare` treat them alike.
 //!
 //! A method sees a [`Problem`]: the clip's motion and skeleton and the
-//! [`Objective`] (segment costs and weight). It returns sorted key indices
+//! [`Objective`](crate::objective::Objective) (segment costs and weight). It returns sorted key indices
 //! that include the first and last frame. The optimizers (GWO, PSO, GA) and
 //! the exact solver minimise the fitness; the classic methods and `optimal
-//! --count` are driven by a key count. [`registry`] lists them all by name.
+//! --count` are driven by a key count.
+//!
+//! This file is also the registry: [`MethodKind`] names every method, says
+//! whether it chooses its own key count, and builds it from the settings. A
+//! new method is its own file plus its entry here.
 
 pub mod curves;
 pub mod distance_curve;
@@ -16,140 +20,285 @@ pub mod pso;
 pub mod quaternion;
 pub(crate) mod random;
 pub(crate) mod refine;
-pub mod registry;
 pub mod saliency;
 pub mod search;
+mod selector;
 pub mod simplify;
 pub mod tolerance;
 pub mod uniform;
 
+pub use selector::{Problem, Selection, Selector, resolve_count};
+pub(crate) use selector::{lock_in, trivial_keys, with_ends};
+
 use crate::error::{Error, Result};
-use crate::motion::Motion;
-use crate::objective::Objective;
-use crate::skeleton::Skeleton;
+use distance_curve::DistanceCurve;
+use ga::Ga;
+use gwo::{Gwo, Variant};
+use optimal::Optimal;
+use pso::Pso;
+use quaternion::Quaternion;
+use saliency::Saliency;
+use search::SearchSettings;
+use simplify::Simplify;
+use uniform::Uniform;
 
-/// Everything a method may look at.
-#[derive(Debug, Clone, Copy)]
-pub struct Problem<'a> {
-    /// One row of channel values per frame.
-    pub motion: &'a Motion,
-    /// The joint hierarchy, when the motion came from a BVH file.
-    pub skeleton: Option<&'a Skeleton>,
-    /// The fitness and its segment costs.
-    pub objective: &'a Objective,
+/// A selection method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum MethodKind {
+    /// The binary Grey Wolf Optimizer (the paper's method).
+    Gwo,
+    /// Binary particle swarm optimisation.
+    Pso,
+    /// A binary genetic algorithm.
+    Ga,
+    /// Evenly spaced keys.
+    Uniform,
+    /// Multiscale motion saliency.
+    Saliency,
+    /// Quaternion pose-distance threshold walk.
+    Quaternion,
+    /// Extrema of the distance-to-first-frame curve.
+    DistanceCurve,
+    /// Ramer-Douglas-Peucker curve simplification.
+    Simplify,
+    /// The exact optimum of the same fitness.
+    Optimal,
 }
 
-impl<'a> Problem<'a> {
-    /// A problem without a skeleton (channel-space methods only).
-    pub fn new(motion: &'a Motion, objective: &'a Objective) -> Self {
-        Problem {
-            motion,
-            skeleton: None,
-            objective,
-        }
-    }
-
-    /// A problem with the clip's skeleton.
-    pub fn with_skeleton(
-        motion: &'a Motion,
-        skeleton: &'a Skeleton,
-        objective: &'a Objective,
-    ) -> Self {
-        Problem {
-            motion,
-            skeleton: Some(skeleton),
-            objective,
-        }
-    }
-
-    /// Number of frames N.
-    pub fn frames(&self) -> usize {
-        self.motion.frames()
-    }
+/// What the registry knows of one method.
+struct Entry {
+    kind: MethodKind,
+    name: &'static str,
+    summary: &'static str,
+    /// A population search: seeded, and it chooses its own count.
+    optimizer: bool,
 }
 
-/// Adds the objective's locked frames (`--lock`) to a candidate key set, so
-/// that the population-based methods only ever score sets that honour them.
-pub(crate) fn lock_in(objective: &Objective, keys: &mut Vec<usize>) {
-    if let Some(locks) = objective.costs().locks() {
-        let (merged, added) = locks.merge(keys);
-        if added > 0 {
-            *keys = merged;
-        }
-    }
-}
+const ENTRIES: [Entry; 9] = [
+    Entry {
+        kind: MethodKind::Gwo,
+        name: "gwo",
+        summary: "Binary Grey Wolf Optimizer (the paper's method)",
+        optimizer: true,
+    },
+    Entry {
+        kind: MethodKind::Pso,
+        name: "pso",
+        summary: "Binary particle swarm optimisation, same fitness",
+        optimizer: true,
+    },
+    Entry {
+        kind: MethodKind::Ga,
+        name: "ga",
+        summary: "Binary genetic algorithm, same fitness",
+        optimizer: true,
+    },
+    Entry {
+        kind: MethodKind::Uniform,
+        name: "uniform",
+        summary: "K evenly spaced keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::Saliency,
+        name: "saliency",
+        summary: "Multiscale motion saliency (Halit and Capin 2011), K keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::Quaternion,
+        name: "quaternion",
+        summary: "Quaternion pose-distance threshold walk (Li et al. 2015), K keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::DistanceCurve,
+        name: "distance-curve",
+        summary: "Most prominent extrema of the distance-to-first-frame curve, K keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::Simplify,
+        name: "simplify",
+        summary: "Ramer-Douglas-Peucker curve simplification (Lim and Thalmann 2001), K keys",
+        optimizer: false,
+    },
+    Entry {
+        kind: MethodKind::Optimal,
+        name: "optimal",
+        summary: "The exact minimum of the same fitness (or of the error, with a count)",
+        optimizer: false,
+    },
+];
 
-/// What a method returns besides the keys.
+/// The settings every method may draw on; each takes what it needs.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Selection {
-    /// Sorted 0-based frame indices, first and last frame included.
-    pub keys: Vec<usize>,
-    /// Number of fitness evaluations spent (0 for direct methods).
-    pub evaluations: u64,
-    /// Iterations run (0 for direct methods).
-    pub iterations: u64,
-    /// Things the user should know about this result (e.g. a count not hit exactly).
-    pub notes: Vec<String>,
+pub struct MethodSettings {
+    /// What GWO, PSO and GA share: size, iterations, seed, start, refinement.
+    pub search: SearchSettings,
+    /// GWO's binary position update.
+    pub variant: Variant,
+    /// PSO's velocity update.
+    pub pso: pso::Coefficients,
+    /// GA's operators.
+    pub ga: ga::Operators,
 }
 
-impl Selection {
-    /// A selection of `keys` with no search statistics.
-    pub fn direct(keys: Vec<usize>) -> Self {
-        Selection {
-            keys,
-            ..Selection::default()
+impl MethodSettings {
+    /// The optimizers as published: half the frames keyed at start, no refinement.
+    pub fn paper() -> Self {
+        MethodSettings {
+            search: SearchSettings::paper(),
+            ..MethodSettings::default()
+        }
+    }
+
+    /// These settings with another seed.
+    pub fn with_seed(&self, seed: u64) -> Self {
+        MethodSettings {
+            search: self.search.with_seed(seed),
+            ..self.clone()
+        }
+    }
+
+    /// Checks the settings `kind` uses; messages name the flag.
+    pub fn validate(&self, kind: MethodKind) -> Result<()> {
+        match kind {
+            MethodKind::Gwo => self.gwo().validate(),
+            MethodKind::Pso => self.pso().validate(),
+            MethodKind::Ga => self.ga().validate(),
+            _ => Ok(()),
+        }
+    }
+
+    /// GWO with these settings.
+    pub fn gwo(&self) -> Gwo {
+        Gwo {
+            search: self.search.clone(),
+            variant: self.variant,
+        }
+    }
+
+    /// PSO with these settings.
+    pub fn pso(&self) -> Pso {
+        Pso {
+            search: self.search.clone(),
+            coefficients: self.pso.clone(),
+        }
+    }
+
+    /// GA with these settings.
+    pub fn ga(&self) -> Ga {
+        Ga {
+            search: self.search.clone(),
+            operators: self.ga.clone(),
         }
     }
 }
 
-/// A keyframe selection method.
-pub trait Selector: Sync {
+impl MethodKind {
+    /// Every method, in the order tables list them.
+    pub const ALL: [MethodKind; 9] = [
+        MethodKind::Gwo,
+        MethodKind::Pso,
+        MethodKind::Ga,
+        MethodKind::Uniform,
+        MethodKind::Saliency,
+        MethodKind::Quaternion,
+        MethodKind::DistanceCurve,
+        MethodKind::Simplify,
+        MethodKind::Optimal,
+    ];
+
+    fn entry(self) -> &'static Entry {
+        ENTRIES
+            .iter()
+            .find(|e| e.kind == self)
+            .expect("every method has an entry")
+    }
+
     /// The name used by `--method` and in reports.
-    fn name(&self) -> &'static str;
-
-    /// Every knob of the method, as recorded under `params` in the report.
-    fn params(&self) -> serde_json::Map<String, serde_json::Value>;
-
-    /// Chooses keys for `problem`.
-    fn select(&self, problem: &Problem<'_>) -> Result<Selection>;
-}
-
-/// The trivial answers every method shares: N = 1 gives [0], N = 2 gives [0, 1].
-pub(crate) fn trivial_keys(frames: usize) -> Option<Vec<usize>> {
-    match frames {
-        0 => Some(Vec::new()),
-        1 => Some(vec![0]),
-        2 => Some(vec![0, 1]),
-        _ => None,
+    pub fn name(self) -> &'static str {
+        self.entry().name
     }
-}
 
-/// The key count a count-driven method uses: `count` when given (checked
-/// against the clip), else the count of the exact fitness optimum.
-pub fn resolve_count(problem: &Problem<'_>, count: Option<usize>) -> Result<usize> {
-    let n = problem.frames();
-    match count {
-        Some(k) => {
-            let lowest = n.min(2);
-            if k < lowest || k > n {
-                return Err(Error::Config(format!(
-                    "--count must be between {lowest} and {n} for a clip of {n} frames, got {k}"
-                )));
-            }
-            Ok(k)
+    /// One line for `--help`.
+    pub fn summary(self) -> &'static str {
+        self.entry().summary
+    }
+
+    /// A population search (GWO, PSO, GA): it draws on a seed, and chooses
+    /// its own key count by the fitness.
+    pub fn is_optimizer(self) -> bool {
+        self.entry().optimizer
+    }
+
+    /// Whether, without a count, the method chooses its own (by the
+    /// fitness); the others then use the exact optimum's count.
+    pub fn chooses_count(self) -> bool {
+        self.is_optimizer() || self == MethodKind::Optimal
+    }
+
+    /// The method named `name`; the error lists the choices.
+    pub fn parse(name: &str) -> Result<MethodKind> {
+        ENTRIES
+            .iter()
+            .find(|e| e.name == name)
+            .map(|e| e.kind)
+            .ok_or_else(|| {
+                Error::Config(format!(
+                    "unknown method '{name}' (choose from {})",
+                    Self::names().join(", ")
+                ))
+            })
+    }
+
+    /// Every method's name, in table order.
+    pub fn names() -> Vec<&'static str> {
+        Self::ALL.iter().map(|m| m.name()).collect()
+    }
+
+    /// The method, ready to run: with `count`, count-driven methods (and the
+    /// exact solver) keep exactly that many keys; the optimizers ignore it
+    /// (their result is brought to the count afterwards).
+    pub fn build(self, settings: &MethodSettings, count: Option<usize>) -> Box<dyn Selector> {
+        match self {
+            MethodKind::Gwo => Box::new(settings.gwo()),
+            MethodKind::Pso => Box::new(settings.pso()),
+            MethodKind::Ga => Box::new(settings.ga()),
+            MethodKind::Uniform => Box::new(Uniform { count }),
+            MethodKind::Saliency => Box::new(Saliency { count }),
+            MethodKind::Quaternion => Box::new(Quaternion { count }),
+            MethodKind::DistanceCurve => Box::new(DistanceCurve { count }),
+            MethodKind::Simplify => Box::new(Simplify { count }),
+            MethodKind::Optimal => Box::new(Optimal { count }),
         }
-        None => Ok(optimal::minimum_fitness_keys(problem.objective).len()),
     }
 }
 
-/// Turns chosen interior frames into a sorted key list with both ends.
-pub(crate) fn with_ends(frames: usize, mut inner: Vec<usize>) -> Vec<usize> {
-    if frames == 0 {
-        return Vec::new();
+impl std::fmt::Display for MethodKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
-    inner.push(0);
-    inner.push(frames - 1);
-    inner.sort_unstable();
-    inner.dedup();
-    inner
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_method_is_listed_once_and_builds_under_its_name() {
+        assert_eq!(ENTRIES.len(), MethodKind::ALL.len());
+        for (kind, entry) in MethodKind::ALL.iter().zip(&ENTRIES) {
+            assert_eq!(*kind, entry.kind, "table order");
+            assert_eq!(MethodKind::parse(kind.name()).unwrap(), *kind);
+            let built = kind.build(&MethodSettings::default(), Some(3));
+            assert_eq!(built.name(), kind.name());
+        }
+        assert_eq!(
+            MethodKind::parse("wolf").unwrap_err().to_string(),
+            "unknown method 'wolf' (choose from gwo, pso, ga, uniform, saliency, quaternion, \
+             distance-curve, simplify, optimal)"
+        );
+    }
 }
