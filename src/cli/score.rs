@@ -56,18 +56,11 @@ pub(crate) struct ScoreArgs {
 }
 
 pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
-    for (flag, v) in [
-        ("--max-rmse", args.max_rmse),
-        ("--max-error", args.max_error),
-    ] {
-        if let Some(v) = v
-            && !(v >= 0.0 && v.is_finite())
-        {
-            return Err(gwo_keys::Error::Config(format!(
-                "{flag} must be a finite number of at least 0, got {v}"
-            )));
-        }
-    }
+    let limits = Thresholds {
+        rmse: args.max_rmse,
+        max_error: args.max_error,
+    };
+    limits.validate()?;
     let clip = bvh::load(&args.input)?;
     let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
     let config = ExtractConfig {
@@ -79,10 +72,6 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
     };
     let report = score(&clip, &stored, &config)?;
     emit(args.output.as_ref(), json_line(&report).as_bytes())?;
-    let limits = Thresholds {
-        rmse: args.max_rmse,
-        max_error: args.max_error,
-    };
     Ok(match limits.broken(&report) {
         Some(why) => {
             eprintln!("gwo-keys: over threshold: {why}");
