@@ -111,6 +111,40 @@ impl Costs {
         }
     }
 
+    /// A lower bound on the cost of i..j that rebuilds no frame: the cost
+    /// itself where it is a lookup (channels, tabulated segments), infinite
+    /// for a forbidden segment.
+    pub fn lower_bound(&self, i: usize, j: usize, work: &mut Work) -> f64 {
+        if self.forbids(i, j) {
+            return f64::INFINITY;
+        }
+        match &self.measure {
+            Measure::Channels(c) => c.cost(i, j),
+            Measure::Positions(p) => {
+                let w = work.positions.get_or_insert_with(|| p.workspace());
+                p.lower_bound(i, j, w)
+            }
+        }
+    }
+
+    /// An estimate of the cost of i..j and a lower bound on it, neither
+    /// rebuilding a frame (for channels both are the cost).
+    pub fn estimate(&self, i: usize, j: usize, work: &mut Work) -> (f64, f64) {
+        if self.forbids(i, j) {
+            return (f64::INFINITY, f64::INFINITY);
+        }
+        match &self.measure {
+            Measure::Channels(c) => {
+                let cost = c.cost(i, j);
+                (cost, cost)
+            }
+            Measure::Positions(p) => {
+                let w = work.positions.get_or_insert_with(|| p.workspace());
+                p.estimate(i, j, w)
+            }
+        }
+    }
+
     /// The cost of i..j when the segment is allowed and none of its interior
     /// frames has a per-frame error (see [`Self::largest_frame_error`]) above
     /// `tolerance`, else `None`. Frames are checked coarse to fine, so a

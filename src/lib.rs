@@ -14,6 +14,7 @@ pub mod bvh;
 pub mod compare;
 pub mod costs;
 pub mod error;
+pub mod euler;
 pub mod extract;
 pub mod interpolate;
 pub mod keyfile;

@@ -1,17 +1,15 @@
 //! Getting a clip ready for selection: the frame range to work on, a T-pose
-//! lead-in, and Euler-angle wraps.
+//! lead-in, and continuous Euler angles.
 //!
 //! - **Range** (`--range START:END`, both frames included, either end
 //!   optional): keys are chosen within it, and both its ends are keys.
 //! - **T-pose lead-in**: a first frame whose rotation channels are (nearly
 //!   all) zero and that jumps sharply into frame 1 (every cgspeed CMU clip
-//!   starts so).
-//!   It is reported; `--skip-tpose` starts the range after it.
-//! - **Wraps**: a rotation channel that steps by more than 180 degrees
-//!   between neighbouring frames (+179 to -179 is a 2-degree turn). Linear
-//!   interpolation across it sweeps the whole circle. `--unwrap` adds
-//!   multiples of 360 along time so neighbours differ by at most 180; every
-//!   pose is unchanged.
+//!   starts so). It is left out by default; `--keep-tpose` keeps it.
+//! - **Continuous angles** ([`crate::euler`]): each joint's rotation channels
+//!   are rewritten so that neighbouring frames differ as little as the
+//!   rotations allow (no 179 to -179 wraps, no gimbal flips); every pose is
+//!   unchanged. `--raw-angles` keeps the file's angles.
 //!
 //! The method then sees the prepared sub-clip, with frame 0 at the range's
 //! start; [`Span::to_file`] maps its indices back to the file's, as
@@ -25,9 +23,6 @@ use crate::bvh::Clip;
 use crate::error::{Error, Result};
 use crate::motion::Motion;
 use crate::skeleton::Skeleton;
-
-/// A rotation step above this (degrees) between neighbouring frames is a wrap.
-pub const WRAP_STEP: f64 = 180.0;
 
 /// A T-pose lead-in has at least this share of its rotation channels exactly
 /// zero (the cgspeed CMU conversions keep a few arm angles) ...
@@ -82,15 +77,27 @@ impl Span {
     }
 }
 
-/// How to prepare a clip.
+/// How to prepare a clip. The default is the command line's: the whole
+/// clip, a T-pose lead-in left out, continuous angles.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Preparation {
     /// First and last frame to work on (inclusive); `None`: the clip's ends.
     pub range: (Option<usize>, Option<usize>),
-    /// Start after a detected T-pose lead-in.
-    pub skip_tpose: bool,
-    /// Unwrap rotation channels along time.
-    pub unwrap: bool,
+    /// Keep a detected T-pose lead-in (`--keep-tpose`).
+    pub keep_tpose: bool,
+    /// Keep the file's Euler angles as written (`--raw-angles`).
+    pub raw_angles: bool,
+}
+
+impl Preparation {
+    /// The paper's literal form: the file's angles as written (a T-pose
+    /// lead-in is still left out; the paper's Walk row has no T-pose frame).
+    pub fn paper() -> Self {
+        Preparation {
+            raw_angles: true,
+            ..Preparation::default()
+        }
+    }
 }
 
 /// A clip ready for selection.
@@ -101,10 +108,12 @@ pub struct Prepared<'a> {
     pub clip: Cow<'a, Clip>,
     /// The file frames it holds.
     pub span: Span,
-    /// Wraps found in the rotation channels of the range.
+    /// Wraps (steps over 180 degrees) in the file's rotation channels within the range.
     pub wraps: usize,
-    /// Whether the rotation channels were unwrapped.
-    pub unwrapped: bool,
+    /// Frames of the range where continuous angles repaired a wrap or a flip.
+    pub euler_fixes: usize,
+    /// Whether the file's angles were kept as written.
+    pub raw_angles: bool,
     /// Size in degrees of the T-pose lead-in's jump, when there is one.
     pub tpose_jump: Option<f64>,
     /// Notes for the report's warnings.
@@ -131,45 +140,45 @@ impl<'a> Prepared<'a> {
                 "--range starts at frame {start}, after its end {end}"
             )));
         }
-        if let Some(jump) = tpose_jump {
-            if how.skip_tpose && start == 0 {
+        if let Some(jump) = tpose_jump
+            && start == 0
+            && first.is_none()
+        {
+            if how.keep_tpose {
+                warnings.push(format!(
+                    "frame 0 is a T-pose lead-in (rotations zero, {jump:.0} degrees from frame 1); kept (--keep-tpose)"
+                ));
+            } else if end >= 1 {
                 start = 1;
                 warnings.push(format!(
-                    "frame 0 is a T-pose lead-in (rotations zero, {jump:.0} degrees from frame 1); skipped (--skip-tpose)"
-                ));
-            } else if start == 0 {
-                warnings.push(format!(
-                    "frame 0 looks like a T-pose lead-in (rotations zero, {jump:.0} degrees from frame 1); --skip-tpose leaves it out"
+                    "frame 0 is a T-pose lead-in (rotations zero, {jump:.0} degrees from frame 1); left out (--keep-tpose keeps it)"
                 ));
             }
         }
-        if start > end {
-            return Err(Error::Config(
-                "--skip-tpose leaves no frames to extract from".into(),
+        let (continuous, changed) = if how.raw_angles {
+            (None, Vec::new())
+        } else {
+            crate::euler::continuous(&clip.motion, &clip.skeleton)
+        };
+        let euler_fixes = changed
+            .get(start + 1..=end)
+            .map_or(0, |c| c.iter().filter(|&&f| f).count());
+        let source = continuous.as_ref().unwrap_or(&clip.motion);
+        // The whole clip as it is needs no copy.
+        let whole = start == 0 && end + 1 == n;
+        let motion = match (whole, continuous.is_some()) {
+            (true, false) => None,
+            _ => Some(source.between(start, end)),
+        };
+        let wraps = crate::euler::count_wraps(&clip.motion, &clip.skeleton, start, end);
+        if how.raw_angles && wraps > 0 {
+            warnings.push(format!(
+                "{wraps} Euler-angle wraps (steps over 180 degrees between frames) make linear \
+                 interpolation sweep the whole circle; without --raw-angles the angles are made continuous"
             ));
         }
-        // The whole clip as it is needs no copy.
-        let sliced = (start > 0 || end + 1 < n).then(|| clip.motion.between(start, end));
-        let source = sliced.as_ref().unwrap_or(&clip.motion);
-        let wraps = count_wraps(source, &clip.skeleton);
-        let prepared = if how.unwrap {
-            if wraps > 0 {
-                warnings.push(format!(
-                    "unwrapped {wraps} Euler-angle wraps (steps over 180 degrees between frames)"
-                ));
-            }
-            Some(unwrap(source, &clip.skeleton))
-        } else {
-            if wraps > 0 {
-                warnings.push(format!(
-                    "{wraps} Euler-angle wraps (steps over 180 degrees between frames) make linear \
-                     interpolation sweep the whole circle; --unwrap removes them"
-                ));
-            }
-            sliced
-        };
         Ok(Prepared {
-            clip: match prepared {
+            clip: match motion {
                 Some(motion) => Cow::Owned(clip.with_motion(motion)),
                 None => Cow::Borrowed(clip),
             },
@@ -178,7 +187,8 @@ impl<'a> Prepared<'a> {
                 end: FileFrame(end),
             },
             wraps,
-            unwrapped: how.unwrap,
+            euler_fixes,
+            raw_angles: how.raw_angles,
             tpose_jump,
             warnings,
         })
@@ -215,40 +225,6 @@ fn rotation_columns(skeleton: &Skeleton) -> Vec<usize> {
                 .map(move |(k, _)| j.first_column + k)
         })
         .collect()
-}
-
-/// Steps of more than [`WRAP_STEP`] degrees between neighbouring frames, over all rotation channels.
-pub fn count_wraps(motion: &Motion, skeleton: &Skeleton) -> usize {
-    let cols = rotation_columns(skeleton);
-    let rows: Vec<&[f64]> = motion.rows().collect();
-    rows.windows(2)
-        .map(|w| {
-            cols.iter()
-                .filter(|&&c| (w[1][c] - w[0][c]).abs() > WRAP_STEP)
-                .count()
-        })
-        .sum()
-}
-
-/// `motion` with every rotation channel unwrapped along time: each frame's
-/// angle moved by the multiple of 360 that brings it within 180 of the
-/// previous frame's (unwrapped) angle. The first frame is kept as written.
-pub fn unwrap(motion: &Motion, skeleton: &Skeleton) -> Motion {
-    let channels = motion.channels();
-    let mut values = motion.values().to_vec();
-    for c in rotation_columns(skeleton) {
-        let mut shift = 0.0;
-        for n in 1..motion.frames() {
-            let (prev, raw) = (values[(n - 1) * channels + c], motion.frame(n)[c]);
-            let here = raw + shift;
-            let turns = ((prev - here) / 360.0).round();
-            if turns != 0.0 {
-                shift += 360.0 * turns;
-            }
-            values[n * channels + c] = raw + shift;
-        }
-    }
-    Motion::from_rows(motion.frames(), channels, values)
 }
 
 /// The size (degrees) of frame 0's jump into frame 1 when frame 0 is a

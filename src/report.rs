@@ -70,9 +70,11 @@ pub struct Report {
     /// First and last file frame extracted from (`--range`, `--skip-tpose`), when not the whole clip.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub range: Option<[FileFrame; 2]>,
-    /// Whether rotation channels were unwrapped (`--unwrap`).
-    pub unwrap: bool,
-    /// Euler-angle wraps (steps over 180 degrees) in the rotation channels extracted from.
+    /// `continuous` (the default: wraps and flips repaired) or `raw` (`--raw-angles`).
+    pub angles: String,
+    /// Frames where continuous angles repaired a wrap or a gimbal flip.
+    pub euler_fixes: usize,
+    /// Euler-angle wraps (steps over 180 degrees) in the file's rotation channels extracted from.
     pub wraps: usize,
     /// Frames that had to be keys (`--lock`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -224,7 +226,13 @@ impl Report {
                 }
             }),
             range: (!span.is_whole(plan.clip.motion.frames())).then_some([span.start, span.end]),
-            unwrap: plan.prepared.unwrapped,
+            angles: if plan.prepared.raw_angles {
+                "raw"
+            } else {
+                "continuous"
+            }
+            .to_string(),
+            euler_fixes: plan.prepared.euler_fixes,
             wraps: plan.prepared.wraps,
             locks: (!plan.locks.is_empty()).then(|| plan.locks.clone()),
             tolerance: match plan.goal {

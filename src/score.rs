@@ -64,7 +64,8 @@ pub fn score(clip: &Clip, keys: &StoredKeys, config: &ExtractConfig) -> Result<R
     let (first, last) = (keys.keys[0], keys.keys[keys.keys.len() - 1]);
     let mut config = config.clone();
     config.prepare.range = (Some(first), Some(last));
-    config.prepare.skip_tpose = false;
+    // The keys' span is the range: nothing more is left out.
+    config.prepare.keep_tpose = true;
     config.target = Default::default();
     config.gap = false;
     config.levels = None;

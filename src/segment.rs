@@ -39,6 +39,9 @@ pub struct SegmentCosts {
     zeros: Vec<f64>,
     /// Prefix sums of |F(n)|^2.
     sum_sq: Vec<f64>,
+    /// The input columns kept (those that vary), and their means.
+    varying: Vec<usize>,
+    mean: Vec<f64>,
     /// Whether this CPU has AVX2 (same arithmetic, four lanes per instruction).
     avx2: bool,
     /// Longest allowed segment; longer ones cost infinity (`--max-gap`).
@@ -121,6 +124,8 @@ impl SegmentCosts {
             moment,
             zeros: vec![0.0; width],
             sum_sq,
+            varying,
+            mean,
             avx2: has_avx2(),
             short: Vec::new(),
             gap: usize::MAX,
@@ -334,6 +339,96 @@ impl SegmentCosts {
             .sum()
     }
 
+    /// Width of a centred row (the varying channels, padded).
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// `row` (all channels, as the motion has them) in the table's centred
+    /// coordinates, written to `out` (of [`Self::width`]): constant channels
+    /// are left out, so a cost against it can only be lower.
+    pub fn centre(&self, row: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        for ((o, &c), m) in out.iter_mut().zip(&self.varying).zip(&self.mean) {
+            *o = row[c] - m;
+        }
+    }
+
+    /// Row i + t (j - i) of the straight line from F(i) to F(j), centred, written to `out`.
+    pub fn lerp_centred(&self, i: usize, j: usize, t: f64, out: &mut [f64]) {
+        let w = self.width;
+        let (a, b) = (
+            &self.centred[i * w..(i + 1) * w],
+            &self.centred[j * w..(j + 1) * w],
+        );
+        for ((o, &x), &y) in out.iter_mut().zip(a).zip(b) {
+            *o = x + t * (y - x);
+        }
+    }
+
+    /// Sum over the interior frames of i..j of the squared distance from
+    /// F(n) to the straight line from `a` to `b` (centred rows, as
+    /// [`Self::centre`] writes them): the cost of i..j against endpoints
+    /// other than the frames' own. O(channels), from the prefix sums.
+    pub fn cost_against(&self, i: usize, j: usize, a: &[f64], b: &[f64]) -> f64 {
+        if j - i < 2 {
+            return 0.0;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is true only when the CPU was detected to support AVX2.
+            return unsafe { self.cost_against_avx2(i, j, a, b) };
+        }
+        self.cost_against_lanes(i, j, a, b)
+    }
+
+    /// [`Self::cost_against`] compiled for AVX2: the same operations, so the
+    /// same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn cost_against_avx2(&self, i: usize, j: usize, a: &[f64], b: &[f64]) -> f64 {
+        self.cost_against_lanes(i, j, a, b)
+    }
+
+    #[inline(always)]
+    fn cost_against_lanes(&self, i: usize, j: usize, a: &[f64], b: &[f64]) -> f64 {
+        let (s_lo, m_lo, f_lo, n_lo) = self.prefix(i + 1);
+        let (s_hi, m_hi, f_hi, n_hi) = self.prefix(j);
+        let fi = i as f64;
+        let mut au = [0.0; LANES];
+        let mut dw = [0.0; LANES];
+        let mut ab = [0.0; LANES];
+        let mut aa = [0.0; LANES];
+        let mut bb = [0.0; LANES];
+        for k in (0..self.width).step_by(LANES) {
+            for l in 0..LANES {
+                let c = k + l;
+                let u = (s_hi[c] + f_hi[c]) - (s_lo[c] + f_lo[c]);
+                let wv = ((m_hi[c] + n_hi * f_hi[c]) - (m_lo[c] + n_lo * f_lo[c])) - fi * u;
+                au[l] += a[c] * u;
+                dw[l] += (b[c] - a[c]) * wv;
+                ab[l] += a[c] * b[c];
+                aa[l] += a[c] * a[c];
+                bb[l] += b[c] * b[c];
+            }
+        }
+        let total = |x: [f64; LANES]| x.iter().fold(0.0, |s, v| s + v);
+        let (au, dw, ab, aa, bb) = (total(au), total(dw), total(ab), total(aa), total(bb));
+        let len = (j - i) as f64;
+        let s1 = (len - 1.0) / 2.0;
+        let s2 = (len - 1.0) * (2.0 * len - 1.0) / (6.0 * len);
+        let interior_sq = self.sum_sq[j] - self.sum_sq[i + 1];
+        // sum |a + t (b - a)|^2 = (L-1)|a|^2 + 2 s1 a.(b - a) + s2 |b - a|^2
+        let line = (len - 1.0) * aa + 2.0 * s1 * (ab - aa) + s2 * (aa - 2.0 * ab + bb);
+        (interior_sq - 2.0 * (au + dw / len) + line).max(0.0)
+    }
+
+    /// Sum of |F(n)|^2 (centred) over frames i..=j: the scale of the
+    /// rounding in a segment's cost.
+    pub fn interior_energy(&self, i: usize, j: usize) -> f64 {
+        self.sum_sq[j + 1] - self.sum_sq[i]
+    }
+
     /// The largest magnitude of a centred value: the scale of rounding.
     pub fn largest_value(&self) -> f64 {
         self.centred.iter().fold(0.0f64, |m, v| m.max(v.abs()))
@@ -381,6 +476,46 @@ fn has_avx2() -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn costs_against_other_endpoints_match_direct_sums() {
+        let values: Vec<f64> = (0..60)
+            .map(|k| ((k * 7 % 11) as f64).sin() * 3.0 + k as f64 * 0.1)
+            .collect();
+        let m = Motion::from_rows(20, 3, values);
+        let table = SegmentCosts::new(&m);
+        let (mut a, mut b) = (vec![0.0; table.width()], vec![0.0; table.width()]);
+        for (i, j) in [(0, 19), (3, 9), (5, 7), (2, 17)] {
+            // Against the frames' own ends it is the cost.
+            table.centre(m.frame(i), &mut a);
+            table.centre(m.frame(j), &mut b);
+            let own = table.cost_against(i, j, &a, &b);
+            assert!(
+                (own - table.cost(i, j)).abs() <= 1e-9 * (1.0 + own),
+                "{i}..{j}"
+            );
+            // Against other ends: the direct sum.
+            let (pa, pb) = ([1.0, -2.0, 0.5], [0.0, 3.0, -1.0]);
+            table.centre(&pa, &mut a);
+            table.centre(&pb, &mut b);
+            let direct: f64 = (i + 1..j)
+                .map(|n| {
+                    let t = (n - i) as f64 / (j - i) as f64;
+                    (0..3)
+                        .map(|c| {
+                            let d = m.frame(n)[c] - (pa[c] + t * (pb[c] - pa[c]));
+                            d * d
+                        })
+                        .sum::<f64>()
+                })
+                .sum();
+            let got = table.cost_against(i, j, &a, &b);
+            assert!(
+                (got - direct).abs() <= 1e-9 * (1.0 + direct),
+                "{i}..{j}: {got} vs {direct}"
+            );
+        }
+    }
 
     #[test]
     fn simd_and_portable_paths_agree_bit_for_bit() {

@@ -176,7 +176,6 @@ fn info_warns_as_extract_does_and_gives_positions_as_text() {
     .unwrap();
     assert!(!text.contains("warnings:    none"), "{text}");
     assert!(text.contains("T-pose lead-in"), "{text}");
-    assert!(text.contains("Euler-angle wraps"), "{text}");
     assert!(
         text.contains("positions at frame 3 (file units):"),
         "{text}"

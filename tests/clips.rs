@@ -18,11 +18,11 @@ use gwo_keys::prepare::{self, FileFrame, Preparation};
 use gwo_keys::skeleton::{Channel, Joint, Skeleton};
 use proptest::prelude::*;
 
-/// The exact optimum's report, with or without `--unwrap`.
-fn exact_optimum(clip: &Clip, unwrap: bool) -> gwo_keys::report::Report {
+/// The exact optimum's report (channel metric), with continuous or raw angles.
+fn exact_optimum(clip: &Clip, continuous: bool) -> gwo_keys::report::Report {
     let config = ExtractConfig {
         prepare: Preparation {
-            unwrap,
+            raw_angles: !continuous,
             ..Preparation::default()
         },
         ..ExtractConfig::new(optimal_method())
@@ -87,36 +87,48 @@ fn turning_clip() -> Clip {
 }
 
 #[test]
-fn unwrapping_removes_the_sweep_and_keeps_every_pose() {
+fn continuous_angles_remove_the_sweep_and_keep_every_pose() {
     let clip = turning_clip();
-    assert_eq!(prepare::count_wraps(&clip.motion, &clip.skeleton), 1);
-    let unwrapped = prepare::unwrap(&clip.motion, &clip.skeleton);
-    assert_eq!(prepare::count_wraps(&unwrapped, &clip.skeleton), 0);
+    let n = clip.motion.frames();
+    assert_eq!(
+        gwo_keys::euler::count_wraps(&clip.motion, &clip.skeleton, 0, n - 1),
+        1
+    );
+    let (smooth, changed) = gwo_keys::euler::continuous(&clip.motion, &clip.skeleton);
+    let smooth = smooth.expect("the wrap is repaired");
+    assert_eq!(
+        gwo_keys::euler::count_wraps(&smooth, &clip.skeleton, 0, n - 1),
+        0
+    );
+    assert_eq!(changed.iter().filter(|&&c| c).count(), 1);
     // Same poses, frame by frame.
-    for n in 0..clip.motion.frames() {
-        let a = kinematics::pose(&clip.skeleton, clip.motion.frame(n));
-        let b = kinematics::pose(&clip.skeleton, unwrapped.frame(n));
+    for k in 0..n {
+        let a = kinematics::pose(&clip.skeleton, clip.motion.frame(k));
+        let b = kinematics::pose(&clip.skeleton, smooth.frame(k));
         for (p, q) in a.iter().zip(&b) {
-            assert!(p.distance(*q) < 1e-9, "frame {n}: {p} vs {q}");
+            assert!(p.distance(*q) < 1e-9, "frame {k}: {p} vs {q}");
         }
     }
-    // The same keys interpolate far better once unwrapped.
+    // The same keys interpolate far better once continuous.
     let keys = [0, 20, 40, 59];
     let (raw, clean) = (
         naive_error(&rows_of(&clip.motion), &keys),
-        naive_error(&rows_of(&unwrapped), &keys),
+        naive_error(&rows_of(&smooth), &keys),
     );
-    assert!(clean * 100.0 < raw, "unwrapped {clean} vs raw {raw}");
-    // Through extract: the wrap is reported either way.
-    let run = |unwrap| exact_optimum(&clip, unwrap);
-    let (raw, clean) = (run(false), run(true));
+    assert!(clean * 100.0 < raw, "continuous {clean} vs raw {raw}");
+    // Through extract: the wrap is counted either way, the fix by default only.
+    let (raw, clean) = (exact_optimum(&clip, false), exact_optimum(&clip, true));
     assert_eq!((raw.wraps, clean.wraps), (1, 1));
-    assert!(raw.warnings.iter().any(|w| w.contains("--unwrap")));
-    assert!(clean.unwrap && !raw.unwrap);
-    // At any fixed count the exact least error is lower once unwrapped.
+    assert_eq!((raw.euler_fixes, clean.euler_fixes), (0, 1));
+    assert_eq!(
+        (raw.angles.as_str(), clean.angles.as_str()),
+        ("raw", "continuous")
+    );
+    assert!(raw.warnings.iter().any(|w| w.contains("--raw-angles")));
+    // At any fixed count the exact least error is lower once continuous.
     let (a, b) = (
         Objective::new(&clip.motion, 0.3),
-        Objective::new(&unwrapped, 0.3),
+        Objective::new(&smooth, 0.3),
     );
     for k in [2, 3, 4, 6] {
         let (ea, eb) = (
@@ -362,7 +374,7 @@ fn real_clips_wraps_and_tpose_lead_ins() {
         return;
     };
     println!(
-        "| clip | wraps | optimal keys raw | with --unwrap | least E at the raw count, raw | unwrapped |\n|---|---:|---:|---:|---:|---:|"
+        "| clip | wraps | euler_fixes | optimal keys raw | continuous | least E at the raw count, raw | continuous |\n|---|---:|---:|---:|---:|---:|---:|"
     );
     for path in common::bvh_files(&dir) {
         let clip = bvh::load(&path).unwrap();
@@ -381,9 +393,22 @@ fn real_clips_wraps_and_tpose_lead_ins() {
                 }
             }
         }
-        let run = |unwrap| exact_optimum(&clip, unwrap);
+        // Counted on the whole clip, as written: keep its T-pose frame.
+        let run = |continuous: bool| {
+            let config = ExtractConfig {
+                prepare: Preparation {
+                    raw_angles: !continuous,
+                    keep_tpose: true,
+                    ..Preparation::default()
+                },
+                ..ExtractConfig::new(optimal_method())
+            };
+            extract(&clip, &config).unwrap()
+        };
         let (raw, clean) = (run(false), run(true));
         assert_eq!(raw.wraps, wraps, "{name}");
+        let smooth = gwo_keys::euler::continuous(&clip.motion, &clip.skeleton).0;
+        let smooth = smooth.unwrap_or_else(|| clip.motion.clone());
         if wraps > 0 {
             // With as many keys as the raw optimum, the unwrapped clip's
             // least error is lower where wraps abound (a lone wrap may be a
@@ -391,7 +416,7 @@ fn real_clips_wraps_and_tpose_lead_ins() {
             let k = raw.count;
             let (a, b) = (
                 Objective::new(&clip.motion, 0.3),
-                Objective::new(&prepare::unwrap(&clip.motion, &clip.skeleton), 0.3),
+                Objective::new(&smooth, 0.3),
             );
             let (ea, eb) = (
                 a.error(&optimal::minimum_error_keys(&a, k).unwrap()),
@@ -401,8 +426,8 @@ fn real_clips_wraps_and_tpose_lead_ins() {
                 assert!(eb < 0.6 * ea, "{name}: {eb} vs {ea}");
             }
             println!(
-                "| {name} | {wraps} | {} | {} | {ea:.4e} | {eb:.4e} |",
-                raw.count, clean.count
+                "| {name} | {wraps} | {} | {} | {} | {ea:.4e} | {eb:.4e} |",
+                clean.euler_fixes, raw.count, clean.count
             );
         }
         // Every cgspeed CMU conversion starts with a T-pose; no other clip here does.
@@ -412,19 +437,31 @@ fn real_clips_wraps_and_tpose_lead_ins() {
                 .any(|s| name.contains(s));
         let tpose = prepare::tpose_lead_in(&clip.motion, &clip.skeleton);
         assert_eq!(tpose.is_some(), cgspeed, "{name}: {tpose:?}");
+        // Left out by default, kept with --keep-tpose.
+        let config = |keep_tpose| ExtractConfig {
+            prepare: Preparation {
+                keep_tpose,
+                ..Preparation::default()
+            },
+            target: Target::Count(5),
+            ..ExtractConfig::new(MethodKind::Uniform)
+        };
+        let r = extract(&clip, &config(false)).unwrap();
+        let last = clip.motion.frames() - 1;
         if cgspeed {
-            let config = ExtractConfig {
-                prepare: Preparation {
-                    skip_tpose: true,
-                    ..Preparation::default()
-                },
-                target: Target::Count(5),
-                ..ExtractConfig::new(MethodKind::Uniform)
-            };
-            let r = extract(&clip, &config).unwrap();
             assert_eq!(r.key_indices()[0], 1, "{name}");
-            let last = clip.motion.frames() - 1;
             assert_eq!(r.range, Some([FileFrame(1), FileFrame(last)]));
+            assert_eq!((r.frames, r.range_frames), (last + 1, last));
+            assert_eq!(r.compression, 5.0 / last as f64);
+            assert!(
+                r.warnings
+                    .iter()
+                    .any(|w| w.contains("--keep-tpose keeps it"))
+            );
+            let kept = extract(&clip, &config(true)).unwrap();
+            assert_eq!((kept.key_indices()[0], kept.range), (0, None));
+        } else {
+            assert_eq!(r.range, None, "{name}");
         }
     }
 }

@@ -6,7 +6,7 @@
 
 use gwo_keys::extract::{ExtractConfig, Target, extract};
 use gwo_keys::interpolate::Interpolation;
-use gwo_keys::method::registry::{MethodKind, MethodSettings};
+use gwo_keys::method::{MethodKind, MethodSettings};
 use gwo_keys::method::search::SearchSettings;
 use gwo_keys::objective::Metric;
 use gwo_keys::prepare::Preparation;
@@ -37,7 +37,7 @@ fuzz_target!(|data: &[u8]| {
             settings: settings.clone(),
             interp: Interpolation::Slerp,
             metric: Metric::Channels,
-            prepare: Preparation { range, skip_tpose: b & 2 != 0, unwrap: b & 1 != 0 },
+            prepare: Preparation { range, keep_tpose: b & 2 != 0, raw_angles: b & 1 != 0 },
             locks: locks.clone(),
             target,
             levels: (b & 64 != 0).then_some(5),

@@ -89,13 +89,22 @@ pub(crate) struct ExtractArgs {
     #[arg(long, value_delimiter = ',', value_name = "F,F,...")]
     lock: Vec<usize>,
 
-    /// Unwrap rotation channels along time (add multiples of 360 so neighbouring frames differ
-    /// by at most 180) before interpolating and scoring; poses are unchanged.
-    #[arg(long)]
+    /// Keep the file's Euler angles as written. By default each joint's angles are made
+    /// continuous along time (no 179 to -179 wraps, no gimbal flips), every pose unchanged.
+    #[arg(long, conflicts_with = "unwrap")]
+    raw_angles: bool,
+
+    /// Keep a T-pose lead-in frame 0 (all rotations zero, a sharp jump into frame 1), which is
+    /// left out by default.
+    #[arg(long, conflicts_with = "skip_tpose")]
+    keep_tpose: bool,
+
+    /// Accepted for scripts written before continuous angles became the default; does nothing.
+    #[arg(long, hide = true)]
     unwrap: bool,
 
-    /// Leave out a T-pose lead-in frame 0 (all rotations zero, a sharp jump into frame 1).
-    #[arg(long)]
+    /// Accepted for scripts written before T-pose lead-ins were left out by default; does nothing.
+    #[arg(long, hide = true)]
     skip_tpose: bool,
 
     /// Also report the exact least error for every key count from 2 to MAX, and the knee of
@@ -181,8 +190,8 @@ impl ExtractArgs {
                     Some(text) => prepare::parse_range(text)?,
                     None => (None, None),
                 },
-                skip_tpose: self.skip_tpose,
-                unwrap: self.unwrap,
+                keep_tpose: self.keep_tpose,
+                raw_angles: self.raw_angles,
             },
             locks: self.lock.clone(),
             target,
@@ -227,11 +236,22 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     let report = extract(&clip, &config)?;
     let keys = report.key_indices();
     if let Some(path) = &args.plot {
-        let svg = super::plot::sheet(&clip, &keys, config.interp, args.view)?;
+        let angles = if config.prepare.raw_angles {
+            std::borrow::Cow::Borrowed(&clip)
+        } else {
+            gwo_keys::euler::continuous_clip(&clip)
+        };
+        let svg = super::plot::sheet(&angles, &keys, config.interp, args.view)?;
         write_atomic(path, svg.as_bytes())?;
     }
     if let Some(path) = &args.write_keys {
-        let poses = key_poses(&clip.motion, &keys);
+        // The key poses with the angles the report measured.
+        let angles = if config.prepare.raw_angles {
+            std::borrow::Cow::Borrowed(&clip)
+        } else {
+            gwo_keys::euler::continuous_clip(&clip)
+        };
+        let poses = key_poses(&angles.motion, &keys);
         let text = bvh::to_bvh_string(&clip.skeleton, &poses, clip.frame_time);
         write_atomic(path, text.as_bytes())?;
     }

@@ -38,7 +38,9 @@ pub(crate) fn run(args: PlotArgs) -> Result<()> {
     if let Some(path) = &args.output {
         svg_path("-o", path)?;
     }
-    let clip = bvh::load(&args.input)?;
+    let file = bvh::load(&args.input)?;
+    // The error curve is of the rebuild from continuous angles, as extract measures it.
+    let clip = gwo_keys::euler::continuous_clip(&file);
     let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
     let svg = sheet(&clip, &stored.keys, args.interp, args.view)?;
     emit(args.output.as_ref(), svg.as_bytes())

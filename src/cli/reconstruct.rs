@@ -27,11 +27,21 @@ pub(crate) struct ReconstructArgs {
     /// How frames between keys are rebuilt.
     #[arg(long, value_parser = choice::<Interpolation>(), default_value = "linear")]
     interp: Interpolation,
+
+    /// Rebuild from the file's Euler angles as written, instead of continuous ones (which
+    /// give the same poses without 179 to -179 jumps, so players show no spins).
+    #[arg(long)]
+    raw_angles: bool,
 }
 
 pub(crate) fn run(args: ReconstructArgs) -> Result<()> {
     refuse_overwrite(&args.input, &args.output.iter().collect::<Vec<_>>())?;
-    let clip = bvh::load(&args.input)?;
+    let file = bvh::load(&args.input)?;
+    let clip = if args.raw_angles {
+        std::borrow::Cow::Borrowed(&file)
+    } else {
+        gwo_keys::euler::continuous_clip(&file)
+    };
     let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
     warn_outside(&stored, &args.keys.display().to_string());
     let rebuilt = reconstruct_with(

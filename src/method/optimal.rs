@@ -119,7 +119,7 @@ fn fewest_allowed_keys(costs: &Costs) -> Vec<usize> {
 }
 
 /// Start frames scanned per parallel task of the pruned solver.
-const PRUNED_CHUNK: usize = 32;
+const PRUNED_CHUNK: usize = 8;
 
 /// [`minimum_fitness_keys`] over segments of any length whose costs are
 /// evaluated frame by frame ([`Costs::evaluates_on_demand`]): the best key
@@ -158,30 +158,51 @@ fn pruned_fitness_keys(costs: &Costs, key_weight: f64, segment_weight: f64) -> V
                 (seed, seed_from) = (candidate, guess);
             }
         }
+        // Every other start, most promising first by an estimate of its cost
+        // (both from prefix sums, no frame rebuilt), so the best value found
+        // so far falls fast; starts whose lower bound cannot beat it are
+        // refuted without rebuilding a frame, the rest after few frames.
+        let mut order: Vec<(f64, f64, usize)> = (floor..j - 1)
+            .into_par_iter()
+            .filter(|&i| i != seed_from && best[i] <= seed)
+            .map_init(
+                || costs.work(),
+                |work, i| {
+                    let (estimate, low) = costs.estimate(i, j, work);
+                    (
+                        best[i] + segment_weight * estimate,
+                        best[i] + segment_weight * low,
+                        i,
+                    )
+                },
+            )
+            .filter(|&(_, low, _)| low <= seed + 4.0 * f64::EPSILON * seed)
+            .collect();
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
         // The best value found so far by any thread: only ever a true
         // candidate's value, so never below the optimum, and a candidate
         // that ties the optimum is never refuted by it.
         let shared = AtomicU64::new(seed.to_bits());
-        let starts: Vec<usize> = (floor..j - 1).rev().filter(|&i| i != seed_from).collect();
-        let (value, from) = starts
+        let (value, from) = order
             .par_chunks(PRUNED_CHUNK)
             .map_init(
                 || costs.work(),
                 |work, chunk| {
                     let (mut value, mut from) = (f64::INFINITY, usize::MAX);
-                    for &i in chunk {
+                    for &(_, low, i) in chunk {
                         let known = f64::from_bits(shared.load(Relaxed)).min(value);
-                        if best[i] > known {
+                        // Rounding room, so that a candidate that rounds to a
+                        // tie is never refuted.
+                        let slack = 4.0 * f64::EPSILON * known;
+                        if low > known + slack {
                             continue;
                         }
-                        // The most cost i..j may have and still tie the best so far,
-                        // with room for the rounding of best[i] + weight x cost, so
-                        // that a candidate that rounds to a tie is never refuted.
-                        let room = (known - best[i]) + 4.0 * f64::EPSILON * known;
+                        // The most cost i..j may have and still tie the best so far.
+                        let room = (known - best[i]) + slack;
                         let bound = room / segment_weight * (1.0 + 1e-12);
                         if let Some(c) = costs.bounded_cost(i, j, bound, work) {
                             let candidate = best[i] + segment_weight * c;
-                            if candidate <= value {
+                            if candidate < value || (candidate == value && i < from) {
                                 (value, from) = (candidate, i);
                                 shared.fetch_min_f64(candidate);
                             }

@@ -8,6 +8,9 @@ use super::Workspace;
 use super::model::Model;
 use crate::interpolate::Interpolation;
 
+/// Stretches between rebuilt frames at least this long also get the chord bound.
+const CHORD_STRETCH: usize = 8;
+
 impl Model {
     /// The cost of i..j if at most `bound` (summed in frame order, as
     /// [`Self::segment`]), else `None`.
@@ -31,10 +34,15 @@ impl Model {
     ) -> Option<f64> {
         let len = j - i;
         let drift = self.rate(i, j, w);
-        w.errors.clear();
-        w.errors.resize(len + 1, f64::NAN);
+        let curvature = self.curvature(i, j, w);
+        // Only the offsets rebuilt so far are read: no need to clear the rest.
+        if w.errors.len() < len + 1 {
+            w.errors.resize(len + 1, 0.0);
+        }
         w.errors[0] = 0.0;
         w.errors[len] = 0.0;
+        self.keep_original(i, 0, w);
+        self.keep_original(j, len, w);
         let mut stride = len.next_power_of_two() / 2;
         let mut first = true;
         while stride >= 1 {
@@ -43,10 +51,11 @@ impl Model {
             while offset < len {
                 let e = self.frame_error(i, j, i + offset, w);
                 w.errors[offset] = e;
+                self.keep_rebuilt(offset, w);
                 offset += step;
             }
             first = false;
-            if stride > 1 && self.exceeds(i, drift, w, bound) {
+            if stride > 1 && self.exceeds(i, len, stride, drift, curvature, w, bound) {
                 return None;
             }
             stride /= 2;
@@ -55,13 +64,23 @@ impl Model {
         (total <= bound).then_some(total)
     }
 
-    /// Whether the segment starting at `i` certainly costs more than `bound`:
-    /// the sum over its interior of the squared errors where known
-    /// (`errors[offset]`, NaN where not) and, where not, of the squared
-    /// continuity bound from the nearest known frames on either side.
-    fn exceeds(&self, i: usize, drift: (DVec3, f64), w: &mut Workspace, bound: f64) -> bool {
+    /// Whether segment i..i+len certainly costs more than `bound`, with the
+    /// frames at every multiple of `stride` rebuilt (`errors[offset]`): the
+    /// sum of their squared errors and, over each stretch between them, the
+    /// larger of two lower bounds: the squared continuity bound from the
+    /// stretch's two ends, and the chord bound ([`Self::stretch_bound`]).
+    #[allow(clippy::too_many_arguments)]
+    fn exceeds(
+        &self,
+        i: usize,
+        len: usize,
+        stride: usize,
+        drift: (DVec3, f64),
+        curvature: f64,
+        w: &mut Workspace,
+        bound: f64,
+    ) -> bool {
         let (v, rate) = drift;
-        let len = w.errors.len() - 1;
         let root_weight = (self.points as f64).sqrt();
         // How much D can change from frame i + s to i + s + 1.
         // Relative margin, plus an absolute one for the rounding of positions
@@ -75,18 +94,17 @@ impl Model {
         };
         // Compared against the sum with a margin, so rounding cannot refute a segment that fits.
         let limit = bound * (1.0 + 1e-9);
-        let errors = &w.errors;
-        let lows = &mut w.lows;
         let mut total = 0.0;
         let mut left = 0;
         while left < len {
-            let right = (left + 1..=len)
-                .find(|&k| !errors[k].is_nan())
-                .expect("the last frame is known");
+            let right = (left + stride).min(len);
+            let errors = &w.errors;
             let (da, db) = (errors[left].sqrt(), errors[right].sqrt());
             // The bound from the left falls with m and the one from the right
             // rises, so each is positive on one stretch at its own end.
+            let lows = &mut w.lows;
             lows.clear();
+            let mut stretch = 0.0;
             let mut reach = da;
             let mut m = left + 1;
             while m < right {
@@ -107,13 +125,18 @@ impl Model {
                 }
                 match lows.get_mut(k - left - 1) {
                     Some(low) => *low = low.max(reach),
-                    None => total += reach * reach,
+                    None => stretch += reach * reach,
                 }
             }
-            total += lows.iter().map(|l| l * l).sum::<f64>();
+            stretch += lows.iter().map(|l| l * l).sum::<f64>();
             if right < len {
                 total += errors[right];
             }
+            // The chord bound pays where the continuity bound fades: long stretches.
+            if right - left >= CHORD_STRETCH {
+                stretch = stretch.max(self.stretch_bound(i, len, left, right, curvature, w));
+            }
+            total += stretch;
             if total > limit {
                 return true;
             }

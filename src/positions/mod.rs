@@ -17,7 +17,9 @@
 //!   bound, which is what lets the exact solver consider every segment.
 
 mod bound;
+mod chord;
 mod model;
+mod trig;
 
 use std::sync::Arc;
 
@@ -165,7 +167,38 @@ impl PositionCosts {
             let c = self.table[i * self.width + len - 2];
             return (c <= bound).then_some(c);
         }
+        if bound.is_finite() && self.model.chord_bound(i, j, work) > bound {
+            return None;
+        }
         self.model.bounded_segment(i, j, bound, work)
+    }
+
+    /// A lower bound on [`Self::cost`] of i..j that rebuilds no frame.
+    pub fn lower_bound(&self, i: usize, j: usize, work: &mut Workspace) -> f64 {
+        let len = j - i;
+        if self.limit.is_some_and(|g| len > g) {
+            f64::INFINITY
+        } else if len < 2 {
+            0.0
+        } else if len <= self.gap {
+            self.table[i * self.width + len - 2]
+        } else {
+            self.model.chord_bound(i, j, work)
+        }
+    }
+
+    /// An estimate of [`Self::cost`] of i..j (the chord of the key poses)
+    /// and a lower bound on it ([`Self::lower_bound`]), neither rebuilding a frame.
+    pub fn estimate(&self, i: usize, j: usize, work: &mut Workspace) -> (f64, f64) {
+        let len = j - i;
+        if self.limit.is_some_and(|g| len > g) || len < 2 || len <= self.gap {
+            let c = self.lower_bound(i, j, work);
+            return (c, c);
+        }
+        (
+            self.model.chord_estimate(i, j),
+            self.model.chord_bound(i, j, work),
+        )
     }
 
     /// The summed squared error of `i..j` when no interior frame has a point
@@ -243,6 +276,14 @@ pub struct Workspace {
     lows: Vec<f64>,
     /// Per joint: bounds on how far its world position and rotation move per frame.
     drift: Vec<(f64, f64)>,
+    /// Rebuilt limb points of the frames rebuilt so far (centred, by offset), for the chord bound.
+    rebuilt: Vec<f64>,
+    /// Scratch row.
+    row: Vec<f64>,
+    /// Half Euler angles of the frame being rebuilt, and their sines and cosines.
+    half: Vec<f64>,
+    sines: Vec<f64>,
+    cosines: Vec<f64>,
 }
 
 #[cfg(test)]

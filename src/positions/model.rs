@@ -33,6 +33,15 @@ pub(super) struct Model {
     pub(super) root_steps: Vec<DVec3>,
     /// Absolute margin on a step's bound: 1e-12 of the largest coordinate.
     pub(super) slack: f64,
+    /// Prefix sums of the original points, for the chord bound.
+    pub(super) chord: super::chord::Chord,
+    /// Per End Site (in pose order): its joint and offset.
+    pub(super) end_sites: Vec<(usize, DVec3)>,
+    /// The rotation channels rebuilt as lerped Euler angles (column, axis),
+    /// joint by joint, and per joint the range of its own (`usize::MAX`:
+    /// the joint is slerped).
+    euler: Vec<(usize, Channel)>,
+    euler_joint: Vec<(usize, usize)>,
 }
 
 impl Model {
@@ -53,7 +62,7 @@ impl Model {
                 translations.push(t);
             }
         }
-        let slerp_joint = skeleton
+        let slerp_joint: Vec<bool> = skeleton
             .joints
             .iter()
             .map(|j| crate::interpolate::slerps(&j.channels))
@@ -78,7 +87,35 @@ impl Model {
             .iter()
             .map(|p| p.abs().max_element())
             .fold(0.0, f64::max);
+        let roots: Vec<usize> = (0..joints)
+            .filter(|&k| skeleton.joints[k].parent.is_none())
+            .collect();
+        let end_sites = skeleton
+            .joints
+            .iter()
+            .enumerate()
+            .filter_map(|(k, j)| j.end_site.map(|e| (k, DVec3::from_array(e))))
+            .collect();
+        let mut euler = Vec::new();
+        let mut euler_joint = Vec::with_capacity(joints);
+        for (k, joint) in skeleton.joints.iter().enumerate() {
+            if interp == Interpolation::Slerp && slerp_joint[k] {
+                euler_joint.push((usize::MAX, usize::MAX));
+                continue;
+            }
+            let first = euler.len();
+            for (c, channel) in joint.channels.iter().enumerate() {
+                if channel.is_rotation() {
+                    euler.push((joint.first_column + c, *channel));
+                }
+            }
+            euler_joint.push((first, euler.len()));
+        }
         Model {
+            euler,
+            euler_joint,
+            chord: super::chord::Chord::new(&poses, points, n, &roots),
+            end_sites,
             relative_steps,
             root_steps,
             slack: 1e-12 * (1.0 + largest),
@@ -103,6 +140,11 @@ impl Model {
             errors: Vec::new(),
             lows: Vec::new(),
             drift: vec![(0.0, 0.0); self.joints],
+            rebuilt: Vec::new(),
+            row: Vec::new(),
+            half: Vec::new(),
+            sines: Vec::new(),
+            cosines: Vec::new(),
         }
     }
 
@@ -160,28 +202,32 @@ impl Model {
         );
         let (fa, fb) = (self.motion.frame(i), self.motion.frame(j));
         let t = (n - i) as f64 / (j - i) as f64;
-        for (k, joint) in self.skeleton.joints.iter().enumerate() {
+        // Every Euler angle's half, lerped, then all sines and cosines at once.
+        let count = self.euler.len();
+        s.half.resize(count, 0.0);
+        s.sines.resize(count, 0.0);
+        s.cosines.resize(count, 0.0);
+        for (h, &(col, _)) in s.half.iter_mut().zip(&self.euler) {
+            *h = 0.5 * (fa[col] + t * (fb[col] - fa[col])).to_radians();
+        }
+        super::trig::sin_cos_many(&s.half, &mut s.sines, &mut s.cosines);
+        for k in 0..joints {
             // a + t (b - a): exact when both keys agree, unlike a (1 - t) + b t.
             s.local_pos[k] = ta[k] + (tb[k] - ta[k]) * t;
-            let slerp = self.interp == Interpolation::Slerp && self.slerp_joint[k];
-            s.local_rot[k] = match slerp {
-                true => {
-                    let b = if ra[k].dot(rb[k]) < 0.0 {
-                        -rb[k]
-                    } else {
-                        rb[k]
-                    };
-                    ra[k].slerp(b, t)
+            let (first, last) = self.euler_joint[k];
+            s.local_rot[k] = if first == usize::MAX {
+                let b = if ra[k].dot(rb[k]) < 0.0 {
+                    -rb[k]
+                } else {
+                    rb[k]
+                };
+                ra[k].slerp(b, t)
+            } else {
+                let mut q = DQuat::IDENTITY;
+                for e in first..last {
+                    q = turn_by(q, self.euler[e].1, s.sines[e], s.cosines[e]);
                 }
-                false => {
-                    let mut q = DQuat::IDENTITY;
-                    for (c, channel) in joint.channels.iter().enumerate() {
-                        let col = joint.first_column + c;
-                        let angle = (fa[col] + t * (fb[col] - fa[col])).to_radians();
-                        q = turn(q, *channel, angle);
-                    }
-                    q
-                }
+                q
             };
         }
         let original = &self.poses[n * self.points..(n + 1) * self.points];
@@ -218,9 +264,15 @@ impl Model {
 /// `q` times the rotation by `angle` about the channel's axis (unchanged
 /// for a position channel): the product with a one-axis quaternion, written
 /// out so it takes 8 multiplications instead of 16.
-#[inline]
+#[cfg(test)]
 pub(super) fn turn(q: DQuat, channel: Channel, angle: f64) -> DQuat {
-    let (s, c) = (0.5 * angle).sin_cos();
+    let (s, c) = super::trig::sin_cos(0.5 * angle);
+    turn_by(q, channel, s, c)
+}
+
+/// [`turn`] with the sine and cosine of half the angle given.
+#[inline(always)]
+fn turn_by(q: DQuat, channel: Channel, s: f64, c: f64) -> DQuat {
     let (x, y, z, w) = (q.x, q.y, q.z, q.w);
     match channel {
         Channel::Xrotation => {
