@@ -13,7 +13,7 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::locks::Locks;
-use crate::positions::{self, PositionCosts};
+use crate::positions::{self, ChordCosts, PositionCosts};
 use crate::segment::SegmentCosts;
 
 /// Clips above this many frames need a gap limit for the exact solver.
@@ -38,6 +38,9 @@ pub enum Measure {
     Channels(SegmentCosts),
     /// Squared joint-position error after forward kinematics.
     Positions(PositionCosts),
+    /// The chord surrogate of the joint-position error (an estimate the
+    /// heuristics search; see [`ChordCosts`]).
+    Chord(ChordCosts),
 }
 
 /// Per-thread scratch space for [`Costs::bounded_cost`] and [`Costs::cost_within`].
@@ -63,6 +66,7 @@ impl Costs {
                 Measure::Channels(c.with_max_gap(limit))
             }
             Measure::Positions(p) => Measure::Positions(p.with_limit(gap)),
+            Measure::Chord(c) => Measure::Chord(c.with_limit(gap)),
         };
         self
     }
@@ -83,6 +87,7 @@ impl Costs {
         match &self.measure {
             Measure::Channels(c) => c.cost(i, j),
             Measure::Positions(p) => p.cost(i, j),
+            Measure::Chord(c) => c.cost(i, j),
         }
     }
 
@@ -100,8 +105,8 @@ impl Costs {
             return None;
         }
         match &self.measure {
-            Measure::Channels(c) => {
-                let cost = c.cost(i, j);
+            Measure::Channels(_) | Measure::Chord(_) => {
+                let cost = self.cost(i, j);
                 (cost <= bound).then_some(cost)
             }
             Measure::Positions(p) => {
@@ -119,7 +124,7 @@ impl Costs {
             return f64::INFINITY;
         }
         match &self.measure {
-            Measure::Channels(c) => c.cost(i, j),
+            Measure::Channels(_) | Measure::Chord(_) => self.cost(i, j),
             Measure::Positions(p) => {
                 let w = work.positions.get_or_insert_with(|| p.workspace());
                 p.lower_bound(i, j, w)
@@ -134,8 +139,8 @@ impl Costs {
             return (f64::INFINITY, f64::INFINITY);
         }
         match &self.measure {
-            Measure::Channels(c) => {
-                let cost = c.cost(i, j);
+            Measure::Channels(_) | Measure::Chord(_) => {
+                let cost = self.cost(i, j);
                 (cost, cost)
             }
             Measure::Positions(p) => {
@@ -163,6 +168,11 @@ impl Costs {
                 let w = work.positions.get_or_insert_with(|| p.workspace());
                 p.cost_within(i, j, tolerance, w)
             }
+            Measure::Chord(c) => {
+                let p = c.exact();
+                let w = work.positions.get_or_insert_with(|| p.workspace());
+                p.cost_within(i, j, tolerance, w)
+            }
         }
     }
 
@@ -184,6 +194,11 @@ impl Costs {
                     let ws = work.positions.get_or_insert_with(|| p.workspace());
                     p.largest_in(w[0], w[1], ws)
                 }
+                Measure::Chord(c) => {
+                    let p = c.exact();
+                    let ws = work.positions.get_or_insert_with(|| p.workspace());
+                    p.largest_in(w[0], w[1], ws)
+                }
             };
             if e > largest {
                 (largest, at) = (e, n);
@@ -198,6 +213,7 @@ impl Costs {
         match &self.measure {
             Measure::Channels(c) => 1e-10 * (1.0 + c.largest_value()),
             Measure::Positions(p) => p.noise(),
+            Measure::Chord(c) => c.exact().noise(),
         }
     }
 
@@ -227,7 +243,7 @@ impl Costs {
     /// solver should bound them, [`Self::bounded_cost`]) rather than looked up.
     pub fn evaluates_on_demand(&self) -> bool {
         match &self.measure {
-            Measure::Channels(_) => false,
+            Measure::Channels(_) | Measure::Chord(_) => false,
             Measure::Positions(p) => p.max_gap() == usize::MAX,
         }
     }
@@ -235,6 +251,18 @@ impl Costs {
     /// Fresh scratch space for one thread.
     pub fn work(&self) -> Work {
         Work::default()
+    }
+
+    /// The costs a heuristic searches: the chord surrogate of joint-position
+    /// costs (same locks and gap limit), or `None` when these are cheap already.
+    pub fn surrogate(&self) -> Option<Costs> {
+        match &self.measure {
+            Measure::Positions(p) => Some(Costs {
+                measure: Measure::Chord(p.chord()),
+                locks: self.locks.clone(),
+            }),
+            _ => None,
+        }
     }
 
     /// The metric's tables.
@@ -252,6 +280,7 @@ impl Costs {
         match &self.measure {
             Measure::Channels(c) => c.frames(),
             Measure::Positions(p) => p.frames(),
+            Measure::Chord(c) => c.exact().frames(),
         }
     }
 
@@ -265,6 +294,7 @@ impl Costs {
         match &self.measure {
             Measure::Channels(c) => c.max_gap(),
             Measure::Positions(p) => p.max_gap(),
+            Measure::Chord(c) => c.exact().max_gap(),
         }
     }
 
@@ -272,7 +302,7 @@ impl Costs {
     pub fn metric(&self) -> &'static str {
         match &self.measure {
             Measure::Channels(_) => "channels",
-            Measure::Positions(_) => "positions",
+            Measure::Positions(_) | Measure::Chord(_) => "positions",
         }
     }
 }

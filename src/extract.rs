@@ -14,6 +14,7 @@ use crate::objective::Metric;
 use crate::plan::{Goal, Plan};
 use crate::prepare::Preparation;
 use crate::report::{Level, Report, measure};
+use crate::units::{Length, UnitChoice};
 
 /// Largest gap `--max-gap` accepts with the positions metric.
 const LARGEST_POSITIONS_GAP: usize = 100_000;
@@ -45,6 +46,8 @@ pub struct ExtractConfig {
     pub levels: Option<usize>,
     /// Leave timings out of the report, so runs compare byte for byte (`--stable`).
     pub stable: bool,
+    /// The clip's unit of length (`--units`).
+    pub units: UnitChoice,
 }
 
 /// What decides how many keys a method keeps.
@@ -58,12 +61,15 @@ pub enum Target {
     Count(usize),
     /// round(R x frames) keys (`--ratio`).
     Ratio(f64),
-    /// The fewest keys whose largest per-frame error is at most T (`--tolerance`).
-    Tolerance(f64),
+    /// The fewest keys whose largest per-frame error is at most T (`--tolerance`):
+    /// a joint displacement (any length) with the positions metric, the
+    /// channel error vector's length (file units only) with the channel metric.
+    Tolerance(Length),
 }
 
 impl ExtractConfig {
-    /// `method` with every other setting at its command-line default.
+    /// `method` with every other setting at its command-line default (the
+    /// joint-position metric, continuous angles, no T-pose lead-in).
     pub fn new(method: MethodKind) -> Self {
         ExtractConfig {
             method,
@@ -71,13 +77,26 @@ impl ExtractConfig {
             weight: 0.3,
             gap: false,
             interp: Interpolation::Linear,
-            metric: Metric::Channels,
+            metric: Metric::Positions,
             max_gap: None,
             prepare: Preparation::default(),
             locks: Vec::new(),
             target: Target::Fitness,
             levels: None,
             stable: false,
+            units: UnitChoice::Auto,
+        }
+    }
+
+    /// `method` in the paper's form: the channel error of the file's Euler
+    /// angles as written (`--metric channels --raw-angles`; a T-pose lead-in
+    /// is still left out, as the paper's clips have none), everything else
+    /// at its default.
+    pub fn paper(method: MethodKind) -> Self {
+        ExtractConfig {
+            metric: Metric::Channels,
+            prepare: Preparation::paper(),
+            ..ExtractConfig::new(method)
         }
     }
 
@@ -94,10 +113,12 @@ impl ExtractConfig {
             Target::Ratio(r) if !(r > 0.0 && r <= 1.0) => {
                 return Err(Error::Config(format!("--ratio must be in (0, 1], got {r}")));
             }
-            Target::Tolerance(t) if !(t >= 0.0 && t.is_finite()) => {
-                return Err(Error::Config(format!(
-                    "--tolerance must be a finite number of at least 0, got {t}"
-                )));
+            Target::Tolerance(t) if t.is_physical() && self.metric == Metric::Channels => {
+                return Err(Error::Config(
+                    "--tolerance in a unit of length needs --metric positions (the channel error \
+                     mixes degrees and file units): give a plain number, or drop --metric channels"
+                        .into(),
+                ));
             }
             _ => {}
         }
@@ -170,7 +191,7 @@ pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
 pub fn run(plan: &Plan<'_>) -> Result<Outcome> {
     let start = Instant::now();
     let work = plan.work();
-    let problem = Problem::with_skeleton(&work.motion, &work.skeleton, &plan.objective);
+    let problem = Problem::with_skeleton(&work.motion, &work.skeleton, plan.search_objective());
     let selection = match plan.goal {
         Goal::Tolerance(t) => within_tolerance(plan, &problem, t)?,
         Goal::Count(k) => select_counted(plan, &problem, Some(k))?,
@@ -248,6 +269,13 @@ fn select_counted(
             )
         });
     }
+    // Found on the chord surrogate: polished on the true joint-position costs.
+    if let Some(surrogate) = &plan.surrogate
+        && count.is_none()
+        && plan.method.is_optimizer()
+    {
+        sel.keys = crate::method::polish::polish(&plan.objective, surrogate, &sel.keys);
+    }
     Ok(sel)
 }
 
@@ -309,6 +337,7 @@ fn levels_table(objective: &crate::objective::Objective, max: usize) -> Levels {
             count,
             error,
             fitness: objective.fitness_of(count, error),
+            rmse_cm: None,
         })
         .collect();
     let mut notes = Vec::new();

@@ -33,6 +33,7 @@ pub mod score;
 pub mod segment;
 pub mod skeleton;
 pub mod table;
+pub mod units;
 
 pub use error::{Error, Result};
 

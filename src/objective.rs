@@ -108,6 +108,9 @@ impl Objective {
                 };
                 (error_max, error_max <= NEGLIGIBLE_EMAX * c.variance())
             }
+            Measure::Chord(c) => {
+                return Objective::from_measure(Measure::Positions(c.exact().clone()), weight);
+            }
             Measure::Positions(p) => {
                 let error_max = p.ends_cost() / p.frames().max(1) as f64;
                 // A clip whose points never move has no error to speak of, whatever
@@ -126,6 +129,19 @@ impl Objective {
             error_max,
             linear,
         }
+    }
+
+    /// The objective a heuristic searches instead of this one: the same
+    /// weight, Emax and locks over the chord surrogate of the joint-position
+    /// costs (see [`crate::positions::ChordCosts`]), or `None` for costs
+    /// that are cheap already.
+    pub fn surrogate(&self) -> Option<Objective> {
+        self.costs.surrogate().map(|costs| Objective {
+            costs,
+            weight: self.weight,
+            error_max: self.error_max,
+            linear: self.linear,
+        })
     }
 
     /// Forbids segments longer than `gap` frames, in either metric.

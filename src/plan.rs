@@ -18,6 +18,7 @@ use crate::method::{MethodKind, MethodSettings};
 use crate::objective::{Metric, Objective};
 use crate::positions::{DEFAULT_SEARCH_GAP, TABLE_LIMIT};
 use crate::prepare::{FileFrame, Prepared, Span};
+use crate::units::Units;
 
 /// The widest positions band a fixed count may ask for without `--max-gap`.
 const WIDEST_COUNT_BAND: usize = 256;
@@ -29,7 +30,7 @@ pub enum Goal {
     Fitness,
     /// Exactly this many keys (`--count`, or `--ratio` times the range's frames).
     Count(usize),
-    /// The fewest keys within this per-frame error (`--tolerance`).
+    /// The fewest keys within this per-frame error (`--tolerance`), file units.
     Tolerance(f64),
 }
 
@@ -67,14 +68,20 @@ pub struct Plan<'a> {
     pub fewest_keys: usize,
     /// The gap limit of each objective.
     pub gaps: GapLimits,
-    /// The objective the method searches.
+    /// The objective the keys are measured by (and the exact solver solves).
     pub objective: Objective,
+    /// What the heuristics search instead, when measuring is costly: the
+    /// chord surrogate of the joint-position costs (their result is then
+    /// polished on `objective`).
+    pub surrogate: Option<Objective>,
     /// The exact objective of `--gap` (the search one when they agree).
     pub exact: Option<Objective>,
     /// `--levels`: the largest count and the objective to tabulate.
     pub levels: Option<(usize, Objective)>,
     /// The config's `--stable`.
     pub stable: bool,
+    /// The clip's unit of length.
+    pub units: Units,
     /// Warnings of the loader and the preparation.
     pub warnings: Vec<String>,
     /// Wall time of building the search objective, ms.
@@ -86,6 +93,7 @@ impl<'a> Plan<'a> {
     pub fn resolve(clip: &'a Clip, config: &ExtractConfig) -> Result<Plan<'a>> {
         config.validate()?;
         let prepared = Prepared::new(clip, &config.prepare)?;
+        let units = Units::resolve(config.units, &clip.skeleton);
         let span = prepared.span;
         let n = span.frames();
         let mut locks: Vec<FileFrame> = config.locks.iter().map(|&f| FileFrame(f)).collect();
@@ -107,7 +115,7 @@ impl<'a> Plan<'a> {
             Target::Fitness => Goal::Fitness,
             Target::Count(k) => Goal::Count(k),
             Target::Ratio(r) => Goal::Count(((r * n as f64).round() as usize).clamp(n.min(2), n)),
-            Target::Tolerance(t) => Goal::Tolerance(t),
+            Target::Tolerance(t) => Goal::Tolerance(t.in_file_units(&units)),
         };
         let count = match goal {
             Goal::Count(k) => Some(k),
@@ -137,6 +145,11 @@ impl<'a> Plan<'a> {
         };
         let start = Instant::now();
         let objective = build(gaps.search);
+        let surrogate = if config.method == MethodKind::Optimal {
+            None
+        } else {
+            objective.surrogate()
+        };
         let build_ms = start.elapsed().as_secs_f64() * 1e3;
         let exact = config.gap.then(|| {
             if gaps.exact == gaps.search {
@@ -155,6 +168,7 @@ impl<'a> Plan<'a> {
         });
         let mut warnings = clip.warnings.clone();
         warnings.extend(prepared.warnings.iter().cloned());
+        warnings.extend(units.doubt.clone());
         Ok(Plan {
             clip,
             prepared,
@@ -166,12 +180,19 @@ impl<'a> Plan<'a> {
             fewest_keys,
             gaps,
             objective,
+            surrogate,
             exact,
             levels,
             stable: config.stable,
+            units,
             warnings,
             build_ms,
         })
+    }
+
+    /// The objective the method searches: the surrogate, when there is one.
+    pub fn search_objective(&self) -> &Objective {
+        self.surrogate.as_ref().unwrap_or(&self.objective)
     }
 
     /// The sub-clip the method sees.
@@ -204,11 +225,12 @@ impl<'a> Plan<'a> {
 /// The gap limits of a run, in one place.
 ///
 /// A limit the user sets (`--max-gap`) holds for every objective. Without
-/// one, the channel metric has none. The positions metric tabulates the
-/// segments the heuristics, a fixed count and `--levels` search, so those
-/// search [`DEFAULT_SEARCH_GAP`] frames (a count widens it to twice its even
-/// spacing, up to [`WIDEST_COUNT_BAND`]); the exact solver of the fitness
-/// and `--gap` evaluate long segments on demand and need no limit.
+/// one, the channel metric has none, and neither do the positions metric's
+/// exact solver of the fitness, `--gap` and the heuristics (which search the
+/// chord surrogate). The exact solver with a fixed count and `--levels`
+/// tabulate segments, so they search [`DEFAULT_SEARCH_GAP`] frames (a count
+/// widens it to twice its even spacing, up to [`WIDEST_COUNT_BAND`]), and
+/// the report names that limit.
 fn gap_limits(config: &ExtractConfig, count: Option<usize>, n: usize) -> GapLimits {
     if let Some(g) = config.max_gap {
         return GapLimits {
@@ -235,8 +257,11 @@ fn gap_limits(config: &ExtractConfig, count: Option<usize>, n: usize) -> GapLimi
         _ => DEFAULT_SEARCH_GAP,
     }
     .min(longest);
-    let exact_search = config.method == MethodKind::Optimal && count.is_none();
-    let search = (!exact_search).then_some(band);
+    // The exact solver's fixed count tabulates segments: it needs the band.
+    // Every other search is unlimited (the heuristics search the chord
+    // surrogate, whose costs are lookups).
+    let banded = config.method == MethodKind::Optimal && count.is_some();
+    let search = banded.then_some(band);
     GapLimits {
         search,
         exact: None,

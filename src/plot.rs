@@ -14,6 +14,7 @@ use crate::bvh::Clip;
 use crate::error::{Error, Result};
 use crate::interpolate::{Interpolation, reconstruct_with};
 use crate::kinematics::{self, Pose};
+use crate::units::Units;
 
 /// The plane the stick figures are drawn in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,13 +76,22 @@ const CELL_H: u32 = 210;
 const TIMELINE_H: u32 = 260;
 const COLUMNS: usize = 6;
 
-/// Contact sheet of `keys` above a timeline, as an SVG document.
-pub fn keyframe_sheet(
-    clip: &Clip,
-    keys: &[usize],
-    interp: Interpolation,
-    view: View,
-) -> Result<String> {
+/// How a contact sheet is drawn.
+#[derive(Debug, Clone)]
+pub struct Sheet {
+    /// How frames between keys are rebuilt for the error curve.
+    pub interp: Interpolation,
+    /// The plane of the stick figures.
+    pub view: View,
+    /// The clip's unit, for the error axis in centimetres.
+    pub units: Units,
+    /// The file frame of the clip's frame 0 (a range's start), for the labels.
+    pub first_frame: usize,
+}
+
+/// Contact sheet of `keys` (frames of `clip`) above a timeline, as an SVG document.
+pub fn keyframe_sheet(clip: &Clip, keys: &[usize], how: &Sheet) -> Result<String> {
+    let (interp, view, units) = (how.interp, how.view, &how.units);
     let rows = keys.len().div_ceil(COLUMNS).max(1);
     let width = CELL_W * COLUMNS as u32;
     let height = CELL_H * rows as u32 + TIMELINE_H;
@@ -90,8 +100,8 @@ pub fn keyframe_sheet(
         let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
         let (sheet, timeline) = root.split_vertically(CELL_H * rows as u32);
-        draw_sheet(&sheet, clip, keys, view, rows)?;
-        draw_timeline(&timeline, clip, keys, interp)?;
+        draw_sheet(&sheet, clip, keys, view, rows, how.first_frame)?;
+        draw_timeline(&timeline, clip, keys, interp, units, how.first_frame)?;
         root.present().map_err(plot_error)?;
     }
     Ok(svg)
@@ -103,6 +113,7 @@ fn draw_sheet<DB: DrawingBackend>(
     keys: &[usize],
     view: View,
     rows: usize,
+    first: usize,
 ) -> Result<()> {
     let all: Vec<Pose> = clip
         .motion
@@ -154,10 +165,11 @@ fn draw_sheet<DB: DrawingBackend>(
                 )))
                 .map_err(plot_error)?;
         }
-        let time = key as f64 * clip.frame_time;
+        let frame = first + key;
+        let time = frame as f64 * clip.frame_time;
         label_area
             .draw(&Text::new(
-                format!("frame {key} \u{b7} {time:.2} s"),
+                format!("frame {frame} \u{b7} {time:.2} s"),
                 (8, 6),
                 ("sans-serif", 13).into_font().color(&BLACK),
             ))
@@ -166,44 +178,49 @@ fn draw_sheet<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Per-frame error of the reconstruction and pose speed (both scaled to 1).
+/// Per frame: the largest joint displacement of the reconstruction, and the
+/// fastest joint's speed, both in file units (per frame for the speed).
 fn curves(clip: &Clip, keys: &[usize], interp: Interpolation) -> (Vec<f64>, Vec<f64>) {
     let rebuilt = reconstruct_with(&clip.motion, &clip.skeleton, keys, interp);
-    let error: Vec<f64> = clip
+    let poses: Vec<Pose> = clip
         .motion
         .rows()
-        .zip(rebuilt.rows())
-        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>())
+        .map(|r| kinematics::pose(&clip.skeleton, r))
         .collect();
-    let n = clip.motion.frames();
-    let speed: Vec<f64> = (0..n)
-        .map(|f| {
-            let (a, b) = (
-                clip.motion.frame(f.saturating_sub(1)),
-                clip.motion.frame((f + 1).min(n - 1)),
-            );
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y) * (x - y))
-                .sum::<f64>()
-                .sqrt()
+    let error: Vec<f64> = poses
+        .iter()
+        .zip(rebuilt.rows())
+        .map(|(p, row)| {
+            let q = kinematics::pose(&clip.skeleton, row);
+            p.iter()
+                .zip(&q)
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0, f64::max)
         })
         .collect();
-    // Scale by the 98th percentile, so one jump (a T-pose lead-in) does not flatten the rest.
-    let scale = |v: Vec<f64>| {
-        let mut sorted = v.clone();
-        sorted.sort_by(f64::total_cmp);
-        let m = sorted
-            .get((sorted.len() * 98) / 100)
-            .copied()
-            .unwrap_or(0.0);
-        if m > 0.0 {
-            v.into_iter().map(|x| (x / m).min(1.05)).collect()
-        } else {
-            v
-        }
-    };
-    (scale(error), scale(speed))
+    let n = poses.len();
+    let speed: Vec<f64> = (0..n)
+        .map(|f| {
+            let (a, b) = (&poses[f.saturating_sub(1)], &poses[(f + 1).min(n - 1)]);
+            let frames = ((f + 1).min(n - 1) - f.saturating_sub(1)).max(1) as f64;
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| p.distance(*q))
+                .fold(0.0, f64::max)
+                / frames
+        })
+        .collect();
+    (error, speed)
+}
+
+/// The 98th percentile of `v`, so one jump does not flatten the rest.
+fn percentile98(v: &[f64]) -> f64 {
+    let mut sorted = v.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted
+        .get((sorted.len() * 98) / 100)
+        .copied()
+        .unwrap_or(0.0)
 }
 
 fn draw_timeline<DB: DrawingBackend>(
@@ -211,49 +228,81 @@ fn draw_timeline<DB: DrawingBackend>(
     clip: &Clip,
     keys: &[usize],
     interp: Interpolation,
+    units: &Units,
+    first: usize,
 ) -> Result<()> {
     let n = clip.motion.frames();
+    let x = |k: usize| (first + k) as f64;
     let (error, speed) = curves(clip, keys, interp);
+    let error: Vec<f64> = error.iter().map(|&e| units.cm(e)).collect();
+    // The axis runs to the larger of the worst error and its 98th
+    // percentile's double, so the curve fills it and a spike stays visible.
+    let top = error
+        .iter()
+        .copied()
+        .fold(0.0, f64::max)
+        .min(2.0 * percentile98(&error))
+        .max(1e-9)
+        * 1.05;
+    // Speed is drawn to the same height, scaled: its shape, not its value.
+    let s98 = percentile98(&speed);
+    let speed: Vec<f64> = speed
+        .iter()
+        .map(|&v| {
+            if s98 > 0.0 {
+                (v / s98).min(1.05) * top / 1.05
+            } else {
+                0.0
+            }
+        })
+        .collect();
     let mut chart = ChartBuilder::on(area)
         .caption(
-            format!("{} keys of {n} frames: reconstruction error and pose speed (each scaled to its 98th percentile)", keys.len()),
-            ("sans-serif", 15),
+            format!(
+                "{} keys of {n} frames: worst joint error per frame (cm; {} units{}) and pose speed (scaled)",
+                keys.len(),
+                units.unit.name(),
+                if units.guessed { ", guessed" } else { "" }
+            ),
+            ("sans-serif", 14),
         )
         .margin(12)
         .x_label_area_size(30)
-        .y_label_area_size(40)
-        .build_cartesian_2d(0f64..(n.max(2) - 1) as f64, 0f64..1.05)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x(0)..x(n.max(2) - 1), 0f64..top)
         .map_err(plot_error)?;
     chart
         .configure_mesh()
         .x_desc("frame")
+        .y_desc("joint error, cm")
         .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y:.1}"))
         .disable_y_mesh()
         .draw()
         .map_err(plot_error)?;
     for &k in keys {
         chart
             .draw_series(std::iter::once(PathElement::new(
-                vec![(k as f64, 0.0), (k as f64, 1.05)],
+                vec![(x(k), 0.0), (x(k), top)],
                 RGBColor(230, 160, 60),
             )))
             .map_err(plot_error)?;
     }
     chart
         .draw_series(LineSeries::new(
-            speed.iter().enumerate().map(|(f, &v)| (f as f64, v)),
+            speed.iter().enumerate().map(|(f, &v)| (x(f), v)),
             RGBColor(120, 120, 120),
         ))
         .map_err(plot_error)?
-        .label("pose speed")
+        .label("pose speed (scaled)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(120, 120, 120)));
     chart
         .draw_series(LineSeries::new(
-            error.iter().enumerate().map(|(f, &v)| (f as f64, v)),
+            error.iter().enumerate().map(|(f, &v)| (x(f), v.min(top))),
             RED,
         ))
         .map_err(plot_error)?
-        .label("reconstruction error")
+        .label("worst joint error")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED));
     chart
         .configure_series_labels()

@@ -54,8 +54,18 @@ pub struct Report {
     pub max_gap: Option<usize>,
     /// How frames between keys are rebuilt for the position figures (and the positions metric).
     pub interp: String,
+    /// The clip's unit of length (`m`, `cm`, `mm`, `in`, `cmu`), from `--units`.
+    pub units: String,
+    /// Metres in one file unit.
+    pub metres_per_unit: f64,
+    /// Whether the unit was guessed from the skeleton's standing height (`--units auto`).
+    pub units_guessed: bool,
+    /// The skeleton's standing height (its rest pose's longest span), metres.
+    pub height_m: f64,
     /// RMS joint displacement over all frames and points (joints and End Sites), file units.
     pub position_rmse: f64,
+    /// `position_rmse` in centimetres.
+    pub position_rmse_cm: f64,
     /// The largest single joint displacement.
     pub position_max: PositionMax,
     /// Fitness evaluations of whole key sets by the method (the pack's;
@@ -79,13 +89,19 @@ pub struct Report {
     /// Frames that had to be keys (`--lock`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub locks: Option<Vec<FileFrame>>,
-    /// The largest per-frame error allowed (`--tolerance`).
+    /// The largest per-frame error allowed (`--tolerance`), file units.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tolerance: Option<f64>,
+    /// With the positions metric: `tolerance` in centimetres.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tolerance_cm: Option<f64>,
     /// The largest per-frame error of these keys: the channel error vector's
     /// length, or with `--metric positions` the largest joint displacement.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_error: Option<f64>,
+    /// With the positions metric: `max_error` in centimetres.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_error_cm: Option<f64>,
     /// Frame of `max_error`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_error_frame: Option<FileFrame>,
@@ -114,6 +130,9 @@ pub struct Level {
     pub error: f64,
     /// f of eq. (9) for that count and error.
     pub fitness: f64,
+    /// With the positions metric: that error as an RMS joint displacement, cm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rmse_cm: Option<f64>,
 }
 
 /// Where the reconstruction strays furthest from the original.
@@ -121,6 +140,8 @@ pub struct Level {
 pub struct PositionMax {
     /// Displacement, file units.
     pub distance: f64,
+    /// Displacement, centimetres.
+    pub distance_cm: f64,
     /// Frame where it happens.
     pub frame: FileFrame,
     /// Joint (or `<joint> End Site`) that moves furthest.
@@ -147,6 +168,11 @@ pub fn measure(clip: &Clip, objective: &Objective, keys: &[usize]) -> Measured {
         Measure::Channels(_) => squared_error(motion, keys),
         Measure::Positions(p) => {
             keyed_position_error(motion, &clip.skeleton, keys, p.interp()).mean_sum_sq * n as f64
+        }
+        // A surrogate measures as the true costs it stands in for.
+        Measure::Chord(c) => {
+            keyed_position_error(motion, &clip.skeleton, keys, c.exact().interp()).mean_sum_sq
+                * n as f64
         }
     };
     let error = summed(keys) / n as f64;
@@ -183,10 +209,21 @@ impl Report {
         let mut warnings = plan.warnings.clone();
         warnings.extend(outcome.selection.notes.iter().cloned());
         warnings.extend(gap_warning(plan, keys));
+        let units = &plan.units;
+        let positions = objective.costs().metric() == "positions";
+        let points = crate::kinematics::point_names(&work.skeleton).len().max(1) as f64;
         let (levels, knee) = match &outcome.levels {
             Some(l) => {
                 warnings.extend(l.notes.iter().cloned());
-                (Some(l.rows.clone()), l.knee)
+                let rows = l
+                    .rows
+                    .iter()
+                    .map(|r| Level {
+                        rmse_cm: positions.then(|| units.cm((r.error / points).sqrt())),
+                        ..r.clone()
+                    })
+                    .collect();
+                (Some(rows), l.knee)
             }
             None => (None, None),
         };
@@ -210,9 +247,15 @@ impl Report {
             metric: objective.costs().metric().to_string(),
             max_gap: limit(objective),
             interp: plan.interp.name().to_string(),
+            units: units.unit.name().to_string(),
+            metres_per_unit: units.metres_per_unit(),
+            units_guessed: units.guessed,
+            height_m: units.height_m(),
             position_rmse: pos.rmse,
+            position_rmse_cm: units.cm(pos.rmse),
             position_max: PositionMax {
                 distance: pos.max,
+                distance_cm: units.cm(pos.max),
                 frame: span.to_file(pos.max_frame),
                 joint: pos.max_point,
             },
@@ -239,7 +282,12 @@ impl Report {
                 Goal::Tolerance(t) => Some(t),
                 _ => None,
             },
+            tolerance_cm: match plan.goal {
+                Goal::Tolerance(t) if positions => Some(units.cm(t)),
+                _ => None,
+            },
             max_error: Some(largest),
+            max_error_cm: positions.then(|| units.cm(largest)),
             max_error_frame: Some(span.to_file(at)),
             levels,
             knee,

@@ -9,51 +9,52 @@ use crate::keyfile::StoredKeys;
 use crate::method::Selection;
 use crate::plan::Plan;
 use crate::report::Report;
+use crate::units::Length;
 
 /// Limits a score must stay within; `None` leaves a figure free.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Thresholds {
-    /// The largest RMS joint displacement (`position_rmse`), file units.
-    pub rmse: Option<f64>,
-    /// The largest single joint displacement (`position_max`), file units.
-    pub max_error: Option<f64>,
+    /// The largest RMS joint displacement (`position_rmse`).
+    pub rmse: Option<Length>,
+    /// The largest single joint displacement (`position_max`).
+    pub max_error: Option<Length>,
 }
 
 impl Thresholds {
-    /// Checks the limits; errors name the flag.
-    pub fn validate(&self) -> Result<()> {
-        for (flag, limit) in [("--max-rmse", self.rmse), ("--max-error", self.max_error)] {
-            if let Some(v) = limit
-                && !(v >= 0.0 && v.is_finite())
-            {
-                return Err(crate::Error::Config(format!(
-                    "{flag} must be a finite number of at least 0, got {v}"
-                )));
-            }
-        }
-        Ok(())
-    }
-
-    /// Why `report` breaks these limits, in one line, or `None` when it keeps them.
-    pub fn broken(&self, report: &Report) -> Option<String> {
+    /// Why `report` breaks these limits, in one line, or `None` when it
+    /// keeps them. Lengths are compared in file units (`units` converts).
+    pub fn broken(&self, report: &Report, units: &crate::units::Units) -> Option<String> {
         let mut why = Vec::new();
+        let cm = |v: f64| units.cm(v);
         if let Some(limit) = self.rmse
-            && report.position_rmse > limit
+            && report.position_rmse > limit.in_file_units(units)
         {
             why.push(format!(
-                "joint RMSE {:.6} is above --max-rmse {limit}",
-                report.position_rmse
+                "joint RMSE {:.3} cm is above --max-rmse {:.3} cm",
+                report.position_rmse_cm,
+                cm(limit.in_file_units(units))
             ));
         }
         if let Some(limit) = self.max_error
-            && report.position_max.distance > limit
+            && report.position_max.distance > limit.in_file_units(units)
         {
             why.push(format!(
-                "worst joint displacement {:.6} (frame {}, {}) is above --max-error {limit}",
-                report.position_max.distance, report.position_max.frame, report.position_max.joint
+                "worst joint displacement {:.3} cm (frame {}, {}) is above --max-error {:.3} cm",
+                report.position_max.distance_cm,
+                report.position_max.frame,
+                report.position_max.joint,
+                cm(limit.in_file_units(units))
             ));
         }
-        (!why.is_empty()).then(|| format!("{}: {}", report.file, why.join("; ")))
+        (!why.is_empty()).then(|| {
+            format!(
+                "{}: {} (units: {}{})",
+                report.file,
+                why.join("; "),
+                units.unit.name(),
+                if units.guessed { ", guessed" } else { "" }
+            )
+        })
     }
 }
 

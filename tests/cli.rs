@@ -325,10 +325,21 @@ fn bad_flags_name_themselves() {
         .code(2)
         .stderr("error: --init-density must be a number in (0, 1] or 'auto', got 'dense'\n");
     gwo_keys()
-        .args(["extract", p, "--method", "optimal", "--count", "1"])
+        .args([
+            "extract", p, "--method", "optimal", "--count", "1", "--metric", "channels",
+        ])
         .assert()
         .code(2)
         .stderr("error: --count must be between 2 and 300 for a clip of 300 frames, got 1\n");
+    // With the joint-position metric the exact count searches a named band.
+    gwo_keys()
+        .args(["extract", p, "--method", "optimal", "--count", "1"])
+        .assert()
+        .code(2)
+        .stderr(
+            "error: --count must be between 6 and 300 for a clip of 300 frames \
+             (no gap may exceed the 64 frames searched with --metric positions), got 1\n",
+        );
     gwo_keys()
         .args(["extract", p, "--count", "5", "--ratio", "0.1"])
         .assert()
@@ -466,6 +477,8 @@ fn reconstruct_rebuilds_the_clip_from_extracted_keys() {
             keys.to_str().unwrap(),
             "--write-keys",
             poses.to_str().unwrap(),
+            "--metric",
+            "channels",
         ])
         .assert()
         .success();
@@ -606,10 +619,13 @@ fn positions_metric_is_reported_and_its_gap_limit_is_named() {
             .any(|w| w == "a gap between keys reached --max-gap 12; a larger gap may fit better"),
         "{warnings:?}"
     );
-    // The channel metric reports no gap.
-    let c = extract_json(&[path.to_str().unwrap()]);
+    // The channel metric, and the default (joint positions) without a count, report no gap.
+    let c = extract_json(&[path.to_str().unwrap(), "--metric", "channels"]);
     assert_eq!(c["metric"], "channels");
     assert!(c.get("max_gap").is_none());
+    let d = extract_json(&[path.to_str().unwrap()]);
+    assert_eq!(d["metric"], "positions");
+    assert!(d.get("max_gap").is_none());
 }
 
 #[test]
@@ -681,10 +697,29 @@ fn exact_solver_on_a_long_clip_asks_for_a_gap_limit() {
     }
     std::fs::write(&path, text).unwrap();
     let p = path.to_str().unwrap();
-    gwo_keys().args(["extract", p, "--method", "optimal"]).assert().code(2).stderr(
-        "error: the exact solver is O(N^2) and this clip has 20001 frames: give --max-gap G (the longest distance between keys, e.g. 1000) for an answer exact within it\n",
-    );
-    let v = extract_json(&[p, "--method", "optimal", "--max-gap", "400"]);
+    gwo_keys()
+        .args(["extract", p, "--method", "optimal", "--metric", "channels"])
+        .assert()
+        .code(2)
+        .stderr(
+            "error: the exact solver is O(N^2) and this clip has 20001 frames: give --max-gap G (the longest distance between keys, e.g. 1000) for an answer exact within it\n",
+        );
+    // The joint-position exact solver asks for it from 5000 frames.
+    let out = gwo_keys()
+        .args(["extract", p, "--method", "optimal"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("(at most 5000)"));
+    let v = extract_json(&[
+        p,
+        "--method",
+        "optimal",
+        "--max-gap",
+        "400",
+        "--metric",
+        "channels",
+    ]);
     assert_eq!(v["max_gap"], 400);
     let keys: Vec<u64> = serde_json::from_value(v["keyframes"].clone()).unwrap();
     assert!(keys.windows(2).all(|w| w[1] - w[0] <= 400));
@@ -720,7 +755,7 @@ fn range_locks_and_targets_from_the_command_line() {
     assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
     let out = gwo_keys()
         .args(["extract", path.to_str().unwrap(), "--method", "optimal"])
-        .args(["--tolerance", "30", "--levels=20"])
+        .args(["--tolerance", "30", "--levels=20", "--metric", "channels"])
         .assert()
         .success()
         .get_output()

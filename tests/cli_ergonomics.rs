@@ -45,7 +45,7 @@ fn negative_numbers_reach_validation_and_name_their_flag() {
         (
             "--tolerance",
             "-1",
-            "error: --tolerance must be a finite number of at least 0, got -1\n",
+            "error: --tolerance must be a finite length of at least 0, got '-1'\n",
         ),
         (
             "--weight",
@@ -76,6 +76,8 @@ fn levels_takes_its_maximum_only_after_an_equals_sign() {
             p.to_str().unwrap(),
             "--method",
             "optimal",
+            "--metric",
+            "channels",
         ])
         .output()
         .unwrap();
@@ -89,7 +91,13 @@ fn levels_takes_its_maximum_only_after_an_equals_sign() {
     assert_eq!(v["levels"].as_array().unwrap().len(), 49);
     let v: serde_json::Value = serde_json::from_slice(
         &gwo_keys()
-            .args(["extract", p.to_str().unwrap(), "--levels=10"])
+            .args([
+                "extract",
+                p.to_str().unwrap(),
+                "--levels=10",
+                "--metric",
+                "channels",
+            ])
             .output()
             .unwrap()
             .stdout,

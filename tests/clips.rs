@@ -25,7 +25,7 @@ fn exact_optimum(clip: &Clip, continuous: bool) -> gwo_keys::report::Report {
             raw_angles: !continuous,
             ..Preparation::default()
         },
-        ..ExtractConfig::new(optimal_method())
+        ..ExtractConfig::paper(optimal_method())
     };
     extract(clip, &config).unwrap()
 }
@@ -148,7 +148,7 @@ fn ranges_keep_file_indices_and_match_a_cut_clip() {
             range,
             ..Preparation::default()
         },
-        ..ExtractConfig::new(optimal_method())
+        ..ExtractConfig::paper(optimal_method())
     };
     let ranged = extract(&clip, &config((Some(start), Some(end)))).unwrap();
     assert_eq!(ranged.range, Some([FileFrame(start), FileFrame(end)]));
@@ -170,7 +170,7 @@ fn counts_and_ratios_reach_every_method() {
             let config = ExtractConfig {
                 target,
                 locks: vec![100, 101],
-                ..ExtractConfig::new(method)
+                ..ExtractConfig::paper(method)
             };
             let r = extract(&clip, &config).unwrap();
             assert_eq!(r.count, want, "{} {target:?}", r.method);
@@ -302,7 +302,7 @@ fn levels_match_the_fixed_count_solver_and_suggest_a_knee() {
     let clip = bvh::load(&fixture("wave.bvh")).unwrap();
     let config = ExtractConfig {
         levels: Some(20),
-        ..ExtractConfig::new(optimal_method())
+        ..ExtractConfig::paper(optimal_method())
     };
     let r = extract(&clip, &config).unwrap();
     let levels = r.levels.unwrap();
@@ -335,7 +335,7 @@ fn the_knee_does_not_move_with_the_largest_count_asked_for() {
     let knee = |max: usize| {
         let config = ExtractConfig {
             levels: Some(max),
-            ..ExtractConfig::new(optimal_method())
+            ..ExtractConfig::paper(optimal_method())
         };
         extract(&clip, &config).unwrap()
     };
@@ -401,7 +401,7 @@ fn real_clips_wraps_and_tpose_lead_ins() {
                     keep_tpose: true,
                     ..Preparation::default()
                 },
-                ..ExtractConfig::new(optimal_method())
+                ..ExtractConfig::paper(optimal_method())
             };
             extract(&clip, &config).unwrap()
         };
@@ -444,7 +444,7 @@ fn real_clips_wraps_and_tpose_lead_ins() {
                 ..Preparation::default()
             },
             target: Target::Count(5),
-            ..ExtractConfig::new(MethodKind::Uniform)
+            ..ExtractConfig::paper(MethodKind::Uniform)
         };
         let r = extract(&clip, &config(false)).unwrap();
         let last = clip.motion.frames() - 1;
@@ -474,7 +474,12 @@ fn degenerate_clips_and_static_positions_answer_at_once() {
     let cases = [
         (&one, Target::Count(1), vec![], (None, None)),
         (&one, Target::Ratio(1.0), vec![], (None, None)),
-        (&one, Target::Tolerance(1.0), vec![0], (None, None)),
+        (
+            &one,
+            Target::Tolerance(gwo_keys::units::Length::File(1.0)),
+            vec![0],
+            (None, None),
+        ),
         (&two, Target::Count(1), vec![1], (Some(1), Some(1))),
     ];
     for (clip, target, locks, range) in cases {

@@ -79,7 +79,7 @@ fn every_reported_number_is_recomputable_from_the_keys() {
         for method in [MethodKind::Gwo, MethodKind::Optimal] {
             let config = ExtractConfig {
                 gap: true,
-                ..ExtractConfig::new(method)
+                ..ExtractConfig::paper(method)
             };
             let r = extract(&clip, &config).unwrap();
             assert_eq!(r.frames, n);

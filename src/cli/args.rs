@@ -13,6 +13,8 @@ use gwo_keys::method::search::{InitDensity, Refine, SearchSettings};
 use gwo_keys::method::{MethodKind, MethodSettings};
 use gwo_keys::objective::Metric;
 use gwo_keys::plot::View;
+use gwo_keys::prepare::Preparation;
+use gwo_keys::units::{Unit, UnitChoice};
 
 /// A library enum offered as a command-line choice.
 pub(crate) trait Choice: Copy + Send + Sync + 'static {
@@ -77,6 +79,88 @@ impl Choice for Interpolation {
             Interpolation::Slerp => {
                 "Positions linearly, joint rotations by quaternion slerp on the shorter arc"
             }
+        }
+    }
+}
+
+impl Choice for UnitChoice {
+    fn all() -> &'static [Self] {
+        const ALL: [UnitChoice; 6] = [
+            UnitChoice::Auto,
+            UnitChoice::Fixed(Unit::Metre),
+            UnitChoice::Fixed(Unit::Centimetre),
+            UnitChoice::Fixed(Unit::Millimetre),
+            UnitChoice::Fixed(Unit::Inch),
+            UnitChoice::Fixed(Unit::Cmu),
+        ];
+        &ALL
+    }
+    fn name(self) -> &'static str {
+        match self {
+            UnitChoice::Auto => "auto",
+            UnitChoice::Fixed(u) => u.name(),
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            UnitChoice::Auto => "The unit that makes the skeleton's standing height a person's",
+            UnitChoice::Fixed(Unit::Metre) => "Metres",
+            UnitChoice::Fixed(Unit::Centimetre) => "Centimetres",
+            UnitChoice::Fixed(Unit::Millimetre) => "Millimetres",
+            UnitChoice::Fixed(Unit::Inch) => "Inches",
+            UnitChoice::Fixed(Unit::Cmu) => "The CMU ASF unit, 1/0.45 inch (about 5.64 cm)",
+        }
+    }
+}
+
+/// How a clip is prepared and how its error is measured: the flags
+/// `extract`, `score` and `compare` share.
+#[derive(Debug, Args)]
+pub(crate) struct ClipArgs {
+    /// Error to measure and minimise: joint positions after forward kinematics (default for
+    /// extract and score), or channel space (the paper's E; default for compare).
+    #[arg(long, value_parser = choice::<Metric>())]
+    metric: Option<Metric>,
+
+    /// How frames between keys are rebuilt: for the position figures, and for --metric positions.
+    #[arg(long, value_parser = choice::<Interpolation>(), default_value = "linear")]
+    pub(crate) interp: Interpolation,
+
+    /// The file's unit of length, for the figures in centimetres and lengths such as 1cm.
+    #[arg(long, value_parser = choice::<UnitChoice>(), default_value = "auto")]
+    pub(crate) units: UnitChoice,
+
+    /// Keep the file's Euler angles as written. By default each joint's angles are made
+    /// continuous along time (no 179 to -179 wraps, no gimbal flips), every pose unchanged.
+    #[arg(long, conflicts_with = "unwrap")]
+    raw_angles: bool,
+
+    /// Keep a T-pose lead-in frame 0 (all rotations zero, a sharp jump into frame 1), which is
+    /// left out by default.
+    #[arg(long, conflicts_with = "skip_tpose")]
+    keep_tpose: bool,
+
+    /// Accepted for scripts written before continuous angles became the default; does nothing.
+    #[arg(long, hide = true)]
+    unwrap: bool,
+
+    /// Accepted for scripts written before T-pose lead-ins were left out by default; does nothing.
+    #[arg(long, hide = true)]
+    skip_tpose: bool,
+}
+
+impl ClipArgs {
+    /// The metric asked for, or `default`.
+    pub(crate) fn metric_or(&self, default: Metric) -> Metric {
+        self.metric.unwrap_or(default)
+    }
+
+    /// The preparation these flags ask for, over `range`.
+    pub(crate) fn preparation(&self, range: (Option<usize>, Option<usize>)) -> Preparation {
+        Preparation {
+            range,
+            keep_tpose: self.keep_tpose,
+            raw_angles: self.raw_angles,
         }
     }
 }

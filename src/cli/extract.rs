@@ -4,17 +4,17 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::args::{SearchArgs, choice};
+use super::args::{ClipArgs, SearchArgs, choice};
 use super::{emit, json_line, refuse_overwrite, svg_path};
 use gwo_keys::bvh;
 use gwo_keys::extract::{ExtractConfig, Target, extract};
-use gwo_keys::interpolate::Interpolation;
 use gwo_keys::method::MethodKind;
 use gwo_keys::motion::Motion;
 use gwo_keys::objective::Metric;
 use gwo_keys::output::write_atomic;
 use gwo_keys::plot::View;
-use gwo_keys::prepare::{self, Preparation};
+use gwo_keys::prepare;
+use gwo_keys::units::Length;
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
@@ -74,11 +74,13 @@ pub(crate) struct ExtractArgs {
     #[arg(long, value_name = "R", allow_negative_numbers = true)]
     ratio: Option<f64>,
 
-    /// The fewest keys whose largest per-frame error is at most T (channel error vector length,
-    /// or joint displacement with --metric positions): exact with --method optimal, else the
-    /// smallest count found by bisection at which the method stays within T.
+    /// The fewest keys whose largest per-frame error is at most T: a joint displacement such as
+    /// 1cm, 5mm, 0.02m or 0.5% (of the standing height) with --metric positions, or a plain
+    /// number in file units (with --metric channels, the channel error vector's length). Exact
+    /// with --method optimal, else the smallest count (by bisection) at which the method stays
+    /// within T.
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
-    tolerance: Option<f64>,
+    tolerance: Option<String>,
 
     /// Extract only from frames START to END (both included; either may be left out, as in
     /// 120: or :300). Indices in the output stay the file's.
@@ -88,24 +90,6 @@ pub(crate) struct ExtractArgs {
     /// Frames that must be keys, comma-separated (file indices).
     #[arg(long, value_delimiter = ',', value_name = "F,F,...")]
     lock: Vec<usize>,
-
-    /// Keep the file's Euler angles as written. By default each joint's angles are made
-    /// continuous along time (no 179 to -179 wraps, no gimbal flips), every pose unchanged.
-    #[arg(long, conflicts_with = "unwrap")]
-    raw_angles: bool,
-
-    /// Keep a T-pose lead-in frame 0 (all rotations zero, a sharp jump into frame 1), which is
-    /// left out by default.
-    #[arg(long, conflicts_with = "skip_tpose")]
-    keep_tpose: bool,
-
-    /// Accepted for scripts written before continuous angles became the default; does nothing.
-    #[arg(long, hide = true)]
-    unwrap: bool,
-
-    /// Accepted for scripts written before T-pose lead-ins were left out by default; does nothing.
-    #[arg(long, hide = true)]
-    skip_tpose: bool,
 
     /// Also report the exact least error for every key count from 2 to MAX, and the knee of
     /// that curve. MAX is 50 unless given as --levels=MAX.
@@ -125,13 +109,8 @@ pub(crate) struct ExtractArgs {
     #[arg(long)]
     gap: bool,
 
-    /// How frames between keys are rebuilt: for position_rmse/position_max, and for --metric positions.
-    #[arg(long, value_parser = choice::<Interpolation>(), default_value = "linear")]
-    interp: Interpolation,
-
-    /// Error to minimise: channel space (the paper's E) or joint positions after forward kinematics.
-    #[arg(long, value_parser = choice::<Metric>(), default_value = "channels")]
-    metric: Metric,
+    #[command(flatten)]
+    clip: ClipArgs,
 
     /// Longest allowed distance between consecutive keys, in frames; every method and the exact
     /// solver work within it. Channels: no limit by default (the exact solver is O(N x G), and
@@ -166,10 +145,10 @@ impl ExtractArgs {
 
     /// The library config these flags give, validated.
     pub(super) fn config(&self) -> Result<ExtractConfig> {
-        let target = match (self.count, self.ratio, self.tolerance) {
+        let target = match (self.count, self.ratio, self.tolerance.as_deref()) {
             (Some(k), None, None) => Target::Count(k),
             (None, Some(r), None) => Target::Ratio(r),
-            (None, None, Some(t)) => Target::Tolerance(t),
+            (None, None, Some(t)) => Target::Tolerance(Length::parse(t, "--tolerance")?),
             (None, None, None) => Target::Fitness,
             _ => {
                 return Err(Error::Config(
@@ -182,21 +161,18 @@ impl ExtractArgs {
             settings: self.search.settings(false)?,
             weight: self.weight,
             gap: self.gap,
-            interp: self.interp,
-            metric: self.metric,
+            interp: self.clip.interp,
+            metric: self.clip.metric_or(Metric::Positions),
             max_gap: self.max_gap,
-            prepare: Preparation {
-                range: match &self.range {
-                    Some(text) => prepare::parse_range(text)?,
-                    None => (None, None),
-                },
-                keep_tpose: self.keep_tpose,
-                raw_angles: self.raw_angles,
-            },
+            prepare: self.clip.preparation(match &self.range {
+                Some(text) => prepare::parse_range(text)?,
+                None => (None, None),
+            }),
             locks: self.lock.clone(),
             target,
             levels: self.levels,
             stable: self.stable,
+            units: self.clip.units,
         };
         config.validate()?;
         Ok(config)
@@ -241,7 +217,7 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
         } else {
             gwo_keys::euler::continuous_clip(&clip)
         };
-        let svg = super::plot::sheet(&angles, &keys, config.interp, args.view)?;
+        let svg = super::plot::sheet(&angles, &keys, config.interp, args.view, config.units)?;
         write_atomic(path, svg.as_bytes())?;
     }
     if let Some(path) = &args.write_keys {

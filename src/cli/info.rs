@@ -4,9 +4,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 
+use super::args::choice;
 use super::emit;
 use gwo_keys::bvh::{self, Clip};
 use gwo_keys::prepare::{Preparation, Prepared};
+use gwo_keys::units::{UnitChoice, Units};
 use gwo_keys::{Error, Result, kinematics};
 
 #[derive(Debug, Args)]
@@ -21,14 +23,20 @@ pub(crate) struct InfoArgs {
     /// Also give the world position of every joint and End Site at this frame.
     #[arg(long, value_name = "N")]
     frame: Option<usize>,
+
+    /// The file's unit of length.
+    #[arg(long, value_parser = choice::<UnitChoice>(), default_value = "auto")]
+    units: UnitChoice,
 }
 
 pub(crate) fn run(args: InfoArgs) -> Result<()> {
     let clip = bvh::load(&args.input)?;
     // The warnings extract gives with its default preparation.
     let prepared = Prepared::new(&clip, &Preparation::default())?;
+    let units = Units::resolve(args.units, &clip.skeleton);
     let mut warnings = clip.warnings.clone();
     warnings.extend(prepared.warnings.iter().cloned());
+    warnings.extend(units.doubt.clone());
     let positions = match args.frame {
         Some(frame) if frame >= clip.motion.frames() => {
             return Err(Error::Config(format!(
@@ -45,6 +53,10 @@ pub(crate) fn run(args: InfoArgs) -> Result<()> {
     };
     let text = if args.json {
         let mut v = info_json(&clip, &warnings);
+        v["units"] = serde_json::json!(units.unit.name());
+        v["metres_per_unit"] = serde_json::json!(units.metres_per_unit());
+        v["units_guessed"] = serde_json::json!(units.guessed);
+        v["height_m"] = serde_json::json!(units.height_m());
         if let Some((frame, points)) = positions {
             let points: serde_json::Map<String, serde_json::Value> = points
                 .into_iter()
@@ -56,6 +68,12 @@ pub(crate) fn run(args: InfoArgs) -> Result<()> {
         super::json_line(&v)
     } else {
         let mut text = info_text(&clip, &warnings);
+        text.push_str(&format!(
+            "units:       {} ({}; standing height {:.2} m)\n",
+            units.unit.name(),
+            if units.guessed { "guessed" } else { "given" },
+            units.height_m()
+        ));
         if let Some((frame, points)) = positions {
             text.push_str(&format!("positions at frame {frame} (file units):\n"));
             for (name, p) in points {

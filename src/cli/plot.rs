@@ -10,7 +10,8 @@ use gwo_keys::Result;
 use gwo_keys::bvh::{self, Clip};
 use gwo_keys::interpolate::Interpolation;
 use gwo_keys::keyfile::StoredKeys;
-use gwo_keys::plot::View;
+use gwo_keys::plot::{Sheet, View};
+use gwo_keys::units::{UnitChoice, Units};
 
 #[derive(Debug, Args)]
 pub(crate) struct PlotArgs {
@@ -32,6 +33,10 @@ pub(crate) struct PlotArgs {
     /// How frames between keys are rebuilt for the error curve.
     #[arg(long, value_parser = choice::<Interpolation>(), default_value = "linear")]
     interp: Interpolation,
+
+    /// The file's unit of length, for the error axis in centimetres.
+    #[arg(long, value_parser = choice::<UnitChoice>(), default_value = "auto")]
+    units: UnitChoice,
 }
 
 pub(crate) fn run(args: PlotArgs) -> Result<()> {
@@ -42,7 +47,7 @@ pub(crate) fn run(args: PlotArgs) -> Result<()> {
     // The error curve is of the rebuild from continuous angles, as extract measures it.
     let clip = gwo_keys::euler::continuous_clip(&file);
     let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
-    let svg = sheet(&clip, &stored.keys, args.interp, args.view)?;
+    let svg = sheet(&clip, &stored.keys, args.interp, args.view, args.units)?;
     emit(args.output.as_ref(), svg.as_bytes())
 }
 
@@ -53,12 +58,19 @@ pub(super) fn sheet(
     keys: &[usize],
     interp: Interpolation,
     view: View,
+    units: UnitChoice,
 ) -> Result<String> {
     let (start, end) = (keys[0], keys[keys.len() - 1]);
+    let how = Sheet {
+        interp,
+        view,
+        units: Units::resolve(units, &clip.skeleton),
+        first_frame: start,
+    };
     if start == 0 && end + 1 == clip.motion.frames() {
-        return gwo_keys::plot::keyframe_sheet(clip, keys, interp, view);
+        return gwo_keys::plot::keyframe_sheet(clip, keys, &how);
     }
     let local: Vec<usize> = keys.iter().map(|k| k - start).collect();
     let range = clip.with_motion(clip.motion.between(start, end));
-    gwo_keys::plot::keyframe_sheet(&range, &local, interp, view)
+    gwo_keys::plot::keyframe_sheet(&range, &local, &how)
 }

@@ -5,16 +5,16 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::args::choice;
+use super::args::ClipArgs;
 use super::{EXIT_OVER_THRESHOLD, emit, json_line};
 use gwo_keys::Result;
 use gwo_keys::bvh;
 use gwo_keys::extract::ExtractConfig;
-use gwo_keys::interpolate::Interpolation;
 use gwo_keys::keyfile::StoredKeys;
 use gwo_keys::method::MethodKind;
 use gwo_keys::objective::Metric;
 use gwo_keys::score::{Thresholds, score};
+use gwo_keys::units::Length;
 
 #[derive(Debug, Args)]
 pub(crate) struct ScoreArgs {
@@ -29,13 +29,8 @@ pub(crate) struct ScoreArgs {
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
 
-    /// Error E of the report: channel space (the paper's) or joint positions.
-    #[arg(long, value_parser = choice::<Metric>(), default_value = "channels")]
-    metric: Metric,
-
-    /// How frames between keys are rebuilt.
-    #[arg(long, value_parser = choice::<Interpolation>(), default_value = "linear")]
-    interp: Interpolation,
+    #[command(flatten)]
+    clip: ClipArgs,
 
     /// Weight l of the fitness reported.
     #[arg(
@@ -46,33 +41,38 @@ pub(crate) struct ScoreArgs {
     )]
     weight: f64,
 
-    /// Fail (exit 4) when the RMS joint displacement is above this (file units).
+    /// Fail (exit 4) when the RMS joint displacement is above this length: 1cm, 5mm, 0.5%
+    /// (of the standing height), or a plain number in file units.
     #[arg(long, value_name = "D", allow_negative_numbers = true)]
-    max_rmse: Option<f64>,
+    max_rmse: Option<String>,
 
-    /// Fail (exit 4) when the worst single joint displacement is above this (file units).
+    /// Fail (exit 4) when the worst single joint displacement is above this length.
     #[arg(long, value_name = "D", allow_negative_numbers = true)]
-    max_error: Option<f64>,
+    max_error: Option<String>,
 }
 
 pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
+    let length =
+        |text: &Option<String>, flag| text.as_deref().map(|t| Length::parse(t, flag)).transpose();
     let limits = Thresholds {
-        rmse: args.max_rmse,
-        max_error: args.max_error,
+        rmse: length(&args.max_rmse, "--max-rmse")?,
+        max_error: length(&args.max_error, "--max-error")?,
     };
-    limits.validate()?;
     let clip = bvh::load(&args.input)?;
     let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
     let config = ExtractConfig {
-        metric: args.metric,
-        interp: args.interp,
+        metric: args.clip.metric_or(Metric::Positions),
+        interp: args.clip.interp,
+        units: args.clip.units,
+        prepare: args.clip.preparation((None, None)),
         weight: args.weight,
         stable: true,
         ..ExtractConfig::new(MethodKind::Optimal)
     };
     let report = score(&clip, &stored, &config)?;
     emit(args.output.as_ref(), json_line(&report).as_bytes())?;
-    Ok(match limits.broken(&report) {
+    let units = gwo_keys::units::Units::resolve(config.units, &clip.skeleton);
+    Ok(match limits.broken(&report, &units) {
         Some(why) => {
             eprintln!("gwo-keys: over threshold: {why}");
             EXIT_OVER_THRESHOLD

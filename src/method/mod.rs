@@ -16,6 +16,7 @@ pub mod distance_curve;
 pub mod ga;
 pub mod gwo;
 pub mod optimal;
+pub(crate) mod polish;
 pub mod pso;
 pub mod quaternion;
 pub(crate) mod random;

@@ -122,63 +122,93 @@ fn fewest_allowed_keys(costs: &Costs) -> Vec<usize> {
 const PRUNED_CHUNK: usize = 8;
 
 /// [`minimum_fitness_keys`] over segments of any length whose costs are
-/// evaluated frame by frame ([`Costs::evaluates_on_demand`]): the best key
-/// set ending at j is found from j - 1 down to 0, and each candidate segment
-/// i..j is only evaluated as far as it can still beat the best so far at j.
-/// The first candidate, i = j - 1, costs nothing to evaluate, so the bound is
-/// tight from the start. Exact: a refuted candidate's partial sum already
-/// exceeds the best, and every partial sum is a lower bound of its cost.
-/// Ties go to the longer last segment, as in [`minimum_fitness_keys`]; the
-/// answer does not depend on how the start frames are split between threads.
+/// evaluated frame by frame ([`Costs::evaluates_on_demand`]): see
+/// [`pruned_over`], with every frame a candidate.
 fn pruned_fitness_keys(costs: &Costs, key_weight: f64, segment_weight: f64) -> Vec<usize> {
-    let n = costs.frames();
+    let frames: Vec<usize> = (0..costs.frames()).collect();
+    pruned_over(costs, key_weight, segment_weight, &frames)
+}
+
+/// The key set of least fitness whose keys are all among `frames` (sorted,
+/// holding the first and last frame and every locked one): exact over those.
+/// With every frame a candidate it is the exact optimum; with the frames
+/// near a good key set (a corridor) it polishes that set exactly within it.
+pub fn minimum_fitness_keys_among(objective: &Objective, frames: &[usize]) -> Vec<usize> {
+    pruned_over(
+        objective.costs(),
+        objective.key_weight(),
+        objective.segment_weight(),
+        frames,
+    )
+}
+
+/// The shortest path over the candidate `frames`: the best key set ending at
+/// candidate j is found over the earlier candidates, and each segment i..j
+/// is evaluated only as far as it can still beat the best so far at j.
+/// Candidates are tried most promising first (by an estimate of their cost,
+/// from prefix sums), and a candidate whose lower bound (also from prefix
+/// sums) cannot beat the best so far is refuted without rebuilding a frame.
+/// Exact: a refuted candidate's partial sum already exceeds the best, and
+/// every partial sum is a lower bound of its cost. Ties go to the longer
+/// last segment, as in [`minimum_fitness_keys`]; the answer does not depend
+/// on how the candidates are split between threads.
+fn pruned_over(
+    costs: &Costs,
+    key_weight: f64,
+    segment_weight: f64,
+    frames: &[usize],
+) -> Vec<usize> {
+    let m = frames.len();
+    if m <= 2 {
+        return frames.to_vec();
+    }
     let locks = costs.locks();
-    let mut best = vec![f64::INFINITY; n];
-    let mut parent = vec![0usize; n];
+    // best[a] and parent[a] for candidate a (an index into `frames`).
+    let mut best = vec![f64::INFINITY; m];
+    let mut parent = vec![0usize; m];
     best[0] = key_weight;
     let mut work = costs.work();
-    for j in 1..n {
+    for b in 1..m {
+        let j = frames[b];
         // Seed the bound with the candidate that is usually best: the last
-        // key before j - 1 in the best set ending at j - 1.
-        let (mut seed, mut seed_from) = (best[j - 1], j - 1);
-        let guess = parent[j - 1];
+        // key before the previous candidate in its best set.
+        let (mut seed, mut seed_from) = (f64::INFINITY, b - 1);
+        for a in [b - 1, parent[b - 1]] {
+            if let Some(c) = costs.bounded_cost(frames[a], j, f64::INFINITY, &mut work) {
+                let candidate = best[a] + segment_weight * c;
+                if candidate < seed || (candidate == seed && a < seed_from) {
+                    (seed, seed_from) = (candidate, a);
+                }
+            }
+        }
         // No segment may jump a locked frame: start at the last one before j.
         let floor = locks
             .and_then(|l| {
                 let below = l.frames().partition_point(|&f| f < j);
                 below.checked_sub(1).map(|k| l.frames()[k])
             })
-            .unwrap_or(0);
-        if j >= 2
-            && guess >= floor
-            && let Some(c) = costs.bounded_cost(guess, j, f64::INFINITY, &mut work)
-        {
-            let candidate = best[guess] + segment_weight * c;
-            if candidate <= seed {
-                (seed, seed_from) = (candidate, guess);
-            }
-        }
+            .map_or(0, |lock| frames.partition_point(|&f| f < lock));
         // Every other start, most promising first by an estimate of its cost
         // (both from prefix sums, no frame rebuilt), so the best value found
         // so far falls fast; starts whose lower bound cannot beat it are
         // refuted without rebuilding a frame, the rest after few frames.
-        let mut order: Vec<(f64, f64, usize)> = (floor..j - 1)
+        let mut order: Vec<(f64, f64, usize)> = (floor..b - 1)
             .into_par_iter()
-            .filter(|&i| i != seed_from && best[i] <= seed)
+            .filter(|&a| a != seed_from && best[a] <= seed)
             .map_init(
                 || costs.work(),
-                |work, i| {
-                    let (estimate, low) = costs.estimate(i, j, work);
+                |work, a| {
+                    let (estimate, low) = costs.estimate(frames[a], j, work);
                     (
-                        best[i] + segment_weight * estimate,
-                        best[i] + segment_weight * low,
-                        i,
+                        best[a] + segment_weight * estimate,
+                        best[a] + segment_weight * low,
+                        a,
                     )
                 },
             )
             .filter(|&(_, low, _)| low <= seed + 4.0 * f64::EPSILON * seed)
             .collect();
-        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.2.cmp(&b.2)));
+        order.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.2.cmp(&y.2)));
         // The best value found so far by any thread: only ever a true
         // candidate's value, so never below the optimum, and a candidate
         // that ties the optimum is never refuted by it.
@@ -189,7 +219,7 @@ fn pruned_fitness_keys(costs: &Costs, key_weight: f64, segment_weight: f64) -> V
                 || costs.work(),
                 |work, chunk| {
                     let (mut value, mut from) = (f64::INFINITY, usize::MAX);
-                    for &(_, low, i) in chunk {
+                    for &(_, low, a) in chunk {
                         let known = f64::from_bits(shared.load(Relaxed)).min(value);
                         // Rounding room, so that a candidate that rounds to a
                         // tie is never refuted.
@@ -198,12 +228,12 @@ fn pruned_fitness_keys(costs: &Costs, key_weight: f64, segment_weight: f64) -> V
                             continue;
                         }
                         // The most cost i..j may have and still tie the best so far.
-                        let room = (known - best[i]) + slack;
+                        let room = (known - best[a]) + slack;
                         let bound = room / segment_weight * (1.0 + 1e-12);
-                        if let Some(c) = costs.bounded_cost(i, j, bound, work) {
-                            let candidate = best[i] + segment_weight * c;
-                            if candidate < value || (candidate == value && i < from) {
-                                (value, from) = (candidate, i);
+                        if let Some(c) = costs.bounded_cost(frames[a], j, bound, work) {
+                            let candidate = best[a] + segment_weight * c;
+                            if candidate < value || (candidate == value && a < from) {
+                                (value, from) = (candidate, a);
                                 shared.fetch_min_f64(candidate);
                             }
                         }
@@ -212,10 +242,13 @@ fn pruned_fitness_keys(costs: &Costs, key_weight: f64, segment_weight: f64) -> V
                 },
             )
             .reduce(|| (seed, seed_from), better);
-        best[j] = value + key_weight;
-        parent[j] = from;
+        best[b] = value + key_weight;
+        parent[b] = from;
     }
-    backtrack(&parent, n - 1)
+    backtrack(&parent, m - 1)
+        .into_iter()
+        .map(|a| frames[a])
+        .collect()
 }
 
 /// The lower value, or the earlier frame between equals.

@@ -263,6 +263,53 @@ impl PositionCosts {
     }
 }
 
+/// The chord surrogate of [`PositionCosts`]: each segment's cost were every
+/// point to move along the straight line between its places at the two keys,
+/// from prefix sums in O(points). Not a bound, an estimate, close to the
+/// true cost once Euler angles are continuous; the heuristics search it, and
+/// their result is then polished on the true costs.
+#[derive(Debug, Clone)]
+pub struct ChordCosts {
+    /// The true costs it stands in for (feasibility and per-frame errors are theirs).
+    exact: PositionCosts,
+}
+
+impl ChordCosts {
+    /// The estimate of segment i..j's cost (infinite beyond the gap limit).
+    #[inline]
+    pub fn cost(&self, i: usize, j: usize) -> f64 {
+        let len = j - i;
+        if self.exact.limit.is_some_and(|g| len > g) {
+            f64::INFINITY
+        } else if len < 2 {
+            0.0
+        } else {
+            self.exact.model.chord_estimate(i, j)
+        }
+    }
+
+    /// The true costs it stands in for.
+    pub fn exact(&self) -> &PositionCosts {
+        &self.exact
+    }
+
+    /// These costs with segments longer than `gap` frames forbidden too.
+    pub fn with_limit(self, gap: usize) -> Self {
+        ChordCosts {
+            exact: self.exact.with_limit(gap),
+        }
+    }
+}
+
+impl PositionCosts {
+    /// The chord surrogate of these costs, with the same gap limit.
+    pub fn chord(&self) -> ChordCosts {
+        ChordCosts {
+            exact: self.clone(),
+        }
+    }
+}
+
 /// Reused buffers for rebuilding poses on one thread.
 #[derive(Debug)]
 pub struct Workspace {

@@ -74,7 +74,11 @@ impl Model {
                 &poses[(f - 1) * points..f * points],
                 &poses[f * points..(f + 1) * points],
             );
-            let root = b[0] - a[0];
+            // A skeleton without joints has no points, and no root to follow.
+            let root = match (a.first(), b.first()) {
+                (Some(p), Some(q)) => *q - *p,
+                _ => DVec3::ZERO,
+            };
             let moved: f64 = a
                 .iter()
                 .zip(b)
