@@ -9,18 +9,20 @@
 //! minimum fitness. Stochastic methods report mean and standard deviation
 //! over seeds; everything is deterministic for fixed seeds.
 
-use std::time::Instant;
-
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::bvh::Clip;
 use crate::error::Result;
+use crate::extract::{ExtractConfig, Target};
+use crate::interpolate::Interpolation;
 use crate::method::optimal;
-use crate::method::{MethodKind, MethodSettings};
-use crate::method::{Problem, Selector};
-use crate::objective::Objective;
-use crate::report::measure;
+use crate::method::{MethodKind, MethodSettings, Selector};
+use crate::objective::Metric;
+use crate::plan::Plan;
+use crate::prepare::Preparation;
+use crate::report::Report;
+use crate::units::UnitChoice;
 
 /// Settings of a comparison (validated).
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +35,14 @@ pub struct CompareConfig {
     pub weight: f64,
     /// The methods' settings (the optimizers share size, iterations and refinement).
     pub settings: MethodSettings,
+    /// The error measured and minimised (the paper's: channels).
+    pub metric: Metric,
+    /// How frames between keys are rebuilt.
+    pub interp: Interpolation,
+    /// How clips are prepared (angles, T-pose lead-in).
+    pub prepare: Preparation,
+    /// The clips' unit of length, for the joint errors in centimetres.
+    pub units: UnitChoice,
 }
 
 impl CompareConfig {
@@ -43,6 +53,30 @@ impl CompareConfig {
             seeds: 3,
             weight: 0.3,
             settings: MethodSettings::default(),
+            metric: Metric::Channels,
+            interp: Interpolation::Linear,
+            prepare: Preparation::default(),
+            units: UnitChoice::Auto,
+        }
+    }
+
+    /// The extract config of one run of `method` with `settings` and `target`.
+    fn run_config(
+        &self,
+        method: MethodKind,
+        settings: MethodSettings,
+        target: Target,
+    ) -> ExtractConfig {
+        ExtractConfig {
+            method,
+            settings,
+            weight: self.weight,
+            interp: self.interp,
+            metric: self.metric,
+            prepare: self.prepare.clone(),
+            units: self.units,
+            target,
+            ..ExtractConfig::new(method)
         }
     }
 
@@ -90,6 +124,10 @@ pub struct Run {
     pub optimal_error_at_count: f64,
     /// error / optimal_error_at_count - 1, in percent.
     pub excess_percent: f64,
+    /// RMS joint displacement of the rebuild, cm.
+    pub position_rmse_cm: f64,
+    /// The largest joint displacement, cm.
+    pub position_max_cm: f64,
     /// Fitness evaluations.
     pub evaluations: u64,
     /// Wall time in milliseconds.
@@ -138,6 +176,8 @@ pub struct MethodResult {
     pub fitness: Stat,
     /// fitness / optimal_fitness - 1 over runs, percent.
     pub gap_percent: Stat,
+    /// RMS joint displacement over runs, cm.
+    pub position_rmse_cm: Stat,
     /// Fitness evaluations per run (mean).
     pub evaluations: f64,
     /// Wall time per run (mean), ms.
@@ -151,8 +191,10 @@ pub struct MethodResult {
 pub struct FileComparison {
     /// Input path as given.
     pub file: String,
-    /// Frames N.
+    /// Frames N extracted from (the file's, less a T-pose lead-in).
     pub frames: usize,
+    /// The clip's unit of length (the joint errors are in cm).
+    pub units: String,
     /// Channels.
     pub channels: usize,
     /// K: the median of GWO's key counts over seeds (the exact optimum's count without GWO).
@@ -180,6 +222,8 @@ pub struct Comparison {
     pub seeds: u64,
     /// The weight `l`.
     pub weight: f64,
+    /// The error measured: `channels` or `positions`.
+    pub metric: String,
     /// GWO settings (PSO and GA share size, iterations and refinement).
     pub gwo: serde_json::Map<String, serde_json::Value>,
     /// One entry per file, in input order.
@@ -188,53 +232,60 @@ pub struct Comparison {
     pub version: String,
 }
 
-fn run_once(clip: &Clip, problem: &Problem<'_>, selector: &dyn Selector, seed: u64) -> Result<Run> {
-    let start = Instant::now();
-    let sel = selector.select(problem)?;
-    let elapsed_ms = start.elapsed().as_secs_f64() * 1e3;
-    let m = measure(clip, problem.objective, &sel.keys);
-    Ok(Run {
+/// One run through the extract pipeline: plan, select, report.
+fn run_once(clip: &Clip, config: &ExtractConfig, seed: u64) -> Result<(Run, Report)> {
+    let plan = Plan::resolve(clip, config)?;
+    let outcome = crate::extract::run(&plan)?;
+    let report = Report::assemble(&plan, &outcome);
+    let run = Run {
         seed,
-        count: sel.keys.len(),
-        keyframes: sel.keys,
-        error: m.error,
-        fitness: m.fitness,
+        count: report.count,
+        keyframes: report.key_indices(),
+        error: report.error,
+        fitness: report.fitness,
         optimal_error_at_count: f64::NAN,
         excess_percent: f64::NAN,
-        evaluations: sel.evaluations,
-        elapsed_ms: (elapsed_ms * 1e3).round() / 1e3,
-        notes: sel.notes,
-    })
+        position_rmse_cm: report.position_rmse_cm,
+        position_max_cm: report.position_max.distance_cm,
+        evaluations: outcome.selection.evaluations,
+        elapsed_ms: (outcome.elapsed_ms * 1e3).round() / 1e3,
+        notes: outcome.selection.notes.clone(),
+    };
+    Ok((run, report))
 }
 
 /// Compares the configured methods on one clip.
 pub fn compare_clip(clip: &Clip, config: &CompareConfig) -> Result<FileComparison> {
     config.validate()?;
-    let objective = Objective::new(&clip.motion, config.weight);
-    let problem = Problem::with_skeleton(&clip.motion, &clip.skeleton, &objective);
-    let n = clip.motion.frames();
-    let best_keys = optimal::minimum_fitness_keys(&objective);
-    let optimal_fitness = measure(clip, &objective, &best_keys).fitness;
-
     let mut results: Vec<(MethodKind, Vec<Run>)> = Vec::new();
     let seeds: Vec<u64> = (0..config.seeds.max(1)).collect();
     for &kind in config.methods.iter().filter(|m| m.is_optimizer()) {
         let runs = seeds
             .iter()
             .map(|&seed| {
-                let method = kind.build(&config.settings.with_seed(seed), None);
-                run_once(clip, &problem, method.as_ref(), seed)
+                let settings = config.settings.with_seed(seed);
+                let run = config.run_config(kind, settings, Target::Fitness);
+                run_once(clip, &run, seed).map(|r| r.0)
             })
             .collect::<Result<Vec<Run>>>()?;
         results.push((kind, runs));
     }
+    // The exact optimum of the fitness, and the frames every method sees.
+    let exact = config.run_config(
+        MethodKind::Optimal,
+        config.settings.clone(),
+        Target::Fitness,
+    );
+    let (best_run, best_report) = run_once(clip, &exact, 0)?;
+    let optimal_fitness = best_report.fitness;
+    let n = best_report.range_frames;
     let count = match results.iter().find(|r| r.0 == MethodKind::Gwo) {
         Some((_, runs)) => {
             let mut counts: Vec<usize> = runs.iter().map(|r| r.count).collect();
             counts.sort_unstable();
             counts[(counts.len() - 1) / 2]
         }
-        None => best_keys.len(),
+        None => best_run.count,
     };
     let counted: Vec<MethodKind> = config
         .methods
@@ -244,9 +295,28 @@ pub fn compare_clip(clip: &Clip, config: &CompareConfig) -> Result<FileCompariso
         .collect();
     let counted_runs: Vec<Result<Run>> = counted
         .par_iter()
-        .map(|kind| {
-            let method = kind.build(&config.settings, Some(count));
-            run_once(clip, &problem, method.as_ref(), 0)
+        .map(|&kind| {
+            let run = config.run_config(kind, config.settings.clone(), Target::Count(count));
+            match run_once(clip, &run, 0) {
+                Ok((run, _)) => Ok(run),
+                // The exact count with the joint-position metric searches a
+                // band of gaps that K keys may not fit in: no run, said why.
+                Err(crate::Error::Config(why)) if kind == MethodKind::Optimal => Ok(Run {
+                    seed: 0,
+                    keyframes: Vec::new(),
+                    count,
+                    error: f64::NAN,
+                    fitness: f64::NAN,
+                    optimal_error_at_count: f64::NAN,
+                    excess_percent: f64::NAN,
+                    position_rmse_cm: f64::NAN,
+                    position_max_cm: f64::NAN,
+                    evaluations: 0,
+                    elapsed_ms: 0.0,
+                    notes: vec![why],
+                }),
+                Err(e) => Err(e),
+            }
         })
         .collect();
     for (kind, run) in counted.into_iter().zip(counted_runs) {
@@ -260,8 +330,19 @@ pub fn compare_clip(clip: &Clip, config: &CompareConfig) -> Result<FileCompariso
         .chain([count])
         .max()
         .unwrap_or(count);
-    let floor = optimal::minimum_errors_up_to(&objective, max_count);
-    let floor_at = |k: usize| if n <= 2 { 0.0 } else { floor[k] };
+    let floor = least_errors(clip, config, max_count)?;
+    // Counts the exact solver could not reach (a band too narrow for them) have no floor.
+    let floor_at = |k: usize| {
+        if n <= 2 {
+            0.0
+        } else {
+            floor
+                .get(k)
+                .copied()
+                .filter(|e| e.is_finite())
+                .unwrap_or(f64::NAN)
+        }
+    };
     let mut methods = Vec::new();
     for (kind, mut runs) in results {
         for run in &mut runs {
@@ -276,6 +357,7 @@ pub fn compare_clip(clip: &Clip, config: &CompareConfig) -> Result<FileCompariso
             excess_percent: Stat::of(runs.iter().map(|r| r.excess_percent)),
             fitness: Stat::of(runs.iter().map(|r| r.fitness)),
             gap_percent: Stat::of(runs.iter().map(|r| excess(r.fitness, optimal_fitness))),
+            position_rmse_cm: Stat::of(runs.iter().map(|r| r.position_rmse_cm)),
             evaluations: runs.iter().map(|r| r.evaluations as f64).sum::<f64>() / runs.len() as f64,
             elapsed_ms: runs.iter().map(|r| r.elapsed_ms).sum::<f64>() / runs.len() as f64,
             runs,
@@ -286,20 +368,41 @@ pub fn compare_clip(clip: &Clip, config: &CompareConfig) -> Result<FileCompariso
     Ok(FileComparison {
         file: clip.path.display().to_string(),
         frames: n,
+        units: best_report.units.clone(),
         channels: clip.motion.channels(),
         count,
         compression: count as f64 / n as f64,
         optimal_error_at_count: floor_at(count),
         optimal_fitness,
-        optimal_count: best_keys.len(),
-        warnings: clip.warnings.clone(),
+        optimal_count: best_run.count,
+        warnings: best_report.warnings.clone(),
         methods,
     })
 }
 
+/// The least E with every count up to `max_count` (index = count): the
+/// exact solver's `--levels` table (within its named band with the
+/// joint-position metric).
+fn least_errors(clip: &Clip, config: &CompareConfig, max_count: usize) -> Result<Vec<f64>> {
+    let mut levels = config.run_config(
+        MethodKind::Optimal,
+        config.settings.clone(),
+        Target::Fitness,
+    );
+    levels.levels = Some(max_count.max(2));
+    let plan = Plan::resolve(clip, &levels)?;
+    let Some((max, objective)) = &plan.levels else {
+        return Ok(Vec::new());
+    };
+    objective.costs().check_exact_size()?;
+    Ok(optimal::minimum_errors_up_to(objective, *max))
+}
+
 /// value / floor - 1 in percent; 0 when both are (numerically) zero.
 fn excess(value: f64, floor: f64) -> f64 {
-    if floor > 0.0 {
+    if floor.is_nan() || value.is_nan() {
+        f64::NAN
+    } else if floor > 0.0 {
         (value / floor - 1.0) * 100.0
     } else if value <= 1e-12 {
         0.0
@@ -336,6 +439,7 @@ pub fn compare(clips: &[Clip], config: &CompareConfig) -> Result<Comparison> {
             .collect(),
         seeds: config.seeds.max(1),
         weight: config.weight,
+        metric: config.metric.name().to_string(),
         gwo: config.settings.gwo().params(),
         files,
         version: crate::VERSION.to_string(),

@@ -279,17 +279,28 @@ fn select_counted(
     Ok(sel)
 }
 
-/// The fewest keys within `tolerance`: exact for `optimal`, else the smallest
-/// count (found by bisection) at which the method's keys stay within it.
+/// The fewest keys within `tolerance`. For the methods that choose their
+/// own count (the optimizers and `optimal`) the answer is the exact one: the
+/// fewest keys within a tolerance is a shortest path, which the exact solver
+/// finds directly (the optimizers' fitness is not the question asked). The
+/// count-driven methods take the smallest count (found by bisection) at
+/// which their keys stay within it.
 fn within_tolerance(plan: &Plan<'_>, problem: &Problem<'_>, tolerance: f64) -> Result<Selection> {
+    if plan.method.chooses_count() {
+        let exact = &plan.objective;
+        exact.costs().check_exact_size()?;
+        let mut sel = Selection::direct(tolerance::fewest_keys_within(exact, tolerance));
+        if plan.method != MethodKind::Optimal {
+            sel.notes.push(format!(
+                "--tolerance: the fewest keys within it found exactly (a shortest path), for \
+                 --method {} as for --method optimal",
+                plan.method.name()
+            ));
+        }
+        return Ok(sel);
+    }
     let objective = problem.objective;
     let costs = objective.costs();
-    if plan.method == MethodKind::Optimal {
-        costs.check_exact_size()?;
-        return Ok(Selection::direct(tolerance::fewest_keys_within(
-            objective, tolerance,
-        )));
-    }
     let n = problem.frames();
     let floor = costs.noise_floor();
     let within = |sel: &Selection| costs.largest_frame_error(&sel.keys).0 <= tolerance + floor;

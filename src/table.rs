@@ -77,6 +77,7 @@ fn winners(methods: &[MethodResult]) -> Vec<&str> {
     let Some(best) = candidates
         .iter()
         .map(|m| m.excess_percent.mean)
+        .filter(|e| e.is_finite())
         .min_by(f64::total_cmp)
     else {
         return Vec::new();
@@ -192,6 +193,22 @@ pub fn markdown_with(c: &Comparison, timings: bool) -> String {
             tally.join("; ")
         );
     }
+    let _ = writeln!(
+        out,
+        "\n## Table 3: joint error of the same keys (RMS joint displacement, cm)\n\n\
+         Every method's keys rebuilt as the report rebuilds them; the unit is the clip's\n\
+         (guessed from the skeleton unless --units gives it). Metric searched: {}.\n",
+        c.metric
+    );
+    let all: Vec<String> = c.methods.to_vec();
+    header(&mut out, &["file", "unit"], &all);
+    for f in &c.files {
+        let _ = write!(out, "| {} | {} |", short(&f.file), f.units);
+        for m in &f.methods {
+            let _ = write!(out, " {} |", sig(m.position_rmse_cm.mean));
+        }
+        out.push('\n');
+    }
     let optimizers: Vec<&String> = c
         .methods
         .iter()
@@ -240,13 +257,13 @@ pub fn csv(c: &Comparison) -> String {
     let mut out = String::from(
         "file,frames,channels,gwo_count,compression,optimal_error_at_count,optimal_fitness,optimal_count,\
          method,chooses_count,runs,count_mean,error_mean,error_sd,excess_percent_mean,excess_percent_sd,\
-         fitness_mean,fitness_sd,gap_percent_mean,gap_percent_sd,evaluations,elapsed_ms\n",
+         fitness_mean,fitness_sd,gap_percent_mean,gap_percent_sd,position_rmse_cm_mean,evaluations,elapsed_ms\n",
     );
     for f in &c.files {
         for m in &f.methods {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 quote(&f.file),
                 f.frames,
                 f.channels,
@@ -267,6 +284,7 @@ pub fn csv(c: &Comparison) -> String {
                 m.fitness.sd,
                 m.gap_percent.mean,
                 m.gap_percent.sd,
+                m.position_rmse_cm.mean,
                 m.evaluations,
                 m.elapsed_ms
             );

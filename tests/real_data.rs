@@ -334,3 +334,86 @@ fn gap_table() {
         );
     }
 }
+
+/// The default command's keys against the exact joint-position optimum on
+/// `names` (scored by the joint-position fitness): (name, keys, fitness,
+/// exact fitness, gap).
+fn default_against_exact(
+    dir: &std::path::Path,
+    names: &[String],
+) -> Vec<(String, usize, f64, f64, f64)> {
+    use gwo_keys::extract::{ExtractConfig, extract};
+    use gwo_keys::method::MethodKind;
+    names
+        .iter()
+        .map(|name| {
+            let clip = bvh::load(&dir.join(name)).unwrap();
+            let default = extract(&clip, &ExtractConfig::new(MethodKind::Gwo)).unwrap();
+            let exact = extract(&clip, &ExtractConfig::new(MethodKind::Optimal)).unwrap();
+            assert!(
+                default.fitness >= exact.fitness * (1.0 - 1e-9),
+                "{name}: below the optimum"
+            );
+            let gap = default.fitness / exact.fitness - 1.0;
+            (
+                name.clone(),
+                default.count,
+                default.fitness,
+                exact.fitness,
+                gap,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn default_keys_are_near_the_joint_position_optimum_on_walks() {
+    let Some(dir) = shared_mocap("default_keys_are_near_the_joint_position_optimum_on_walks")
+    else {
+        return;
+    };
+    let names: Vec<String> = [
+        "cmu_02_01_walk.bvh",
+        "cmu_08_01_walk.bvh",
+        "bandai_walk_normal_001.bvh",
+        "xia_strutting_01_000.bvh",
+        "cmu_09_01_run.bvh",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for (name, _, f, best, gap) in default_against_exact(&dir, &names) {
+        assert!(gap < 0.02, "{name}: {f} vs the optimum {best}, gap {gap}");
+    }
+}
+
+/// The table of docs/methods.md ("Joint positions, the default metric"):
+/// `cargo test --release --test real_data -- --ignored --nocapture positions_table`.
+#[test]
+#[ignore = "prints a report; solves every clip exactly"]
+fn positions_table() {
+    let Some(dir) = shared_mocap("positions_table") else {
+        return;
+    };
+    let names: Vec<String> = common::bvh_files(&dir)
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    let rows = default_against_exact(&dir, &names);
+    println!("| clip | keys | fitness | exact optimum | gap |\n|---|---:|---:|---:|---:|");
+    let mut gaps = Vec::new();
+    for (name, keys, f, best, gap) in &rows {
+        println!(
+            "| {name} | {keys} | {f:.5} | {best:.5} | {:.2}% |",
+            gap * 100.0
+        );
+        gaps.push(*gap);
+    }
+    gaps.sort_by(f64::total_cmp);
+    println!(
+        "median gap {:.2}%, worst {:.2}%",
+        gaps[gaps.len() / 2] * 100.0,
+        gaps[gaps.len() - 1] * 100.0
+    );
+    assert!(gaps[gaps.len() / 2] < 0.02 && gaps[gaps.len() - 1] < 0.05);
+}

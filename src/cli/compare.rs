@@ -4,11 +4,12 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use super::args::SearchArgs;
+use super::args::{ClipArgs, SearchArgs};
 use super::{emit, svg_path};
 use gwo_keys::bvh::{self, Clip};
 use gwo_keys::compare::{self, CompareConfig};
 use gwo_keys::method::MethodKind;
+use gwo_keys::objective::Metric;
 use gwo_keys::output::write_atomic;
 use gwo_keys::{Error, Result, table};
 
@@ -67,6 +68,9 @@ pub(crate) struct CompareArgs {
     plot: Option<PathBuf>,
 
     #[command(flatten)]
+    clip: ClipArgs,
+
+    #[command(flatten)]
     search: SearchArgs,
 }
 
@@ -84,6 +88,10 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
         seeds: args.seeds,
         weight: args.weight,
         settings: args.search.settings(args.plain)?,
+        metric: args.clip.metric_or(Metric::Channels),
+        interp: args.clip.interp,
+        prepare: args.clip.preparation((None, None)),
+        units: args.clip.units,
     };
     config.validate()?;
     if let Some(path) = &args.plot {

@@ -46,6 +46,10 @@ pub(crate) struct ScoreArgs {
     #[arg(long, value_name = "D", allow_negative_numbers = true)]
     max_rmse: Option<String>,
 
+    /// Accepted as extract takes it; score reports never carry timings.
+    #[arg(long)]
+    stable: bool,
+
     /// Fail (exit 4) when the worst single joint displacement is above this length.
     #[arg(long, value_name = "D", allow_negative_numbers = true)]
     max_error: Option<String>,
