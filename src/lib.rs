@@ -16,6 +16,7 @@ pub mod costs;
 pub mod error;
 pub mod euler;
 pub mod extract;
+pub mod figure;
 pub mod interpolate;
 pub mod keyfile;
 pub mod kinematics;
@@ -34,6 +35,7 @@ pub mod segment;
 pub mod skeleton;
 pub mod table;
 pub mod units;
+pub mod view;
 
 pub use error::{Error, Result};
 

@@ -12,6 +12,7 @@ use plotters::prelude::*;
 
 use crate::bvh::Clip;
 use crate::error::{Error, Result};
+use crate::figure::Figure;
 use crate::interpolate::{Interpolation, reconstruct_with};
 use crate::kinematics::{self, Pose};
 use crate::units::Units;
@@ -122,12 +123,14 @@ fn draw_sheet<DB: DrawingBackend>(
         .collect();
     let (right, up) = view.axes(&all);
     let poses: Vec<&Pose> = keys.iter().map(|&k| &all[k]).collect();
-    let roots: Vec<DVec3> = all.iter().map(|p| p[0]).collect();
+    let figure = Figure::of(clip);
+    let r = figure.root;
+    let roots: Vec<DVec3> = all.iter().map(|p| p[r]).collect();
     // One scale for all figures: the widest and tallest extent around each figure's root.
     let (mut half_w, mut lo, mut hi) = (1e-9f64, f64::INFINITY, f64::NEG_INFINITY);
     for p in &poses {
-        for q in p.iter() {
-            half_w = half_w.max((q[right] - p[0][right]).abs());
+        for q in figure.points().map(|q| p[q]) {
+            half_w = half_w.max((q[right] - p[r][right]).abs());
             lo = lo.min(q[up]);
             hi = hi.max(q[up]);
         }
@@ -139,9 +142,8 @@ fn draw_sheet<DB: DrawingBackend>(
     let plot_h = CELL_H as f64 - 30.0;
     let span_right = (span_up * CELL_W as f64 / plot_h).max(2.0 * (half_w + pad));
     let cells = area.split_evenly((rows, COLUMNS));
-    let bones = kinematics::bones(&clip.skeleton);
     for ((cell, pose), &key) in cells.iter().zip(&poses).zip(keys) {
-        let cx = pose[0][right];
+        let cx = pose[r][right];
         let (label_area, figure_area) = {
             let (f, l) = cell.split_vertically(CELL_H - 30);
             (l, f)
@@ -157,7 +159,7 @@ fn draw_sheet<DB: DrawingBackend>(
                 RGBColor(200, 200, 215),
             ))
             .map_err(plot_error)?;
-        for &(a, b) in &bones {
+        for &(a, b) in &figure.bones {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(pose[a][right], pose[a][up]), (pose[b][right], pose[b][up])],

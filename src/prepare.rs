@@ -17,7 +17,7 @@
 
 use std::borrow::Cow;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::bvh::Clip;
 use crate::error::{Error, Result};
@@ -36,7 +36,7 @@ const TPOSE_WINDOW: usize = 10;
 
 /// A frame index in the file (as opposed to an index within the range
 /// extracted from, which is a plain `usize` counted from the range's start).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct FileFrame(pub usize);
 

@@ -5,7 +5,7 @@
 //! error, error_max and fitness come from the direct reconstruction in
 //! [`crate::interpolate`], not from the prefix sums the search used.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 use crate::bvh::Clip;
@@ -17,7 +17,7 @@ use crate::plan::{Goal, Plan};
 use crate::prepare::FileFrame;
 
 /// One file's keyframes and their quality.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Report {
     /// Input path as given.
     pub file: String,
@@ -122,7 +122,7 @@ pub struct Report {
 }
 
 /// One row of `--levels`.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Level {
     /// Number of keys.
     pub count: usize,
@@ -136,7 +136,7 @@ pub struct Level {
 }
 
 /// Where the reconstruction strays furthest from the original.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct PositionMax {
     /// Displacement, file units.
     pub distance: f64,

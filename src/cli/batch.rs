@@ -14,10 +14,37 @@ use gwo_keys::{Error, Result};
 const NAMED_FAILURES: usize = 10;
 
 /// Shows a progress bar on a terminal.
-struct Bar {
+pub(super) struct Bar {
     bar: indicatif::ProgressBar,
     frames: AtomicUsize,
     start: Instant,
+}
+
+impl Bar {
+    /// A bar over `clips` clips, drawn only on a terminal.
+    pub(super) fn new(terminal: bool, clips: usize) -> Bar {
+        Bar {
+            bar: if terminal {
+                let b = indicatif::ProgressBar::new(clips as u64);
+                b.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{bar:30} {pos}/{len} clips, {msg}, ETA {eta}",
+                    )
+                    .expect("valid template"),
+                );
+                b
+            } else {
+                indicatif::ProgressBar::hidden()
+            },
+            frames: AtomicUsize::new(0),
+            start: Instant::now(),
+        }
+    }
+
+    /// Clears the bar.
+    pub(super) fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
 }
 
 impl batch::Progress for Bar {
@@ -63,24 +90,9 @@ pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
     // A second handler cannot be installed in one process; the first one stays.
     let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
     let terminal = std::io::stderr().is_terminal() && !args.quiet;
-    let bar = Bar {
-        bar: if terminal {
-            let b = indicatif::ProgressBar::new(inputs.len() as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:30} {pos}/{len} clips, {msg}, ETA {eta}",
-                )
-                .expect("valid template"),
-            );
-            b
-        } else {
-            indicatif::ProgressBar::hidden()
-        },
-        frames: AtomicUsize::new(0),
-        start: Instant::now(),
-    };
+    let bar = Bar::new(terminal, inputs.len());
     let summary = batch::run(&inputs, &config, &destination, args.resume, &STOP, &bar)?;
-    bar.bar.finish_and_clear();
+    bar.finish();
     for e in &summary.write_errors {
         eprintln!("error: {e}");
     }

@@ -9,10 +9,13 @@ mod args;
 mod batch;
 mod compare;
 mod extract;
+mod gallery;
 mod info;
 mod plot;
 mod reconstruct;
 mod score;
+mod select;
+mod view;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -60,12 +63,17 @@ enum Command {
     Reconstruct(reconstruct::ReconstructArgs),
     /// Draw the key poses as stick figures above a timeline of error and speed, as SVG.
     Plot(plot::PlotArgs),
+    /// One HTML page that plays a clip in 3D with its rebuild from the keys as a ghost, offline.
+    View(view::ViewArgs),
+    /// Extract a folder and write a site: an index of cards and one viewer page per clip.
+    Gallery(gallery::GalleryArgs),
 }
 
 /// Runs a parsed command line; returns the exit status of a run that did not fail outright.
 pub fn run(cli: Cli) -> Result<u8> {
     let threads = match &cli.command {
         Command::Extract(args) => args.jobs().unwrap_or(cli.threads),
+        Command::Gallery(args) if args.jobs > 0 => args.jobs,
         _ => cli.threads,
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -79,6 +87,8 @@ pub fn run(cli: Cli) -> Result<u8> {
         Command::Compare(args) => compare::run(args).map(|()| 0),
         Command::Reconstruct(args) => reconstruct::run(args).map(|()| 0),
         Command::Plot(args) => plot::run(args).map(|()| 0),
+        Command::View(args) => view::run(args).map(|()| 0),
+        Command::Gallery(args) => gallery::run(args),
     })
 }
 

@@ -1,0 +1,72 @@
+//! `gwo-keys gallery`: every clip of a folder extracted (as a batch), with
+//! one viewer page each and an index of cards, into a site folder.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use clap::Args;
+
+use super::select::SelectArgs;
+use super::{EXIT_INTERRUPTED, EXIT_SOME_FAILED};
+use gwo_keys::Result;
+use gwo_keys::batch;
+use gwo_keys::view::gallery;
+
+#[derive(Debug, Args)]
+pub(crate) struct GalleryArgs {
+    /// BVH files or, with -r, folders.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+
+    /// Take every .bvh below the folders given.
+    #[arg(short, long)]
+    recursive: bool,
+
+    /// The site folder: index.html, one page per clip, thumbnails, records.jsonl.
+    #[arg(short, long, value_name = "DIR")]
+    output: PathBuf,
+
+    /// Skip clips already recorded in the site's records.jsonl; failed clips are retried.
+    #[arg(long)]
+    resume: bool,
+
+    /// Clips processed in parallel (0 = one per core).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub(super) jobs: usize,
+
+    /// No progress bar or summary; only errors on stderr.
+    #[arg(short, long)]
+    quiet: bool,
+
+    #[command(flatten)]
+    select: SelectArgs,
+}
+
+pub(crate) fn run(args: GalleryArgs) -> Result<u8> {
+    let config = args.select.config()?;
+    let inputs = batch::discover(&args.inputs, args.recursive)?;
+    static STOP: AtomicBool = AtomicBool::new(false);
+    // A second handler cannot be installed in one process; the first one stays.
+    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    let terminal = std::io::stderr().is_terminal() && !args.quiet;
+    let bar = super::batch::Bar::new(terminal, inputs.len());
+    let built = gallery::build(&inputs, &args.output, &config, args.resume, &STOP, &bar)?;
+    bar.finish();
+    let s = &built.batch;
+    if s.interrupted {
+        eprintln!("gwo-keys: interrupted; finished records are kept, rerun with --resume");
+        return Ok(EXIT_INTERRUPTED);
+    }
+    if !args.quiet {
+        eprintln!(
+            "gwo-keys: {} clips ok, {} failed, {} skipped; {} pages, index {}",
+            s.ok,
+            s.failed,
+            s.skipped,
+            built.pages,
+            built.index.display()
+        );
+    }
+    Ok(if s.failed > 0 { EXIT_SOME_FAILED } else { 0 })
+}

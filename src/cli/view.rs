@@ -1,0 +1,59 @@
+//! `gwo-keys view`: one self-contained HTML page of a clip and its keys
+//! (extracted with the flags given, or stored in a --keys file), that plays
+//! offline from file://.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::select::SelectArgs;
+use super::{emit, refuse_overwrite};
+use gwo_keys::bvh;
+use gwo_keys::extract::extract;
+use gwo_keys::keyfile::StoredKeys;
+use gwo_keys::score::score;
+use gwo_keys::view::{Assets, page};
+use gwo_keys::{Error, Result};
+
+#[derive(Debug, Args)]
+pub(crate) struct ViewArgs {
+    /// BVH file to show.
+    input: PathBuf,
+
+    /// Keys to show: a JSON report from extract or a JSON array of frame indices. Without it,
+    /// the keys are extracted with the flags given (as extract would).
+    #[arg(long, value_name = "FILE")]
+    keys: Option<PathBuf>,
+
+    /// Write the page here (atomically) instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+
+    #[command(flatten)]
+    select: SelectArgs,
+}
+
+pub(crate) fn run(args: ViewArgs) -> Result<()> {
+    if let Some(path) = &args.output
+        && !path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("html") || e.eq_ignore_ascii_case("htm"))
+    {
+        return Err(Error::Config(format!(
+            "-o {}: the page is HTML; give the file an .html name",
+            path.display()
+        )));
+    }
+    refuse_overwrite(&args.input, &args.output.iter().collect::<Vec<_>>())?;
+    let config = args.select.config()?;
+    let clip = bvh::load(&args.input)?;
+    let report = match &args.keys {
+        Some(path) => {
+            let stored = StoredKeys::read(path, clip.motion.frames())?;
+            score(&clip, &stored, &config)?
+        }
+        None => extract(&clip, &config)?,
+    };
+    let text = page(&clip, &report, &Assets::Inline)?;
+    emit(args.output.as_ref(), text.as_bytes())
+}
