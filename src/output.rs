@@ -15,8 +15,12 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     let name = path
         .file_name()
         .ok_or_else(|| Error::Config(format!("{}: not a file name", path.display())))?;
+    // Unique per process and per call, so two writers of one path never
+    // share a temporary.
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let tmp = dir.join(format!(
-        ".{}.tmp{}",
+        ".{}.tmp{}-{call}",
         name.to_string_lossy(),
         std::process::id()
     ));

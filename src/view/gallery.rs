@@ -87,12 +87,17 @@ pub fn build(
     }
     write_in_place(&site.join("assets/gwo-viewer.js"), bundle().as_bytes())?;
     let text = std::fs::read_to_string(&records).map_err(|e| Error::read(&records, &e))?;
-    let by_identity: std::collections::HashMap<PathBuf, &Input> =
-        inputs.iter().map(|i| (identity(&i.path), i)).collect();
+    // A record names its clip as the input was given; inputs recorded by
+    // an earlier run (--resume) may have been spelled otherwise. Not by
+    // canonical path first: links to one file are distinct clips here.
+    let inputs = Lookup {
+        by_path: inputs.iter().map(|i| (i.path.clone(), i)).collect(),
+        by_identity: inputs.iter().map(|i| (identity(&i.path), i)).collect(),
+    };
     let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
     let outcomes: Vec<Result<Either>> = lines
         .par_iter()
-        .map(|line| one(site, line, &by_identity))
+        .map(|line| one(site, line, &inputs))
         .collect();
     let (mut cards, mut failures) = (Vec::new(), Vec::new());
     for outcome in outcomes {
@@ -124,11 +129,23 @@ enum Either {
 }
 
 /// The page and thumbnail of one record, or its failure.
-fn one(
-    site: &Path,
-    line: &str,
-    inputs: &std::collections::HashMap<PathBuf, &Input>,
-) -> Result<Either> {
+/// The inputs by path as given, and by canonical path.
+struct Lookup<'a> {
+    by_path: std::collections::HashMap<PathBuf, &'a Input>,
+    by_identity: std::collections::HashMap<PathBuf, &'a Input>,
+}
+
+impl Lookup<'_> {
+    fn get(&self, file: &str) -> Option<&Input> {
+        let path = Path::new(file);
+        self.by_path
+            .get(path)
+            .or_else(|| self.by_identity.get(&identity(path)))
+            .copied()
+    }
+}
+
+fn one(site: &Path, line: &str, inputs: &Lookup) -> Result<Either> {
     let value: serde_json::Value = serde_json::from_str(line).map_err(|e| {
         Error::format(
             &site.join("records.jsonl"),
@@ -141,7 +158,7 @@ fn one(
         .and_then(|f| f.as_str())
         .unwrap_or("")
         .to_string();
-    let input = inputs.get(&identity(Path::new(&file)));
+    let input = inputs.get(&file);
     let relative = match input {
         Some(i) => relative(i),
         None => PathBuf::from(Path::new(&file).file_name().unwrap_or_default()),
