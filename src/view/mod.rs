@@ -107,6 +107,7 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
     let mut header = payload::clip_header(clip, &units);
     let extra = json!({
         "keys": keys,
+        "spanning": spanning,
         "count": report.count,
         "compression": report.compression,
         "method": report.method,
@@ -120,7 +121,8 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
     for (k, v) in extra.as_object().expect("an object") {
         header[k] = v.clone();
     }
-    let data = payload::encode(clip, &rebuilt, &Figures { error_cm }, header);
+    let rows = (interp != Interpolation::Linear).then_some(&rebuilt);
+    let data = payload::encode(clip, rows, &Figures { error_cm }, header);
     let name = clip.path.file_name().map_or_else(
         || clip.path.display().to_string(),
         |f| f.to_string_lossy().into_owned(),

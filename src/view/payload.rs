@@ -1,8 +1,11 @@
 //! What a viewer page carries about its clip: a JSON header (the skeleton,
 //! the keys, the report's figures) and the motion itself as binary f32
 //! rows, the original and the rebuilt, so the page's forward kinematics
-//! draws both. Packed as
-//! `[u32 header length][header JSON][padding to 4][original][rebuilt][error]`,
+//! draws both. A linear rebuild is left for the page to lerp between the
+//! keys (header `rebuilt: "linear"`, half the size); a slerp rebuild, whose
+//! Euler angles come back from quaternions, travels as rows
+//! (`rebuilt: "rows"`). Packed as
+//! `[u32 header length][header JSON][padding to 4][original][rebuilt?][error]`,
 //! little endian, then gzip'd and base64'd into the page. Each block of f32
 //! is channel by channel (a channel's frames in a row) and split into four
 //! byte planes (every value's first byte, then every second byte, ...):
@@ -26,8 +29,15 @@ pub struct Figures {
     pub error_cm: Vec<f64>,
 }
 
-/// The packed payload, gzip'd and base64'd.
-pub fn encode(clip: &Clip, rebuilt: &Motion, figures: &Figures, header: Value) -> String {
+/// The packed payload, gzip'd and base64'd; `rebuilt` is `None` when the
+/// page lerps it.
+pub fn encode(
+    clip: &Clip,
+    rebuilt: Option<&Motion>,
+    figures: &Figures,
+    mut header: Value,
+) -> String {
+    header["rebuilt"] = Value::from(if rebuilt.is_some() { "rows" } else { "linear" });
     let mut bytes = Vec::new();
     let text = header.to_string();
     bytes.extend((text.len() as u32).to_le_bytes());
@@ -35,7 +45,7 @@ pub fn encode(clip: &Clip, rebuilt: &Motion, figures: &Figures, header: Value) -
     while bytes.len() % 4 != 0 {
         bytes.push(b' ');
     }
-    for motion in [&clip.motion, rebuilt] {
+    for motion in std::iter::once(&clip.motion).chain(rebuilt) {
         let (n, c) = (motion.frames(), motion.channels());
         let values = motion.values();
         planes(
@@ -113,7 +123,7 @@ mod tests {
         let figures = Figures {
             error_cm: vec![0.0; clip.motion.frames()],
         };
-        let text = encode(&clip, &clip.motion, &figures, json!({"k": 1}));
+        let text = encode(&clip, Some(&clip.motion), &figures, json!({"k": 1}));
         let packed = base64::engine::general_purpose::STANDARD
             .decode(text)
             .unwrap();
@@ -123,7 +133,7 @@ mod tests {
             .unwrap();
         let len = u32::from_le_bytes(bytes[..4].try_into().unwrap()) as usize;
         let header: Value = serde_json::from_slice(&bytes[4..4 + len]).unwrap();
-        assert_eq!(header, json!({"k": 1}));
+        assert_eq!(header, json!({"k": 1, "rebuilt": "rows"}));
         let start = (4 + len).div_ceil(4) * 4;
         let floats = (bytes.len() - start) / 4;
         let m = &clip.motion;

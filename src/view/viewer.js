@@ -31,9 +31,26 @@ function rows(offset) {
   for (let c = 0; c < channels; c++) for (let n = 0; n < frames; n++) out[n * channels + c] = byChannel[c * frames + n];
   return out;
 }
+/** The linear rebuild: every channel lerped between the spanning keys, as src/interpolate.rs. */
+function lerped() {
+  const out = original.slice();
+  const span = header.spanning;
+  for (let p = 0; p + 1 < span.length; p++) {
+    const [i, j] = [span[p], span[p + 1]];
+    for (let n = i + 1; n < j; n++) {
+      const t = (n - i) / (j - i);
+      for (let c = 0; c < channels; c++) {
+        const x = original[i * channels + c];
+        out[n * channels + c] = x + t * (original[j * channels + c] - x);
+      }
+    }
+  }
+  return out;
+}
 const original = rows(start);
-const rebuilt = rows(start + 4 * frames * channels);
-const errorCm = block(start + 8 * frames * channels, frames);
+const withRows = header.rebuilt === 'rows';
+const rebuilt = withRows ? rows(start + 4 * frames * channels) : lerped();
+const errorCm = block(start + (withRows ? 8 : 4) * frames * channels, frames);
 const keys = header.keys;
 const scale = header.metres_per_unit; // file units to metres, for the scene
 
