@@ -157,7 +157,27 @@ for (let n = 0; n < frames; n += Math.max(1, Math.floor(frames / 60))) {
 const centre = box.getCenter(new THREE.Vector3());
 const size = box.getSize(new THREE.Vector3());
 const reach = Math.max(size.x, size.y, size.z, 0.5);
-const floor = new THREE.GridHelper(Math.ceil(reach * 2), Math.ceil(reach * 2) * 2, 0xb8bcc6, 0xd8dbe2);
+/**
+ * A floor grid of 50 cm squares, `cells` on a side, each line drawn in
+ * one-square pieces. (Chromium's software renderer drops a whole line that
+ * passes behind the camera, which a grid the camera stands over does; short
+ * pieces lose only the few squares behind it.)
+ */
+function floorGrid(cells) {
+  const half = (cells * 0.5) / 2;
+  const points = [];
+  for (let i = 0; i <= cells; i++) {
+    const u = -half + i * 0.5;
+    for (let k = 0; k < cells; k++) {
+      const [a, b] = [-half + k * 0.5, -half + (k + 1) * 0.5];
+      points.push(u, 0, a, u, 0, b, a, 0, u, b, 0, u);
+    }
+  }
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute('position', new THREE.Float32BufferAttribute(points, 3));
+  return new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ color: 0xd2d6de }));
+}
+const floor = floorGrid(2 * Math.ceil(reach * 2));
 floor.position.set(centre.x, box.min.y, centre.z);
 scene.add(floor);
 // From the front-right and a little above, far enough to see the whole
@@ -421,6 +441,13 @@ window.gwoKeys = {
   paintedPixels,
   /** Where the camera looks from and at, metres. */
   camera: () => ({ position: camera.position.toArray(), target: controls.target.toArray() }),
+  /** Puts the camera at `position`, looking at `target` (metres). */
+  look(position, target) {
+    camera.position.fromArray(position);
+    controls.target.fromArray(target);
+    controls.update();
+    render();
+  },
   play: () => !playing && playButton.click(),
   pause: () => playing && playButton.click(),
 };
