@@ -427,3 +427,47 @@ mod positions_consistency {
         }
     }
 }
+
+/// A joint may list one rotation axis more than once (a fixed pre-rotation
+/// written as three more channels, as the Blender add-on exports bones'
+/// rest orientations): the rotations compose in the order written, and the
+/// joint-position metric's own model agrees with the matrix FK.
+#[test]
+fn repeated_rotation_axes_compose_in_order() {
+    let text = "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  \
+                CHANNELS 9 Xposition Yposition Zposition Zrotation Xrotation Yrotation Zrotation Yrotation Xrotation\n  \
+                JOINT Chest\n  {\n    OFFSET 0 10 0\n    CHANNELS 6 Zrotation Xrotation Yrotation Xrotation Yrotation Zrotation\n    \
+                End Site\n    {\n      OFFSET 0 5 2\n    }\n  }\n}\nMOTION\nFrames: 5\nFrame Time: 0.1\n\
+                0 90 0 10 20 30 1 2 3 -40 25 70 8 9 10\n\
+                1 90 0 10 20 30 12 -3 4 -40 25 70 19 10 -11\n\
+                2 91 1 10 20 30 30 4 -5 -40 25 70 30 -31 12\n\
+                3 90 2 10 20 30 42 25 6 -40 25 70 41 12 13\n\
+                4 89 3 10 20 30 50 6 -17 -40 25 70 52 13 -54\n";
+    let clip = bvh::parse(text.as_bytes(), std::path::Path::new("repeated.bvh")).unwrap();
+    assert_eq!(clip.skeleton.joints[0].channels.len(), 9);
+    assert_fk_matches_naive(&clip, 0..5);
+    // The report's joint error of keys {0, 4} is the naive one of the linear rebuild.
+    let keys = [0usize, 4];
+    let rebuilt = reconstruct_with(&clip.motion, &clip.skeleton, &keys, Interpolation::Linear);
+    let rebuilt_clip = clip.with_motion(rebuilt);
+    let mut naive = 0.0;
+    for f in 0..5 {
+        for (a, b) in naive_pose(&clip, f).iter().zip(naive_pose(&rebuilt_clip, f)) {
+            naive += (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>();
+        }
+    }
+    let objective = gwo_keys::objective::Objective::build(
+        &clip.motion,
+        &clip.skeleton,
+        0.3,
+        gwo_keys::objective::Metric::Positions,
+        Interpolation::Linear,
+        None,
+    );
+    let ours = objective.error(&keys) * 5.0;
+    assert!((ours - naive).abs() <= 1e-9 * naive, "{ours} vs {naive}");
+    // Slerp leaves such joints linear (they have no single Euler order).
+    let slerped = reconstruct_with(&clip.motion, &clip.skeleton, &keys, Interpolation::Slerp);
+    let linear = reconstruct_with(&clip.motion, &clip.skeleton, &keys, Interpolation::Linear);
+    assert_eq!(slerped.values(), linear.values());
+}

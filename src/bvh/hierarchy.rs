@@ -207,7 +207,11 @@ pub(crate) fn parse(lines: &mut Lines<'_>, path: &Path) -> Result<Skeleton> {
                             .ok_or_else(|| {
                                 err(line, format!("unknown channel '{}'", show(name)))
                             })?;
-                        if channels.contains(&channel) {
+                        // Rotations compose in the order written, so one axis may
+                        // come back (a fixed pre-rotation written as three more
+                        // channels, or proper Euler angles such as ZXZ); a
+                        // position names one coordinate and may not.
+                        if !channel.is_rotation() && channels.contains(&channel) {
                             return Err(err(
                                 line,
                                 format!("channel {channel} appears twice in one joint"),
