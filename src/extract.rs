@@ -192,21 +192,26 @@ pub fn run(plan: &Plan<'_>) -> Result<Outcome> {
     let start = Instant::now();
     let work = plan.work();
     let problem = Problem::with_skeleton(&work.motion, &work.skeleton, plan.search_objective());
-    let selection = match plan.goal {
+    let mut selection = match plan.goal {
         Goal::Tolerance(t) => within_tolerance(plan, &problem, t)?,
         Goal::Count(k) => select_counted(plan, &problem, Some(k))?,
         Goal::Fitness => select_counted(plan, &problem, None)?,
     };
+    if plan.interp == Interpolation::Cubic {
+        selection = for_cubic(plan, selection);
+    }
     let elapsed_ms = plan.build_ms + start.elapsed().as_secs_f64() * 1e3;
     let optimum = match &plan.exact {
         None => None,
+        // The exact optimum is over straight lines; there is none to compare under the cubic.
+        Some(_) if plan.interp == Interpolation::Cubic => None,
         Some(exact) if plan.selection_is_optimal() => {
-            Some(measure(work, exact, &selection.keys).fitness)
+            Some(measure(work, exact, plan.interp, &selection.keys).fitness)
         }
         Some(exact) => {
             exact.costs().check_exact_size()?;
             let best = crate::method::optimal::minimum_fitness_keys(exact);
-            Some(measure(work, exact, &best).fitness)
+            Some(measure(work, exact, plan.interp, &best).fitness)
         }
     };
     let levels = match &plan.levels {
@@ -222,6 +227,58 @@ pub fn run(plan: &Plan<'_>) -> Result<Outcome> {
         levels,
         elapsed_ms,
     })
+}
+
+/// The keys of `selection` (chosen on the straight-line objective) polished
+/// for the cubic rebuild ([`crate::cubic`]), in the plan's metric, for its
+/// goal: the fitness, a fixed count, or the fewest keys within the tolerance.
+fn for_cubic(plan: &Plan<'_>, mut selection: Selection) -> Selection {
+    use crate::cubic::{self, CubicCosts};
+    let work = plan.work();
+    let objective = &plan.objective;
+    let costs = if objective.costs().metric() == "positions" {
+        CubicCosts::positions(&work.motion, &work.skeleton)
+    } else {
+        CubicCosts::channels(&work.motion)
+    };
+    let locks = objective.costs().locks();
+    let before = selection.keys.len();
+    selection.keys = match plan.goal {
+        Goal::Tolerance(t) => cubic::fewest_within(&costs, &selection.keys, t, locks),
+        goal => {
+            let sw = objective.segment_weight();
+            let goal = cubic::Goal {
+                // A static clip (no error term) only drops keys.
+                key_price: if sw > 0.0 {
+                    objective.key_weight() / sw
+                } else {
+                    f64::INFINITY
+                },
+                locks,
+                max_gap: objective.costs().max_gap(),
+                change_count: goal == Goal::Fitness && sw > 0.0,
+            };
+            if plan.method.is_optimizer() {
+                // The search methods' refinement: kicks and polishes, as many as the keys.
+                let seed = plan.settings.search.seed;
+                cubic::search(
+                    &costs,
+                    &selection.keys,
+                    &goal,
+                    seed,
+                    selection.keys.len().max(8),
+                )
+            } else {
+                cubic::polish(&costs, &selection.keys, &goal)
+            }
+        }
+    };
+    selection.notes.push(format!(
+        "--interp cubic: {} chose {before} keys on straight lines; polished for the cubic to {} (moves, removals, insertions measured exactly; not a proven optimum)",
+        plan.method.name(),
+        selection.keys.len()
+    ));
+    selection
 }
 
 /// Runs the plan's method, adds the locked frames it left out, and brings

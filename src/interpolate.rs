@@ -9,6 +9,8 @@
 //! between the keys' joint quaternions (positions stay linear), and writes
 //! them back as Euler angles in each joint's channel order, choosing among
 //! equivalent angles the one nearest the linear interpolation.
+//! [`Interpolation::Cubic`] draws every channel through its keys as a
+//! Catmull-Rom curve ([`crate::cubic`]).
 
 use glam::{DQuat, EulerRot};
 
@@ -23,6 +25,8 @@ pub enum Interpolation {
     Linear,
     /// Positions linearly; joint rotations by quaternion slerp.
     Slerp,
+    /// Every channel by a Catmull-Rom cubic through the keys ([`crate::cubic`]).
+    Cubic,
 }
 
 impl Interpolation {
@@ -31,6 +35,16 @@ impl Interpolation {
         match self {
             Interpolation::Linear => "linear",
             Interpolation::Slerp => "slerp",
+            Interpolation::Cubic => "cubic",
+        }
+    }
+
+    /// The interpolation a report or a page names (`linear` for anything unknown).
+    pub fn from_name(name: &str) -> Interpolation {
+        match name {
+            "slerp" => Interpolation::Slerp,
+            "cubic" => Interpolation::Cubic,
+            _ => Interpolation::Linear,
         }
     }
 }
@@ -74,6 +88,9 @@ pub fn reconstruct_with(
     keys: &[usize],
     interp: Interpolation,
 ) -> Motion {
+    if interp == Interpolation::Cubic {
+        return crate::cubic::reconstruct(motion, keys);
+    }
     let mut out = reconstruct(motion, keys);
     if interp == Interpolation::Linear {
         return out;
@@ -142,7 +159,7 @@ pub fn keyed_position_error(
     keys: &[usize],
     interp: Interpolation,
 ) -> PositionError {
-    if interp == Interpolation::Slerp {
+    if interp != Interpolation::Linear {
         let rebuilt = reconstruct_with(motion, skeleton, keys, interp);
         return position_error(motion, &rebuilt, skeleton);
     }

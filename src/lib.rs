@@ -13,6 +13,7 @@ pub mod batch;
 pub mod bvh;
 pub mod compare;
 pub mod costs;
+pub mod cubic;
 pub mod error;
 pub mod euler;
 pub mod extract;

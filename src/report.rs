@@ -11,7 +11,7 @@ use serde_json::{Map, Value};
 use crate::bvh::Clip;
 use crate::costs::Measure;
 use crate::extract::Outcome;
-use crate::interpolate::{keyed_position_error, squared_error};
+use crate::interpolate::{Interpolation, keyed_position_error, squared_error};
 use crate::objective::Objective;
 use crate::plan::{Goal, Plan};
 use crate::prepare::FileFrame;
@@ -160,19 +160,24 @@ pub struct Measured {
 }
 
 /// Measures `keys` on the clip's motion by direct interpolation, in the
-/// objective's metric (channels, or joint positions rebuilt as it rebuilds them).
-pub fn measure(clip: &Clip, objective: &Objective, keys: &[usize]) -> Measured {
+/// objective's metric: channels (rebuilt linearly, or by the cubic with
+/// `interp` cubic), or joint positions rebuilt with `interp`.
+pub fn measure(
+    clip: &Clip,
+    objective: &Objective,
+    interp: Interpolation,
+    keys: &[usize],
+) -> Measured {
     let motion = &clip.motion;
     let n = motion.frames();
     let summed = |keys: &[usize]| match objective.costs().measure() {
-        Measure::Channels(_) => squared_error(motion, keys),
-        Measure::Positions(p) => {
-            keyed_position_error(motion, &clip.skeleton, keys, p.interp()).mean_sum_sq * n as f64
+        Measure::Channels(_) if interp == Interpolation::Cubic => {
+            crate::cubic::CubicCosts::channels(motion).total(keys)
         }
+        Measure::Channels(_) => squared_error(motion, keys),
         // A surrogate measures as the true costs it stands in for.
-        Measure::Chord(c) => {
-            keyed_position_error(motion, &clip.skeleton, keys, c.exact().interp()).mean_sum_sq
-                * n as f64
+        Measure::Positions(_) | Measure::Chord(_) => {
+            keyed_position_error(motion, &clip.skeleton, keys, interp).mean_sum_sq * n as f64
         }
     };
     let error = summed(keys) / n as f64;
@@ -203,9 +208,15 @@ impl Report {
         let span = plan.span();
         let objective = &plan.objective;
         let keys = &outcome.selection.keys;
-        let m = measure(work, objective, keys);
+        let m = measure(work, objective, plan.interp, keys);
         let pos = keyed_position_error(&work.motion, &work.skeleton, keys, plan.interp);
-        let (largest, at) = objective.costs().largest_frame_error(keys);
+        let (largest, at) = match plan.interp {
+            Interpolation::Cubic if objective.costs().metric() == "positions" => {
+                (pos.max, pos.max_frame)
+            }
+            Interpolation::Cubic => crate::cubic::CubicCosts::channels(&work.motion).worst(keys),
+            _ => objective.costs().largest_frame_error(keys),
+        };
         let mut warnings = plan.warnings.clone();
         warnings.extend(outcome.selection.notes.iter().cloned());
         warnings.extend(gap_warning(plan, keys));

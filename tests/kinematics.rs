@@ -417,7 +417,7 @@ mod positions_consistency {
                 Some(8),
             );
             for keys in [vec![0, 8], vec![0, 3, 8], vec![0, 1, 5, 8]] {
-                let reported = measure(&clip, &obj, &keys).error;
+                let reported = measure(&clip, &obj, interp, &keys).error;
                 let optimized = obj.error(&keys);
                 assert!(
                     (reported - optimized).abs() <= 1e-9 * reported.max(1e-12),
@@ -452,7 +452,10 @@ fn repeated_rotation_axes_compose_in_order() {
     let rebuilt_clip = clip.with_motion(rebuilt);
     let mut naive = 0.0;
     for f in 0..5 {
-        for (a, b) in naive_pose(&clip, f).iter().zip(naive_pose(&rebuilt_clip, f)) {
+        for (a, b) in naive_pose(&clip, f)
+            .iter()
+            .zip(naive_pose(&rebuilt_clip, f))
+        {
             naive += (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>();
         }
     }

@@ -68,7 +68,11 @@ impl Choice for Metric {
 
 impl Choice for Interpolation {
     fn all() -> &'static [Self] {
-        &[Interpolation::Linear, Interpolation::Slerp]
+        &[
+            Interpolation::Linear,
+            Interpolation::Slerp,
+            Interpolation::Cubic,
+        ]
     }
     fn name(self) -> &'static str {
         Interpolation::name(self)
@@ -78,6 +82,9 @@ impl Choice for Interpolation {
             Interpolation::Linear => "Every channel linearly (the paper)",
             Interpolation::Slerp => {
                 "Positions linearly, joint rotations by quaternion slerp on the shorter arc"
+            }
+            Interpolation::Cubic => {
+                "Every channel by a Catmull-Rom cubic through the keys (slopes from the neighbouring keys), keys polished for it"
             }
         }
     }

@@ -74,10 +74,7 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
         std::borrow::Cow::Borrowed(clip)
     };
     let clip: &Clip = &angles;
-    let interp = match report.interp.as_str() {
-        "slerp" => Interpolation::Slerp,
-        _ => Interpolation::Linear,
-    };
+    let interp = Interpolation::from_name(&report.interp);
     let keys = report.key_indices();
     let n = clip.motion.frames();
     // Frames outside the keys' range (a T-pose lead-in) are kept as they are.
