@@ -4,10 +4,15 @@
 //! Keys need not span the clip: a report of `extract --range` holds keys
 //! from the range's first frame to its last. [`StoredKeys::spanning`] makes
 //! the frames outside the range keys of their own, so a rebuild copies them.
+//!
+//! A report of `extract --per-channel` also holds `channel_keys`, each group
+//! of channels keyed on its own frames; those are read too, and `keyframes`
+//! (their union) is what the whole-pose readers use.
 
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::per_channel::ChannelKeys;
 
 /// Keys read from a file.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,6 +21,8 @@ pub struct StoredKeys {
     pub keys: Vec<usize>,
     /// The clip's frame count.
     pub frames: usize,
+    /// Per-channel keys (file frames), when the file is a `--per-channel` report.
+    pub channels: Option<ChannelKeys>,
 }
 
 impl StoredKeys {
@@ -41,7 +48,58 @@ impl StoredKeys {
                 frames.saturating_sub(1)
             )));
         }
-        Ok(StoredKeys { keys, frames })
+        let channels = match value.get("channel_keys") {
+            None | Some(serde_json::Value::Null) => None,
+            Some(v) => {
+                let ck: ChannelKeys = serde_json::from_value(v.clone()).map_err(|e| {
+                    bad(format!(
+                        "channel_keys: expected groups of joint, channels, columns and keys ({e})"
+                    ))
+                })?;
+                for g in &ck.groups {
+                    let increasing = g.keys.windows(2).all(|w| w[0] < w[1]);
+                    let inside = g.keys.iter().all(|k| keys.binary_search(k).is_ok());
+                    if g.keys.is_empty() || !increasing || !inside || g.columns.is_empty() {
+                        return Err(bad(format!(
+                            "channel_keys: the keys of {} {} must be increasing frames among 'keyframes'",
+                            g.joint,
+                            g.channels.join(" ")
+                        )));
+                    }
+                }
+                Some(ck)
+            }
+        };
+        Ok(StoredKeys {
+            keys,
+            frames,
+            channels,
+        })
+    }
+
+    /// Refuses per-channel keys that name a column a clip of `channels`
+    /// channels does not have (`path` names the key file).
+    pub fn check_columns(&self, path: &Path, channels: usize) -> Result<()> {
+        let Some(ck) = &self.channels else {
+            return Ok(());
+        };
+        match ck
+            .groups
+            .iter()
+            .find(|g| g.columns.iter().any(|&c| c >= channels))
+        {
+            Some(g) => Err(Error::format(
+                path,
+                None,
+                format!(
+                    "channel_keys: {} {} names column {:?}, but the clip has {channels} channels",
+                    g.joint,
+                    g.channels.join(" "),
+                    g.columns
+                ),
+            )),
+            None => Ok(()),
+        }
     }
 
     /// Whether the keys hold the clip's first and last frame.

@@ -26,6 +26,7 @@ pub mod method;
 pub mod motion;
 pub mod objective;
 pub mod output;
+pub mod per_channel;
 pub mod plan;
 pub mod plot;
 pub mod positions;

@@ -80,6 +80,9 @@ pub struct Plan<'a> {
     pub levels: Option<(usize, Objective)>,
     /// The config's `--stable`.
     pub stable: bool,
+    /// Each group of channels keyed on its own (`--per-channel`); a count
+    /// goal is then a number of key points.
+    pub per_channel: bool,
     /// The clip's unit of length.
     pub units: Units,
     /// Warnings of the loader and the preparation.
@@ -111,14 +114,40 @@ impl<'a> Plan<'a> {
                 }
             }
         }
+        let whole_pose = |r: f64| ((r * n as f64).round() as usize).clamp(n.min(2), n);
+        let channels = prepared.clip.motion.channels();
         let goal = match config.target {
             Target::Fitness => Goal::Fitness,
             Target::Count(k) => Goal::Count(k),
-            Target::Ratio(r) => Goal::Count(((r * n as f64).round() as usize).clamp(n.min(2), n)),
+            // Per channel: the key points of that many whole-pose keys.
+            Target::Ratio(r) if config.per_channel => Goal::Count(whole_pose(r) * channels),
+            Target::Ratio(r) => Goal::Count(whole_pose(r)),
             Target::Tolerance(t) => Goal::Tolerance(t.in_file_units(&units)),
         };
+        if config.per_channel
+            && let Goal::Count(points) = goal
+        {
+            let fewest = crate::per_channel::fewest_points(
+                &prepared.clip.skeleton,
+                config.interp,
+                n,
+                local.iter().filter(|&&k| k > 0 && k + 1 < n).count(),
+            );
+            if points < fewest || points > n * channels {
+                return Err(Error::Config(format!(
+                    "--per-channel: {points} key points; this clip takes {fewest} to {} \
+                     (every group keyed at both ends{}, up to every frame of every channel)",
+                    n * channels,
+                    if local.is_empty() {
+                        ""
+                    } else {
+                        " and the locked frames"
+                    }
+                )));
+            }
+        }
         let count = match goal {
-            Goal::Count(k) => Some(k),
+            Goal::Count(k) if !config.per_channel => Some(k),
             _ => None,
         };
         let gaps = gap_limits(config, count, n);
@@ -184,6 +213,7 @@ impl<'a> Plan<'a> {
             exact,
             levels,
             stable: config.stable,
+            per_channel: config.per_channel,
             units,
             warnings,
             build_ms,

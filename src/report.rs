@@ -13,6 +13,7 @@ use crate::costs::Measure;
 use crate::extract::Outcome;
 use crate::interpolate::{Interpolation, keyed_position_error, squared_error};
 use crate::objective::Objective;
+use crate::per_channel::ChannelKeys;
 use crate::plan::{Goal, Plan};
 use crate::prepare::FileFrame;
 
@@ -37,8 +38,20 @@ pub struct Report {
     pub keyframes: Vec<FileFrame>,
     /// Number of keys.
     pub count: usize,
-    /// count / range_frames (eq. 10, over the frames extracted from).
+    /// count / range_frames (eq. 10, over the frames extracted from); with
+    /// `--per-channel`, key_points / (range_frames x channels).
     pub compression: f64,
+    /// Values stored: one per key and channel (count x channels for whole-pose keys).
+    pub key_points: usize,
+    /// With `--per-channel`: the keys of every group of channels (file frames);
+    /// `keyframes` is then their union.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub channel_keys: Option<ChannelKeys>,
+    /// With `--per-channel`, the channel metric, straight lines and a count
+    /// of points: a lower bound on E for any key set of that many points (E
+    /// itself when the answer is exact).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_bound: Option<f64>,
     /// E (eq. 12).
     pub error: f64,
     /// Emax (eq. 11).
@@ -200,6 +213,56 @@ pub fn measure(
     }
 }
 
+/// E, Emax and f, the joint-position error and the largest frame error of
+/// per-channel keys, measured on their rebuild (f counts key points over
+/// frames x channels).
+fn measure_per_channel(
+    plan: &Plan<'_>,
+    keys: &ChannelKeys,
+) -> (Measured, crate::interpolate::PositionError, (f64, usize)) {
+    let work = plan.work();
+    let (motion, skeleton) = (&work.motion, &work.skeleton);
+    let n = motion.frames();
+    let objective = &plan.objective;
+    let positions = objective.costs().metric() == "positions";
+    let rebuilt = keys.rebuild(motion, skeleton, plan.interp);
+    let pos = crate::interpolate::position_error(motion, &rebuilt, skeleton);
+    let error = if positions {
+        pos.mean_sum_sq
+    } else {
+        motion
+            .values()
+            .iter()
+            .zip(rebuilt.values())
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            / n as f64
+    };
+    let error_max = if n >= 2 {
+        measure(work, objective, plan.interp, &[0, n - 1]).error
+    } else {
+        0.0
+    };
+    let normalised = if objective.is_linear() {
+        0.0
+    } else {
+        error / error_max
+    };
+    let weight = objective.weight();
+    let fitness = weight * normalised
+        + (1.0 - weight) * keys.key_points() as f64 / (n * motion.channels()) as f64;
+    let largest = crate::extract::largest_frame_error(motion, &rebuilt, skeleton, positions);
+    (
+        Measured {
+            error,
+            error_max,
+            fitness,
+        },
+        pos,
+        largest,
+    )
+}
+
 impl Report {
     /// The report of `outcome` on `plan`: every figure measured directly on
     /// the sub-clip (see [`measure`]), every frame index the file's.
@@ -208,14 +271,31 @@ impl Report {
         let span = plan.span();
         let objective = &plan.objective;
         let keys = &outcome.selection.keys;
-        let m = measure(work, objective, plan.interp, keys);
-        let pos = keyed_position_error(&work.motion, &work.skeleton, keys, plan.interp);
-        let (largest, at) = match plan.interp {
-            Interpolation::Cubic if objective.costs().metric() == "positions" => {
-                (pos.max, pos.max_frame)
+        let channels = work.motion.channels();
+        let range_frames = span.frames();
+        let (m, pos, (largest, at), key_points) = match &outcome.channel_keys {
+            Some(ck) => {
+                let per = measure_per_channel(plan, ck);
+                (per.0, per.1, per.2, ck.key_points())
             }
-            Interpolation::Cubic => crate::cubic::CubicCosts::channels(&work.motion).worst(keys),
-            _ => objective.costs().largest_frame_error(keys),
+            None => {
+                let pos = keyed_position_error(&work.motion, &work.skeleton, keys, plan.interp);
+                let largest = match plan.interp {
+                    Interpolation::Cubic if objective.costs().metric() == "positions" => {
+                        (pos.max, pos.max_frame)
+                    }
+                    Interpolation::Cubic => {
+                        crate::cubic::CubicCosts::channels(&work.motion).worst(keys)
+                    }
+                    _ => objective.costs().largest_frame_error(keys),
+                };
+                (
+                    measure(work, objective, plan.interp, keys),
+                    pos,
+                    largest,
+                    keys.len() * channels,
+                )
+            }
         };
         let mut warnings = plan.warnings.clone();
         warnings.extend(outcome.selection.notes.iter().cloned());
@@ -238,19 +318,36 @@ impl Report {
             }
             None => (None, None),
         };
-        let params = plan.method.build(&plan.settings, plan.count()).params();
-        let range_frames = span.frames();
+        let params = if plan.per_channel {
+            Map::new()
+        } else {
+            plan.method.build(&plan.settings, plan.count()).params()
+        };
         Report {
             file: plan.clip.path.display().to_string(),
             frames: plan.clip.motion.frames(),
             range_frames,
             channels: work.motion.channels(),
             frame_time: work.frame_time,
-            method: plan.method.name().to_string(),
+            method: if plan.per_channel {
+                "per-channel".to_string()
+            } else {
+                plan.method.name().to_string()
+            },
             params,
             keyframes: keys.iter().map(|&k| span.to_file(k)).collect(),
             count: keys.len(),
-            compression: keys.len() as f64 / range_frames as f64,
+            compression: if outcome.channel_keys.is_some() {
+                key_points as f64 / (range_frames * channels) as f64
+            } else {
+                keys.len() as f64 / range_frames as f64
+            },
+            key_points,
+            channel_keys: outcome
+                .channel_keys
+                .as_ref()
+                .map(|ck| ck.shifted(span.start.0)),
+            error_bound: outcome.error_bound,
             error: m.error,
             error_max: m.error_max,
             fitness: m.fitness,

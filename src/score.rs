@@ -63,6 +63,17 @@ impl Thresholds {
 /// the frames from the first key to the last, as a range.
 pub fn score(clip: &Clip, keys: &StoredKeys, config: &ExtractConfig) -> Result<Report> {
     let (first, last) = (keys.keys[0], keys.keys[keys.keys.len() - 1]);
+    let columns = clip.motion.channels();
+    if let Some(ck) = &keys.channels
+        && ck
+            .groups
+            .iter()
+            .any(|g| g.columns.iter().any(|&c| c >= columns))
+    {
+        return Err(crate::error::Error::Config(format!(
+            "channel_keys name a column past the clip's {columns} channels"
+        )));
+    }
     let mut config = config.clone();
     config.prepare.range = (Some(first), Some(last));
     // The keys' span is the range: nothing more is left out.
@@ -78,6 +89,8 @@ pub fn score(clip: &Clip, keys: &StoredKeys, config: &ExtractConfig) -> Result<R
         optimum: None,
         levels: None,
         elapsed_ms: 0.0,
+        channel_keys: keys.channels.as_ref().map(|ck| ck.relative_to(first)),
+        error_bound: None,
     };
     let mut report = Report::assemble(&plan, &outcome);
     report.method = "stored".into();

@@ -93,6 +93,7 @@ fn polishing_for_the_cubic_never_loses_to_the_straight_line_keys() {
             let stored = gwo_keys::keyfile::StoredKeys {
                 keys: straight.key_indices(),
                 frames: clip.motion.frames(),
+                channels: None,
             };
             let rescored =
                 gwo_keys::score::score(&clip, &stored, &config(MethodKind::Optimal, metric))

@@ -16,7 +16,8 @@ pub(crate) struct ReconstructArgs {
     /// BVH file the keys were extracted from.
     input: PathBuf,
 
-    /// Keys: a JSON report from extract (its `keyframes`) or a JSON array of frame indices.
+    /// Keys: a JSON report from extract (its `keyframes`, or with --per-channel its
+    /// `channel_keys`) or a JSON array of frame indices.
     #[arg(long, value_name = "FILE")]
     keys: PathBuf,
 
@@ -43,13 +44,18 @@ pub(crate) fn run(args: ReconstructArgs) -> Result<()> {
         gwo_keys::euler::continuous_clip(&file)
     };
     let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
+    stored.check_columns(&args.keys, clip.motion.channels())?;
     warn_outside(&stored, &args.keys.display().to_string());
-    let rebuilt = reconstruct_with(
-        &clip.motion,
-        &clip.skeleton,
-        &stored.spanning(),
-        args.interp,
-    );
+    let rebuilt = match &stored.channels {
+        // Per-channel keys: each group rebuilt between its own keys.
+        Some(ck) => ck.rebuild(&clip.motion, &clip.skeleton, args.interp),
+        None => reconstruct_with(
+            &clip.motion,
+            &clip.skeleton,
+            &stored.spanning(),
+            args.interp,
+        ),
+    };
     let text = bvh::to_bvh_string(&clip.skeleton, &rebuilt, clip.frame_time);
     emit(args.output.as_ref(), text.as_bytes())
 }

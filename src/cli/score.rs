@@ -64,6 +64,7 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
     };
     let clip = bvh::load(&args.input)?;
     let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
+    stored.check_columns(&args.keys, clip.motion.channels())?;
     let config = ExtractConfig {
         metric: args.clip.metric_or(Metric::Positions),
         interp: args.clip.interp,

@@ -72,6 +72,14 @@ pub(crate) struct SelectArgs {
     #[arg(long)]
     gap: bool,
 
+    /// Key each curve on its own frames under one budget of key points: a joint's position
+    /// channels share keys, each rotation channel has its own (with slerp, a joint's rotations
+    /// share). --count is then total key points, --ratio R the points of round(R x frames)
+    /// whole-pose keys; exact shortest paths under one price per point (joint positions: each
+    /// channel weighted by how far it moves the joints it carries).
+    #[arg(long)]
+    per_channel: bool,
+
     #[command(flatten)]
     clip: ClipArgs,
 
@@ -119,6 +127,7 @@ impl SelectArgs {
             levels: self.levels,
             stable: self.stable,
             units: self.clip.units,
+            per_channel: self.per_channel,
         };
         config.validate()?;
         Ok(config)

@@ -50,6 +50,7 @@ pub(crate) fn run(args: ViewArgs) -> Result<()> {
     let report = match &args.keys {
         Some(path) => {
             let stored = StoredKeys::read(path, clip.motion.frames())?;
+            stored.check_columns(path, clip.motion.channels())?;
             score(&clip, &stored, &config)?
         }
         None => extract(&clip, &config)?,

@@ -83,7 +83,11 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
         .chain(keys.iter().copied())
         .chain(last + 1..n)
         .collect();
-    let rebuilt = reconstruct_with(&clip.motion, &clip.skeleton, &spanning, interp);
+    let rebuilt = match &report.channel_keys {
+        // Per-channel keys: every group between its own keys, stored as rows.
+        Some(ck) => ck.rebuild(&clip.motion, &clip.skeleton, interp),
+        None => reconstruct_with(&clip.motion, &clip.skeleton, &spanning, interp),
+    };
     let units = report_units(clip, report);
     let error_cm: Vec<f64> = clip
         .motion
@@ -118,17 +122,29 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
     for (k, v) in extra.as_object().expect("an object") {
         header[k] = v.clone();
     }
-    let rows = (interp != Interpolation::Linear).then_some(&rebuilt);
+    let rows =
+        (interp != Interpolation::Linear || report.channel_keys.is_some()).then_some(&rebuilt);
     let data = payload::encode(clip, rows, &Figures { error_cm }, header);
     let name = clip.path.file_name().map_or_else(
         || clip.path.display().to_string(),
         |f| f.to_string_lossy().into_owned(),
     );
     let duration = n as f64 * clip.frame_time;
+    let keyed = match report.channel_keys {
+        Some(_) => format!(
+            "{} key points on {} of {n} frames ({:.1}% of frames x channels)",
+            report.key_points,
+            report.count,
+            100.0 * report.compression
+        ),
+        None => format!(
+            "{} keys of {n} frames ({:.1}%)",
+            report.count,
+            100.0 * report.compression
+        ),
+    };
     let stats = format!(
-        "<span class=\"stat\">{} keys of {n} frames ({:.1}%) · {duration:.1} s · {} · joint RMSE {:.2} cm, worst {:.1} cm · {} units{}</span>",
-        report.count,
-        100.0 * report.compression,
+        "<span class=\"stat\">{keyed} · {duration:.1} s · {} · joint RMSE {:.2} cm, worst {:.1} cm · {} units{}</span>",
         html(&report.method),
         report.position_rmse_cm,
         report.position_max.distance_cm,
