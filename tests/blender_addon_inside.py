@@ -1,0 +1,153 @@
+"""Runs inside Blender: the add-on on one clip, checked against gwo-keys' rebuild.
+
+Usage: blender -b --factory-startup -noaudio --python tests/blender_addon_inside.py --
+       ADDON_ZIP BINARY CLIP WORKDIR MODE INTERP RATIO
+MODE is 'per-channel' or 'whole'. Prints one line 'GWO_KEYS_RESULT {json}' with the
+largest distance, over every frame and bone head (and leaf tail), between what Blender
+plays after the operator and the forward kinematics of `gwo-keys reconstruct` of the
+add-on's BVH with the report's keys, relative to the skeleton's height.
+"""
+import builtins
+import json
+import math
+import os
+import subprocess
+import sys
+
+import bpy
+from mathutils import Matrix, Vector
+
+# Blender 3.4's BVH importer opens files with mode 'rU', which Python 3.11 rejects.
+_open = builtins.open
+builtins.open = lambda file, mode="r", *a, **k: _open(file, mode.replace("U", ""), *a, **k)
+
+zip_path, binary, clip, work, mode, interp, ratio = sys.argv[sys.argv.index("--") + 1:]
+ratio = float(ratio)
+bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
+bpy.ops.preferences.addon_enable(module="gwo_keys")
+bpy.context.preferences.addons["gwo_keys"].preferences.binary = binary
+
+bpy.ops.import_anim.bvh(filepath=clip, axis_forward="Y", axis_up="Z", global_scale=1.0,
+                        frame_start=1, update_scene_fps=True, update_scene_duration=True,
+                        rotate_mode="NATIVE")
+arm = next(o for o in bpy.context.scene.objects if o.type == "ARMATURE")
+bpy.context.view_layer.objects.active = arm
+action = arm.animation_data.action
+start, end = (int(round(v)) for v in action.frame_range)
+scene = bpy.context.scene
+
+
+def points_now():
+    """Armature-space head of every bone and tail of every leaf, per frame."""
+    out = []
+    for f in range(start, end + 1):
+        scene.frame_set(f)
+        frame = {}
+        for pb in arm.pose.bones:
+            frame[pb.name] = Vector(pb.head)
+            if not pb.bone.children:
+                frame[pb.name + " end"] = Vector(pb.tail)
+        out.append(frame)
+    return out
+
+
+def read_bvh(path):
+    """Joints (name, parent, offset, channels, end offset) and rows of a BVH file."""
+    tokens = open(path).read().split()
+    joints, stack, i = [], [], 0
+    while tokens[i] != "MOTION":
+        t = tokens[i]
+        if t in ("ROOT", "JOINT"):
+            joints.append({"name": tokens[i + 1], "parent": stack[-1] if stack else None,
+                           "end": None})
+            i += 2
+        elif t == "End":
+            off = [float(v) for v in tokens[i + 4:i + 7]]
+            joints[stack[-1]]["end"] = Vector(off)
+            i += 8
+        elif t == "{":
+            stack.append(len(joints) - 1)
+            i += 1
+        elif t == "}":
+            stack.pop()
+            i += 1
+        elif t == "OFFSET":
+            joints[stack[-1]]["offset"] = Vector([float(v) for v in tokens[i + 1:i + 4]])
+            i += 4
+        elif t == "CHANNELS":
+            n = int(tokens[i + 1])
+            joints[stack[-1]]["channels"] = tokens[i + 2:i + 2 + n]
+            i += 2 + n
+        else:
+            i += 1
+    frames = int(tokens[i + 2])
+    values = [float(v) for v in tokens[i + 6:]]
+    width = sum(len(j["channels"]) for j in joints)
+    rows = [values[f * width:(f + 1) * width] for f in range(frames)]
+    return joints, rows
+
+
+def forward_kinematics(joints, row):
+    """World points of every joint and End Site, by the BVH rules written out here."""
+    world, out, col = [], {}, 0
+    for j in joints:
+        t = Vector(j["offset"])
+        r = Matrix.Identity(3)
+        for ch in j["channels"]:
+            v = row[col]
+            col += 1
+            axis = "XYZ".index(ch[0])
+            if ch.endswith("position"):
+                t[axis] = v
+            else:
+                r = r @ Matrix.Rotation(math.radians(v), 3, ch[0])
+        local = Matrix.Translation(t) @ r.to_4x4()
+        m = local if j["parent"] is None else world[j["parent"]] @ local
+        world.append(m)
+        out[j["name"]] = m.translation.copy()
+        if j["end"] is not None:
+            out[j["name"] + " end"] = m @ Vector(j["end"])
+    return out
+
+
+original = points_now()
+before = sum(len(c.keyframe_points) for c in action.fcurves)
+result = bpy.ops.gwo_keys.keep_keys(per_channel=(mode == "per-channel"), interp=interp,
+                                    budget="RATIO", ratio=ratio, keep_files=work)
+assert result == {"FINISHED"}, result
+after = points_now()
+stored = sum(len(c.keyframe_points) for c in action.fcurves)
+bvh_path = os.path.join(work, "action.bvh")
+report_path = os.path.join(work, "action.keys.json")
+report = json.load(open(report_path))
+rebuilt_path = os.path.join(work, "rebuilt.bvh")
+subprocess.run([binary, "reconstruct", bvh_path, "--keys", report_path, "--interp", interp,
+                "--raw-angles", "-o", rebuilt_path], check=True)
+height = report["height_m"] / report["metres_per_unit"]
+joints, rows = read_bvh(bvh_path)
+_, rebuilt_rows = read_bvh(rebuilt_path)
+
+
+def largest(a_frames, b_frames):
+    worst = 0.0
+    for a, b in zip(a_frames, b_frames):
+        for name, p in a.items():
+            worst = max(worst, (p - b[name]).length)
+    return worst
+
+
+exported = [forward_kinematics(joints, r) for r in rows]
+rebuilt = [forward_kinematics(joints, r) for r in rebuilt_rows]
+# The exported BVH is the action: its FK is what Blender played before.
+export_gap = largest(original, exported) / height
+# What Blender plays now is gwo-keys' rebuild.
+rebuild_gap = largest(after, rebuilt) / height
+sq = [(p - o[n]).length_squared for a, o in zip(after, original) for n, p in a.items()]
+blender_rmse = math.sqrt(sum(sq) / len(sq))
+print("GWO_KEYS_RESULT " + json.dumps({
+    "clip": os.path.basename(clip), "mode": mode, "interp": interp, "ratio": ratio,
+    "frames": end - start + 1, "points_before": before, "points_after": stored,
+    "report_key_points": report["key_points"], "export_gap": export_gap,
+    "rebuild_gap": rebuild_gap, "blender_rmse": blender_rmse,
+    "report_rmse": report["position_rmse"], "height": height,
+}))
