@@ -251,7 +251,8 @@ fn measure_per_channel(
     let weight = objective.weight();
     let fitness = weight * normalised
         + (1.0 - weight) * keys.key_points() as f64 / (n * motion.channels()) as f64;
-    let largest = crate::extract::largest_frame_error(motion, &rebuilt, skeleton, positions);
+    let largest =
+        crate::per_channel::select::largest_frame_error(motion, &rebuilt, skeleton, positions);
     (
         Measured {
             error,
