@@ -18,6 +18,7 @@ pub mod error;
 pub mod euler;
 pub mod extract;
 pub mod figure;
+pub mod gltf;
 pub mod interpolate;
 pub mod keyfile;
 pub mod kinematics;

@@ -1,0 +1,362 @@
+//! The glTF document itself: nodes for the skeleton, the skin and its stick
+//! mesh, and one animation, with every array in one binary buffer.
+//!
+//! Nodes come in a fixed order: the BVH joints in file order, then one node
+//! per End Site (in the order of their joints), then the stick mesh, and,
+//! when the clip has several roots, one node holding them all (a skin's
+//! joints need a common root). A joint node's own translation and rotation
+//! are the rest pose: its OFFSET in metres and no rotation. The mesh node is
+//! a root of the scene with no transform of its own, as a skinned mesh must
+//! be. Each buffer view starts on a 4-byte boundary.
+
+use glam::{DMat4, DVec3};
+use gltf_json as json;
+use json::validation::{Checked::Valid, USize64};
+use serde_json::Value;
+
+use super::sample::Samples;
+use super::sticks::Sticks;
+
+/// A document and the binary buffer its accessors read.
+#[derive(Debug, Clone)]
+pub struct Document {
+    /// The JSON part.
+    pub root: json::Root,
+    /// The buffer's bytes (a multiple of 4 long).
+    pub bin: Vec<u8>,
+}
+
+/// What [`assemble`] puts in the document.
+pub(crate) struct Parts<'a> {
+    /// Node names: joints, then End Sites, then the mesh, then the common root if any.
+    pub names: Vec<String>,
+    /// Parent of each joint and End Site node (an index into the same list).
+    pub parents: Vec<Option<usize>>,
+    /// Rest-pose local translation of each joint and End Site node, metres.
+    pub rest_local: Vec<DVec3>,
+    /// Rest-pose world position of each joint and End Site node, metres.
+    pub rest_world: Vec<DVec3>,
+    /// The animation's values, per joint.
+    pub samples: &'a Samples,
+    /// The stick mesh.
+    pub sticks: &'a Sticks,
+    /// Name of the animation (the clip's file stem).
+    pub animation: String,
+}
+
+/// The buffer as it fills, and the views and accessors that describe it.
+struct Writer {
+    root: json::Root,
+    bin: Vec<u8>,
+}
+
+impl Writer {
+    /// Appends `bytes` as a view of its own (with `target`, if any).
+    fn view(
+        &mut self,
+        bytes: &[u8],
+        target: Option<json::buffer::Target>,
+    ) -> json::Index<json::buffer::View> {
+        let offset = self.bin.len();
+        self.bin.extend_from_slice(bytes);
+        while self.bin.len() % 4 != 0 {
+            self.bin.push(0);
+        }
+        self.root.push(json::buffer::View {
+            buffer: json::Index::new(0),
+            byte_length: USize64::from(bytes.len()),
+            byte_offset: Some(USize64::from(offset)),
+            byte_stride: None,
+            name: None,
+            target: target.map(Valid),
+            extensions: None,
+            extras: Default::default(),
+        })
+    }
+
+    /// Appends an accessor over a new view of `bytes`.
+    #[allow(clippy::too_many_arguments)]
+    fn accessor(
+        &mut self,
+        bytes: &[u8],
+        target: Option<json::buffer::Target>,
+        count: usize,
+        component: json::accessor::ComponentType,
+        kind: json::accessor::Type,
+        bounds: Option<(Vec<f32>, Vec<f32>)>,
+    ) -> json::Index<json::Accessor> {
+        let view = self.view(bytes, target);
+        let (min, max) = match bounds {
+            Some((lo, hi)) => (Some(floats(&lo)), Some(floats(&hi))),
+            None => (None, None),
+        };
+        self.root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: None,
+            count: USize64::from(count),
+            component_type: Valid(json::accessor::GenericComponentType(component)),
+            extensions: None,
+            extras: Default::default(),
+            type_: Valid(kind),
+            min,
+            max,
+            name: None,
+            normalized: false,
+            sparse: None,
+        })
+    }
+
+    /// A float accessor of `N`-vectors, with its bounds when `bounded`.
+    fn vectors<const N: usize>(
+        &mut self,
+        values: &[[f32; N]],
+        kind: json::accessor::Type,
+        target: Option<json::buffer::Target>,
+        bounded: bool,
+    ) -> json::Index<json::Accessor> {
+        let bytes: Vec<u8> = values
+            .iter()
+            .flatten()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        let bounds = bounded.then(|| bounds(values));
+        self.accessor(
+            &bytes,
+            target,
+            values.len(),
+            json::accessor::ComponentType::F32,
+            kind,
+            bounds,
+        )
+    }
+}
+
+/// Component-wise least and greatest of `values`.
+fn bounds<const N: usize>(values: &[[f32; N]]) -> (Vec<f32>, Vec<f32>) {
+    let mut lo = vec![f32::INFINITY; N];
+    let mut hi = vec![f32::NEG_INFINITY; N];
+    for v in values {
+        for i in 0..N {
+            lo[i] = lo[i].min(v[i]);
+            hi[i] = hi[i].max(v[i]);
+        }
+    }
+    (lo, hi)
+}
+
+/// A JSON array of the exact values of `v` (an f32 widens to f64 without loss).
+fn floats(v: &[f32]) -> Value {
+    Value::Array(v.iter().map(|&x| Value::from(f64::from(x))).collect())
+}
+
+/// Builds the document from its parts.
+pub(crate) fn assemble(parts: &Parts<'_>) -> Document {
+    use json::accessor::{ComponentType, Type};
+    use json::buffer::Target;
+    let skinned = parts.parents.len();
+    let mut w = Writer {
+        root: json::Root {
+            asset: json::Asset {
+                generator: Some(format!("gwo-keys {}", env!("CARGO_PKG_VERSION"))),
+                version: "2.0".into(),
+                copyright: None,
+                extensions: None,
+                extras: Default::default(),
+                min_version: None,
+            },
+            ..Default::default()
+        },
+        bin: Vec::new(),
+    };
+
+    // Nodes: joints and End Sites, in the rest pose.
+    for i in 0..skinned {
+        let children: Vec<json::Index<json::Node>> = (0..skinned)
+            .filter(|&c| parts.parents[c] == Some(i))
+            .map(|c| json::Index::new(c as u32))
+            .collect();
+        let t = parts.rest_local[i].as_vec3().to_array();
+        w.root.push(json::Node {
+            name: Some(parts.names[i].clone()),
+            translation: (t != [0.0; 3]).then_some(t),
+            children: (!children.is_empty()).then_some(children),
+            ..Default::default()
+        });
+    }
+    let roots: Vec<json::Index<json::Node>> = (0..skinned)
+        .filter(|&i| parts.parents[i].is_none())
+        .map(|i| json::Index::new(i as u32))
+        .collect();
+
+    // The stick mesh, skinned.
+    let sticks = parts.sticks;
+    let positions = w.vectors(
+        &sticks.positions,
+        Type::Vec3,
+        Some(Target::ArrayBuffer),
+        true,
+    );
+    let joint_bytes: Vec<u8> = sticks
+        .joints
+        .iter()
+        .flat_map(|&j| [j, 0, 0, 0])
+        .flat_map(u16::to_le_bytes)
+        .collect();
+    let joints = w.accessor(
+        &joint_bytes,
+        Some(Target::ArrayBuffer),
+        sticks.joints.len(),
+        ComponentType::U16,
+        Type::Vec4,
+        None,
+    );
+    let weights: Vec<[f32; 4]> = vec![[1.0, 0.0, 0.0, 0.0]; sticks.joints.len()];
+    let weights = w.vectors(&weights, Type::Vec4, Some(Target::ArrayBuffer), false);
+    let index_bytes: Vec<u8> = sticks
+        .indices
+        .iter()
+        .flat_map(|i| i.to_le_bytes())
+        .collect();
+    let indices = w.accessor(
+        &index_bytes,
+        Some(Target::ElementArrayBuffer),
+        sticks.indices.len(),
+        ComponentType::U32,
+        Type::Scalar,
+        None,
+    );
+    let attributes = [
+        (json::mesh::Semantic::Positions, positions),
+        (json::mesh::Semantic::Joints(0), joints),
+        (json::mesh::Semantic::Weights(0), weights),
+    ]
+    .into_iter()
+    .map(|(s, a)| (Valid(s), a))
+    .collect();
+    let mesh = w.root.push(json::Mesh {
+        name: Some(parts.names[skinned].clone()),
+        primitives: vec![json::mesh::Primitive {
+            attributes,
+            indices: Some(indices),
+            material: None,
+            mode: Valid(json::mesh::Mode::Triangles),
+            targets: None,
+            extensions: None,
+            extras: Default::default(),
+        }],
+        weights: None,
+        extensions: None,
+        extras: Default::default(),
+    });
+    // Inverse bind matrices: the rest pose has no rotation, so each is a translation back.
+    let ibm_bytes: Vec<u8> = parts
+        .rest_world
+        .iter()
+        .flat_map(|&p| DMat4::from_translation(-p).as_mat4().to_cols_array())
+        .flat_map(f32::to_le_bytes)
+        .collect();
+    let ibm = w.accessor(
+        &ibm_bytes,
+        None,
+        skinned,
+        ComponentType::F32,
+        Type::Mat4,
+        None,
+    );
+    let skeleton_root = if roots.len() == 1 {
+        roots[0]
+    } else {
+        w.root.push(json::Node {
+            name: Some(parts.names[skinned + 1].clone()),
+            children: Some(roots.clone()),
+            ..Default::default()
+        })
+    };
+    let skin = w.root.push(json::Skin {
+        inverse_bind_matrices: Some(ibm),
+        joints: (0..skinned).map(|i| json::Index::new(i as u32)).collect(),
+        name: None,
+        skeleton: Some(skeleton_root),
+        extensions: None,
+        extras: Default::default(),
+    });
+    let mesh_node = w.root.push(json::Node {
+        name: Some(parts.names[skinned].clone()),
+        mesh: Some(mesh),
+        skin: Some(skin),
+        ..Default::default()
+    });
+    w.root.push(json::Scene {
+        name: None,
+        nodes: vec![skeleton_root, mesh_node],
+        extensions: None,
+        extras: Default::default(),
+    });
+    w.root.scene = Some(json::Index::new(0));
+
+    // The animation: one input (the times) shared by every sampler.
+    let s = parts.samples;
+    let animated =
+        s.rotations.iter().any(Option::is_some) || s.translations.iter().any(Option::is_some);
+    let times: Vec<[f32; 1]> = s.times.iter().map(|&t| [t]).collect();
+    let input = if animated {
+        w.vectors(&times, Type::Scalar, None, true)
+    } else {
+        json::Index::new(0)
+    };
+    let mut samplers = Vec::new();
+    let mut channels = Vec::new();
+    let mut animate = |node: usize, output, property| {
+        let sampler = json::Index::push(
+            &mut samplers,
+            json::animation::Sampler {
+                input,
+                interpolation: Valid(json::animation::Interpolation::Linear),
+                output,
+                extensions: None,
+                extras: Default::default(),
+            },
+        );
+        channels.push(json::animation::Channel {
+            sampler,
+            target: json::animation::Target {
+                node: json::Index::new(node as u32),
+                path: Valid(property),
+                extensions: None,
+                extras: Default::default(),
+            },
+            extensions: None,
+            extras: Default::default(),
+        });
+    };
+    for (j, (rotations, translations)) in s.rotations.iter().zip(&s.translations).enumerate() {
+        if let Some(t) = translations {
+            let output = w.vectors(t, Type::Vec3, None, false);
+            animate(j, output, json::animation::Property::Translation);
+        }
+        if let Some(r) = rotations {
+            let output = w.vectors(r, Type::Vec4, None, false);
+            animate(j, output, json::animation::Property::Rotation);
+        }
+    }
+    if !channels.is_empty() {
+        w.root.push(json::Animation {
+            name: Some(parts.animation.clone()),
+            channels,
+            samplers,
+            extensions: None,
+            extras: Default::default(),
+        });
+    }
+    w.root.push(json::Buffer {
+        byte_length: USize64::from(w.bin.len()),
+        name: None,
+        uri: None,
+        extensions: None,
+        extras: Default::default(),
+    });
+    Document {
+        root: w.root,
+        bin: w.bin,
+    }
+}
