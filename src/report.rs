@@ -119,6 +119,9 @@ pub struct Report {
     pub elapsed_ms: Option<f64>,
     /// gwo-keys version.
     pub version: String,
+    /// The glTF file written with `--gltf`, when one was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gltf: Option<crate::gltf::Written>,
 }
 
 /// One row of `--levels`.
@@ -305,6 +308,7 @@ impl Report {
             warnings,
             elapsed_ms: (!plan.stable).then(|| (outcome.elapsed_ms * 1e3).round() / 1e3),
             version: crate::VERSION.to_string(),
+            gltf: None,
         }
     }
 

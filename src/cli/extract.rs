@@ -55,6 +55,10 @@ pub(crate) struct ExtractArgs {
     #[arg(long, value_name = "FILE")]
     write_keys: Option<PathBuf>,
 
+    /// Also write the key poses as a glTF 2.0 animation (.glb or .gltf, as `gwo-keys export`).
+    #[arg(long, value_name = "FILE")]
+    gltf: Option<PathBuf>,
+
     /// Also draw the key poses and a timeline to this SVG file (as `gwo-keys plot`).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
@@ -90,10 +94,14 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     if let Some(path) = &args.plot {
         svg_path("--plot", path)?;
     }
+    if let Some(path) = &args.gltf {
+        gwo_keys::gltf::Format::of(path, "--gltf")?;
+    }
     if !args.single() {
         for (flag, given) in [
             ("--write-keys", args.write_keys.is_some()),
             ("--plot", args.plot.is_some()),
+            ("--gltf", args.gltf.is_some()),
         ] {
             if given {
                 return Err(Error::Config(format!("{flag} takes a single input file")));
@@ -103,10 +111,15 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     }
     let config = args.config()?;
     let input = &args.inputs[0];
-    let outputs: Vec<&PathBuf> = args.output.iter().chain(&args.write_keys).collect();
+    let outputs: Vec<&PathBuf> = args
+        .output
+        .iter()
+        .chain(&args.write_keys)
+        .chain(&args.gltf)
+        .collect();
     refuse_overwrite(input, &outputs)?;
     let clip = bvh::load(input)?;
-    let report = extract(&clip, &config)?;
+    let mut report = extract(&clip, &config)?;
     let keys = report.key_indices();
     if let Some(path) = &args.plot {
         let angles = if config.prepare.raw_angles {
@@ -128,7 +141,34 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
         let text = bvh::to_bvh_string(&clip.skeleton, &poses, clip.frame_time);
         write_atomic(path, text.as_bytes())?;
     }
+    if let Some(path) = &args.gltf {
+        report.gltf = Some(write_gltf(&clip, &report, config.prepare.raw_angles, path)?);
+    }
     emit(args.output.as_ref(), json_line(&report).as_bytes()).map(|()| 0)
+}
+
+/// Writes the report's key poses to `path` as glTF, scaled as the report's unit says.
+fn write_gltf(
+    clip: &gwo_keys::bvh::Clip,
+    report: &gwo_keys::report::Report,
+    raw_angles: bool,
+    path: &std::path::Path,
+) -> Result<gwo_keys::gltf::Written> {
+    let angles = if raw_angles {
+        std::borrow::Cow::Borrowed(clip)
+    } else {
+        gwo_keys::euler::continuous_clip(clip)
+    };
+    let keys = report.key_indices();
+    let doc = gwo_keys::gltf::build(&angles, &keys, report.metres_per_unit)?;
+    let bytes = gwo_keys::gltf::write(&doc, path, "--gltf")?;
+    Ok(gwo_keys::gltf::Written {
+        path: path.display().to_string(),
+        bytes,
+        frames: keys.len(),
+        units: report.units.clone(),
+        metres_per_unit: report.metres_per_unit,
+    })
 }
 
 /// The rows of `keys`, in order, as a motion of their own.

@@ -8,6 +8,7 @@
 mod args;
 mod batch;
 mod compare;
+mod export;
 mod extract;
 mod gallery;
 mod info;
@@ -59,6 +60,8 @@ enum Command {
     Info(info::InfoArgs),
     /// Run every method on BVH files and print the paper's Tables 1 and 2 and an optimizer fitness table.
     Compare(compare::CompareArgs),
+    /// Write a clip's key poses (or every frame) as a glTF 2.0 animation (.glb or .gltf).
+    Export(export::ExportArgs),
     /// Rebuild a full-length BVH from a clip and its keys (as written by extract).
     Reconstruct(reconstruct::ReconstructArgs),
     /// Draw the key poses as stick figures above a timeline of error and speed, as SVG.
@@ -85,6 +88,7 @@ pub fn run(cli: Cli) -> Result<u8> {
         Command::Score(args) => score::run(args),
         Command::Info(args) => info::run(args).map(|()| 0),
         Command::Compare(args) => compare::run(args).map(|()| 0),
+        Command::Export(args) => export::run(args).map(|()| 0),
         Command::Reconstruct(args) => reconstruct::run(args).map(|()| 0),
         Command::Plot(args) => plot::run(args).map(|()| 0),
         Command::View(args) => view::run(args).map(|()| 0),

@@ -196,32 +196,53 @@ pub(crate) fn assemble(parts: &Parts<'_>) -> Document {
         Some(Target::ArrayBuffer),
         true,
     );
-    let joint_bytes: Vec<u8> = sticks
-        .joints
-        .iter()
-        .flat_map(|&j| [j, 0, 0, 0])
-        .flat_map(u16::to_le_bytes)
-        .collect();
+    // The smallest components that hold the joint and vertex numbers.
+    let (joint_bytes, joint_type): (Vec<u8>, _) = if skinned <= 256 {
+        let bytes = sticks
+            .joints
+            .iter()
+            .flat_map(|&j| [j as u8, 0, 0, 0])
+            .collect();
+        (bytes, ComponentType::U8)
+    } else {
+        let bytes = sticks
+            .joints
+            .iter()
+            .flat_map(|&j| [j, 0, 0, 0])
+            .flat_map(u16::to_le_bytes)
+            .collect();
+        (bytes, ComponentType::U16)
+    };
     let joints = w.accessor(
         &joint_bytes,
         Some(Target::ArrayBuffer),
         sticks.joints.len(),
-        ComponentType::U16,
+        joint_type,
         Type::Vec4,
         None,
     );
     let weights: Vec<[f32; 4]> = vec![[1.0, 0.0, 0.0, 0.0]; sticks.joints.len()];
     let weights = w.vectors(&weights, Type::Vec4, Some(Target::ArrayBuffer), false);
-    let index_bytes: Vec<u8> = sticks
-        .indices
-        .iter()
-        .flat_map(|i| i.to_le_bytes())
-        .collect();
+    let (index_bytes, index_type): (Vec<u8>, _) = if sticks.positions.len() <= 65536 {
+        let bytes = sticks
+            .indices
+            .iter()
+            .flat_map(|&i| (i as u16).to_le_bytes())
+            .collect();
+        (bytes, ComponentType::U16)
+    } else {
+        let bytes = sticks
+            .indices
+            .iter()
+            .flat_map(|i| i.to_le_bytes())
+            .collect();
+        (bytes, ComponentType::U32)
+    };
     let indices = w.accessor(
         &index_bytes,
         Some(Target::ElementArrayBuffer),
         sticks.indices.len(),
-        ComponentType::U32,
+        index_type,
         Type::Scalar,
         None,
     );

@@ -1,0 +1,132 @@
+//! `gwo-keys export`: a clip's key poses (or every frame) as a glTF 2.0
+//! animation, `.glb` or `.gltf` by the output's extension, with a one-line
+//! JSON summary of the sizes and the scale on stdout.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use serde::Serialize;
+
+use super::args::choice;
+use super::{json_line, refuse_overwrite};
+use gwo_keys::bvh;
+use gwo_keys::gltf::{self, Format};
+use gwo_keys::keyfile::StoredKeys;
+use gwo_keys::units::{UnitChoice, Units};
+use gwo_keys::{Error, Result};
+
+#[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("frames").required(true).args(["keys", "all_frames"])))]
+pub(crate) struct ExportArgs {
+    /// BVH file to export.
+    input: PathBuf,
+
+    /// Keys to export: a JSON report from extract (its `keyframes`) or a JSON array of frame indices.
+    #[arg(long, value_name = "FILE")]
+    keys: Option<PathBuf>,
+
+    /// Export every frame instead of keys (for comparison).
+    #[arg(long)]
+    all_frames: bool,
+
+    /// The glTF file to write: .glb (binary) or .gltf (JSON with the buffer embedded).
+    #[arg(short, long, value_name = "FILE")]
+    output: PathBuf,
+
+    /// The file's unit of length; glTF is in metres, so lengths are scaled by its metres per unit.
+    #[arg(long, value_parser = choice::<UnitChoice>(), default_value = "auto")]
+    units: UnitChoice,
+
+    /// Export the file's Euler angles as written instead of continuous ones (the poses, and so
+    /// the quaternions, are the same; kept for symmetry with extract).
+    #[arg(long)]
+    raw_angles: bool,
+}
+
+/// What `export` prints.
+#[derive(Debug, Serialize)]
+struct Summary {
+    file: String,
+    output: String,
+    /// `glb` or `gltf`.
+    format: &'static str,
+    /// Frames whose poses the file holds.
+    frames: usize,
+    /// Frames in the clip.
+    clip_frames: usize,
+    /// Seconds the animation plays.
+    duration_s: f64,
+    units: &'static str,
+    units_guessed: bool,
+    metres_per_unit: f64,
+    /// Size of the file written.
+    bytes: u64,
+    /// Sizes to compare: the keys as .glb, every frame as .glb, the BVH file.
+    sizes: Sizes,
+}
+
+#[derive(Debug, Serialize)]
+struct Sizes {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    keys_glb: Option<u64>,
+    all_frames_glb: u64,
+    bvh: u64,
+}
+
+pub(crate) fn run(args: ExportArgs) -> Result<()> {
+    let format = Format::of(&args.output, "-o")?;
+    refuse_overwrite(&args.input, &[&args.output])?;
+    let file = bvh::load(&args.input)?;
+    let clip = if args.raw_angles {
+        std::borrow::Cow::Borrowed(&file)
+    } else {
+        gwo_keys::euler::continuous_clip(&file)
+    };
+    let n = clip.motion.frames();
+    let units = Units::resolve(args.units, &clip.skeleton);
+    if let Some(doubt) = &units.doubt {
+        eprintln!("warning: {}: {doubt}", args.input.display());
+    }
+    let scale = units.metres_per_unit();
+    let all: Vec<usize> = (0..n).collect();
+    let frames = match &args.keys {
+        Some(path) => StoredKeys::read(path, n)?.keys,
+        None => all.clone(),
+    };
+    let doc = gltf::build(&clip, &frames, scale)?;
+    let bytes = gltf::write(&doc, &args.output, "-o")?;
+    let glb_len = |d: &gltf::Document| gltf::glb(d).len() as u64;
+    let (keys_glb, all_frames_glb) = if args.keys.is_some() {
+        (
+            Some(glb_len(&doc)),
+            glb_len(&gltf::build(&clip, &all, scale)?),
+        )
+    } else {
+        (None, glb_len(&doc))
+    };
+    let bvh_bytes = std::fs::metadata(&args.input)
+        .map_err(|e| Error::read(&args.input, &e))?
+        .len();
+    let summary = Summary {
+        file: args.input.display().to_string(),
+        output: args.output.display().to_string(),
+        format: match format {
+            Format::Glb => "glb",
+            Format::Gltf => "gltf",
+        },
+        frames: frames.len(),
+        clip_frames: n,
+        duration_s: (frames[frames.len() - 1] - frames[0]) as f64 * clip.frame_time,
+        units: units.unit.name(),
+        units_guessed: units.guessed,
+        metres_per_unit: scale,
+        bytes,
+        sizes: Sizes {
+            keys_glb,
+            all_frames_glb,
+            bvh: bvh_bytes,
+        },
+    };
+    print!("{}", json_line(&summary));
+    Ok(())
+}
