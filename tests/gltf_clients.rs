@@ -1,0 +1,452 @@
+//! glTF export checked in real clients. Run by `.ci/run` (ignored otherwise,
+//! since it needs them and takes a minute):
+//!
+//! `cargo test --release --locked --test gltf_clients -- --ignored --nocapture`
+//!
+//! - the Khronos validator (`tests/js/validate_gltf.mjs`) on the key export
+//!   and the every-frame export of every fixture and every shared clip:
+//!   0 errors and 0 warnings;
+//! - Blender's own glTF importer (`tests/blender_gltf.py`): at every key
+//!   every joint's world position is the clip's forward kinematics to 1e-3
+//!   of the height; between keys Blender interpolates quaternion components
+//!   (not slerp), and the difference is measured and printed, not hidden;
+//! - three.js `GLTFLoader` in headless Chromium (`tests/js/three_gltf.mjs`):
+//!   the pose played at every frame is `reconstruct --interp slerp`'s to
+//!   1e-3 of the height.
+//!
+//! A missing client skips a check, saying so; with `CI=true` it fails it.
+
+mod common;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::{bvh_files, fixture};
+use glam::DVec3;
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_gwo-keys");
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn in_ci() -> bool {
+    matches!(std::env::var("CI").as_deref(), Ok("true") | Ok("1"))
+}
+
+/// The first client of `needs` that is missing.
+fn missing(needs: &[&str]) -> Option<String> {
+    let runs = |program: &str| {
+        Command::new(program)
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    for need in needs {
+        let absent = match *need {
+            "node" => (!runs("node")).then(|| "node is not installed".to_string()),
+            "blender" => (!runs("blender")).then(|| "Blender is not installed".to_string()),
+            "numpy" => (!Path::new("/usr/lib/python3/dist-packages/numpy").is_dir()).then(|| {
+                "python3-numpy (Blender's glTF importer needs it) is not installed".into()
+            }),
+            "chromium" => (!Path::new("/usr/bin/chromium").exists())
+                .then(|| "/usr/bin/chromium is not installed".into()),
+            package => (!root().join("tests/js/node_modules").join(package).is_dir())
+                .then(|| format!("tests/js/node_modules/{package} is absent (npm ci in tests/js)")),
+        };
+        if absent.is_some() {
+            return absent;
+        }
+    }
+    None
+}
+
+/// Skips (or, with CI=true, fails) when a client is missing; true when the check can run.
+fn ready(test: &str, needs: &[&str]) -> bool {
+    match missing(needs) {
+        None => true,
+        Some(why) if in_ci() => panic!("{test}: {why}, and CI=true (.ci/install installs it)"),
+        Some(why) => {
+            let _ = writeln!(std::io::stderr(), "SKIPPED {test}: {why}");
+            false
+        }
+    }
+}
+
+fn run(program: &str, args: &[&str]) -> String {
+    let out = Command::new(program)
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap_or_else(|e| panic!("{program} runs: {e}"));
+    assert!(
+        out.status.success(),
+        "{program} {args:?}: {}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8 output")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// Every clip the validator sees: the fixtures, and ../shared/mocap when it is there.
+fn all_clips() -> Vec<PathBuf> {
+    let mut clips = bvh_files(&root().join("fixtures"));
+    let shared = root().join("../shared/mocap");
+    if shared.is_dir() {
+        clips.extend(bvh_files(&shared));
+    } else {
+        let _ = writeln!(
+            std::io::stderr(),
+            "gltf_clients: ../shared/mocap is absent; the fixtures only"
+        );
+    }
+    clips
+}
+
+/// The clips the Blender and three.js checks play (a few, to stay quick).
+fn played_clips() -> Vec<PathBuf> {
+    let mut clips = vec![fixture("wave.bvh")];
+    for name in [
+        "cmu_02_01_walk.bvh",
+        "bandai_walk_normal_001.bvh",
+        "cmu_05_02_dance_pirouette.bvh",
+    ] {
+        let path = root().join("../shared/mocap").join(name);
+        if path.exists() {
+            clips.push(path);
+        }
+    }
+    clips
+}
+
+/// A clip's keys exported with `extract --gltf`.
+struct Exported {
+    clip: PathBuf,
+    keys_json: PathBuf,
+    glb: PathBuf,
+    keys: Vec<usize>,
+    metres_per_unit: f64,
+    /// Node names of the joints and End Sites, in the order of a pose.
+    names: Vec<String>,
+    height_m: f64,
+    frame_time: f64,
+}
+
+fn export_keys(clip: &Path, dir: &Path, stem: &str) -> Exported {
+    let keys_json = dir.join(format!("{stem}.keys.json"));
+    let glb = dir.join(format!("{stem}.keys.glb"));
+    run(
+        BIN,
+        &["extract", s(clip), "-o", s(&keys_json), "--gltf", s(&glb)],
+    );
+    let report: Value = serde_json::from_slice(&std::fs::read(&keys_json).unwrap()).unwrap();
+    let keys: Vec<usize> = report["keyframes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as usize)
+        .collect();
+    let file = gwo_keys::bvh::load(clip).unwrap();
+    let points = file.skeleton.joints.len() + file.skeleton.end_site_count();
+    let json = glb_json(&glb);
+    let names = json["nodes"].as_array().unwrap()[..points]
+        .iter()
+        .map(|n| n["name"].as_str().unwrap().to_string())
+        .collect();
+    Exported {
+        clip: clip.to_path_buf(),
+        keys_json,
+        glb,
+        keys,
+        metres_per_unit: report["metres_per_unit"].as_f64().unwrap(),
+        names,
+        height_m: report["height_m"].as_f64().unwrap(),
+        frame_time: file.frame_time,
+    }
+}
+
+/// The JSON chunk of a `.glb`.
+fn glb_json(path: &Path) -> Value {
+    let b = std::fs::read(path).unwrap();
+    let len = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
+    serde_json::from_slice(&b[20..20 + len]).unwrap()
+}
+
+/// World points (m) of every frame of `motion`.
+fn fk(
+    skeleton: &gwo_keys::skeleton::Skeleton,
+    motion: &gwo_keys::motion::Motion,
+    scale: f64,
+) -> Vec<Vec<DVec3>> {
+    motion
+        .rows()
+        .map(|row| {
+            gwo_keys::kinematics::pose(skeleton, row)
+                .into_iter()
+                .map(|p| p * scale)
+                .collect()
+        })
+        .collect()
+}
+
+fn vec3(v: &Value) -> DVec3 {
+    DVec3::new(
+        v[0].as_f64().unwrap(),
+        v[1].as_f64().unwrap(),
+        v[2].as_f64().unwrap(),
+    )
+}
+
+#[test]
+#[ignore = "needs node and the Khronos validator; run by .ci/run"]
+fn the_khronos_validator_finds_nothing_in_any_export() {
+    if !ready(
+        "the_khronos_validator_finds_nothing_in_any_export",
+        &["node", "gltf-validator"],
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for (i, clip) in all_clips().iter().enumerate() {
+        let stem = format!("{i:02}_{}", clip.file_stem().unwrap().to_string_lossy());
+        files.push(export_keys(clip, dir.path(), &stem).glb);
+        let full = dir.path().join(format!("{stem}.full.glb"));
+        run(BIN, &["export", s(clip), "--all-frames", "-o", s(&full)]);
+        files.push(full);
+        if i == 0 {
+            let gltf = dir.path().join(format!("{stem}.keys.gltf"));
+            let keys = dir.path().join(format!("{stem}.keys.json"));
+            run(
+                BIN,
+                &["export", s(clip), "--keys", s(&keys), "-o", s(&gltf)],
+            );
+            files.push(gltf);
+        }
+    }
+    let script = root().join("tests/js/validate_gltf.mjs");
+    let mut args = vec![s(&script)];
+    args.extend(files.iter().map(|f| s(f)));
+    let out = run("node", &args);
+    let lines: Vec<Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), files.len());
+    let total = |field: &str| {
+        lines
+            .iter()
+            .map(|l| l[field].as_u64().unwrap())
+            .sum::<u64>()
+    };
+    let version = lines[0]["validator"].as_str().unwrap_or("?").to_string();
+    eprintln!(
+        "gltf-validator {version}: {} files, {} errors, {} warnings, {} infos, {} hints",
+        lines.len(),
+        total("errors"),
+        total("warnings"),
+        total("infos"),
+        total("hints")
+    );
+    for l in &lines {
+        assert!(
+            l["errors"] == 0 && l["warnings"] == 0,
+            "{}: {} errors, {} warnings: {}",
+            l["file"],
+            l["errors"],
+            l["warnings"],
+            l["messages"]
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs Blender and python3-numpy; run by .ci/run"]
+fn blender_imports_the_keys_at_the_clips_poses() {
+    if !ready(
+        "blender_imports_the_keys_at_the_clips_poses",
+        &["blender", "numpy"],
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let script = root().join("tests/blender_gltf.py");
+    let (mut worst_keys, mut worst_between, mut worst_between_orig): (f64, f64, f64) =
+        (0.0, 0.0, 0.0);
+    for (i, clip) in played_clips().iter().enumerate() {
+        let e = export_keys(clip, dir.path(), &format!("b{i}"));
+        let (first, last) = (e.keys[0], e.keys[e.keys.len() - 1]);
+        let times: Vec<String> = (first..=last)
+            .map(|n| format!("{}", (n - first) as f64 * e.frame_time))
+            .collect();
+        let out = dir.path().join(format!("b{i}.blender.json"));
+        let mut args = vec![
+            "-b",
+            "--factory-startup",
+            "-noaudio",
+            "--python",
+            s(&script),
+            "--",
+            s(&e.glb),
+            s(&out),
+        ];
+        args.extend(times.iter().map(String::as_str));
+        run("blender", &args);
+        let theirs: Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+        let bones: Vec<&str> = theirs["bones"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b.as_str().unwrap())
+            .collect();
+        // Every joint and End Site is a bone of the same name.
+        let column: Vec<usize> = e
+            .names
+            .iter()
+            .map(|n| {
+                bones
+                    .iter()
+                    .position(|b| b == n)
+                    .unwrap_or_else(|| panic!("no bone {n} in {bones:?}"))
+            })
+            .collect();
+        let file = gwo_keys::bvh::load(clip).unwrap();
+        let angles = gwo_keys::euler::continuous_clip(&file);
+        let original = fk(&angles.skeleton, &angles.motion, e.metres_per_unit);
+        let stored =
+            gwo_keys::keyfile::StoredKeys::read(&e.keys_json, file.motion.frames()).unwrap();
+        let slerp = gwo_keys::interpolate::reconstruct_with(
+            &angles.motion,
+            &angles.skeleton,
+            &stored.spanning(),
+            gwo_keys::interpolate::Interpolation::Slerp,
+        );
+        let rebuilt = fk(&angles.skeleton, &slerp, e.metres_per_unit);
+        let positions = theirs["positions"].as_array().unwrap();
+        let (mut at_keys, mut between, mut between_orig): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for n in first..=last {
+            let row = &positions[n - first];
+            for (p, &c) in column.iter().enumerate() {
+                let b = vec3(&row[c]);
+                if e.keys.binary_search(&n).is_ok() {
+                    let d = (b - original[n][p]).length() / e.height_m;
+                    at_keys = at_keys.max(d);
+                    assert!(
+                        d < 1e-3,
+                        "{}: key {n}, {}: Blender {b:?}, the clip {:?}",
+                        clip.display(),
+                        e.names[p],
+                        original[n][p]
+                    );
+                } else {
+                    between = between.max((b - rebuilt[n][p]).length() / e.height_m);
+                    between_orig = between_orig.max((b - original[n][p]).length() / e.height_m);
+                }
+            }
+        }
+        eprintln!(
+            "blender {}: {} keys of {} frames; at keys {at_keys:.1e} of the height ({:.1e} m); \
+             between keys off the slerp rebuild by up to {between:.1e} ({:.2} mm), off the clip by up to {between_orig:.1e}",
+            clip.file_name().unwrap().to_string_lossy(),
+            e.keys.len(),
+            last + 1 - first,
+            at_keys * e.height_m,
+            between * e.height_m * 1000.0
+        );
+        worst_keys = worst_keys.max(at_keys);
+        worst_between = worst_between.max(between);
+        worst_between_orig = worst_between_orig.max(between_orig);
+    }
+    eprintln!(
+        "blender overall: at keys {worst_keys:.1e} of the height; between keys {worst_between:.1e} off slerp, {worst_between_orig:.1e} off the clip"
+    );
+}
+
+#[test]
+#[ignore = "needs node, playwright-core, three and Chromium; run by .ci/run"]
+fn three_js_plays_every_frame_as_reconstruct_slerp() {
+    if !ready(
+        "three_js_plays_every_frame_as_reconstruct_slerp",
+        &["node", "playwright-core", "three", "chromium"],
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let clips = played_clips();
+    let exports: Vec<Exported> = clips
+        .iter()
+        .enumerate()
+        .map(|(i, clip)| export_keys(clip, dir.path(), &format!("t{i}")))
+        .collect();
+    let spec: Vec<Value> = exports
+        .iter()
+        .map(|e| {
+            let (first, last) = (e.keys[0], e.keys[e.keys.len() - 1]);
+            let times: Vec<f64> = (first..=last)
+                .map(|n| (n - first) as f64 * e.frame_time)
+                .collect();
+            serde_json::json!({ "glb": s(&e.glb), "names": e.names, "times": times })
+        })
+        .collect();
+    let spec_path = dir.path().join("spec.json");
+    std::fs::write(&spec_path, serde_json::to_vec(&spec).unwrap()).unwrap();
+    let out_path = dir.path().join("three.json");
+    let script = root().join("tests/js/three_gltf.mjs");
+    run("node", &[s(&script), s(&spec_path), s(&out_path)]);
+    let results: Vec<Value> = serde_json::from_slice(&std::fs::read(&out_path).unwrap()).unwrap();
+    let mut worst: f64 = 0.0;
+    for (e, r) in exports.iter().zip(&results) {
+        // The reference: `gwo-keys reconstruct --interp slerp`, read back and posed.
+        let rebuilt_path = dir.path().join("slerp.bvh");
+        run(
+            BIN,
+            &[
+                "reconstruct",
+                s(&e.clip),
+                "--keys",
+                s(&e.keys_json),
+                "--interp",
+                "slerp",
+                "-o",
+                s(&rebuilt_path),
+            ],
+        );
+        let rebuilt = gwo_keys::bvh::load(&rebuilt_path).unwrap();
+        let want = fk(&rebuilt.skeleton, &rebuilt.motion, e.metres_per_unit);
+        let first = e.keys[0];
+        let mut clip_worst: f64 = 0.0;
+        for (k, row) in r["positions"].as_array().unwrap().iter().enumerate() {
+            let n = first + k;
+            for (p, v) in row.as_array().unwrap().iter().enumerate() {
+                let d = (vec3(v) - want[n][p]).length() / e.height_m;
+                clip_worst = clip_worst.max(d);
+                assert!(
+                    d < 1e-3,
+                    "{}: frame {n}, {}: three.js {:?}, reconstruct --interp slerp {:?}",
+                    e.clip.display(),
+                    e.names[p],
+                    vec3(v),
+                    want[n][p]
+                );
+            }
+        }
+        eprintln!(
+            "three.js r{} {}: {} frames from {} keys, largest mismatch {clip_worst:.1e} of the height ({:.1e} m)",
+            r["three"].as_str().unwrap_or("?"),
+            e.clip.file_name().unwrap().to_string_lossy(),
+            r["positions"].as_array().unwrap().len(),
+            e.keys.len(),
+            clip_worst * e.height_m
+        );
+        worst = worst.max(clip_worst);
+    }
+    eprintln!(
+        "three.js overall: every frame within {worst:.1e} of the height of reconstruct --interp slerp"
+    );
+}
