@@ -382,8 +382,14 @@ fn all_frames_export_matches_every_frame_and_the_accessors_are_counted() {
             Some(hi as f32)
         );
     }
-    let weights = g.floats(prim["attributes"]["WEIGHTS_0"].as_u64().unwrap() as usize);
-    assert!(weights.iter().all(|w| w == &[1.0, 0.0, 0.0, 0.0]));
+    // Every vertex wholly on one joint: weights (1, 0, 0, 0) as normalized bytes.
+    let wacc = &g.json["accessors"][prim["attributes"]["WEIGHTS_0"].as_u64().unwrap() as usize];
+    assert_eq!(wacc["componentType"], 5121);
+    assert_eq!(wacc["normalized"], true);
+    let view = &g.json["bufferViews"][wacc["bufferView"].as_u64().unwrap() as usize];
+    let start = view["byteOffset"].as_u64().unwrap() as usize;
+    let weights = &g.bin[start..start + 4 * positions.len()];
+    assert!(weights.chunks(4).all(|w| w == [255, 0, 0, 0]));
 }
 
 #[test]

@@ -106,6 +106,32 @@ impl Writer {
         })
     }
 
+    /// A float accessor of `count` elements at `offset` bytes into `view`.
+    fn floats_at(
+        &mut self,
+        view: json::Index<json::buffer::View>,
+        offset: usize,
+        count: usize,
+        kind: json::accessor::Type,
+    ) -> json::Index<json::Accessor> {
+        self.root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: (offset > 0).then(|| USize64::from(offset)),
+            count: USize64::from(count),
+            component_type: Valid(json::accessor::GenericComponentType(
+                json::accessor::ComponentType::F32,
+            )),
+            extensions: None,
+            extras: Default::default(),
+            type_: Valid(kind),
+            min: None,
+            max: None,
+            name: None,
+            normalized: false,
+            sparse: None,
+        })
+    }
+
     /// A float accessor of `N`-vectors, with its bounds when `bounded`.
     fn vectors<const N: usize>(
         &mut self,
@@ -221,8 +247,17 @@ pub(crate) fn assemble(parts: &Parts<'_>) -> Document {
         Type::Vec4,
         None,
     );
-    let weights: Vec<[f32; 4]> = vec![[1.0, 0.0, 0.0, 0.0]; sticks.joints.len()];
-    let weights = w.vectors(&weights, Type::Vec4, Some(Target::ArrayBuffer), false);
+    // Weights as normalized bytes: 255 is 1.0, a quarter of the size of floats.
+    let weight_bytes: Vec<u8> = sticks.joints.iter().flat_map(|_| [255, 0, 0, 0]).collect();
+    let weights = w.accessor(
+        &weight_bytes,
+        Some(Target::ArrayBuffer),
+        sticks.joints.len(),
+        ComponentType::U8,
+        Type::Vec4,
+        None,
+    );
+    w.root.accessors[weights.value()].normalized = true;
     let (index_bytes, index_type): (Vec<u8>, _) = if sticks.positions.len() <= 65536 {
         let bytes = sticks
             .indices
@@ -350,13 +385,35 @@ pub(crate) fn assemble(parts: &Parts<'_>) -> Document {
             extras: Default::default(),
         });
     };
-    for (j, (rotations, translations)) in s.rotations.iter().zip(&s.translations).enumerate() {
-        if let Some(t) = translations {
-            let output = w.vectors(t, Type::Vec3, None, false);
+    // All translations in one view, all rotations in another, each joint's
+    // an accessor at its offset (one view per joint would cost more JSON
+    // than its numbers).
+    let mut moved = Vec::new();
+    let mut turned = Vec::new();
+    let mut at = Vec::new();
+    for (rotations, translations) in s.rotations.iter().zip(&s.translations) {
+        let t = translations.as_ref().map(|t| {
+            let offset = moved.len();
+            moved.extend(t.iter().flatten().flat_map(|v| v.to_le_bytes()));
+            offset
+        });
+        let r = rotations.as_ref().map(|r| {
+            let offset = turned.len();
+            turned.extend(r.iter().flatten().flat_map(|v| v.to_le_bytes()));
+            offset
+        });
+        at.push((t, r));
+    }
+    let moved = (!moved.is_empty()).then(|| w.view(&moved, None));
+    let turned = (!turned.is_empty()).then(|| w.view(&turned, None));
+    let count = s.times.len();
+    for (j, &(t, r)) in at.iter().enumerate() {
+        if let (Some(offset), Some(view)) = (t, moved) {
+            let output = w.floats_at(view, offset, count, Type::Vec3);
             animate(j, output, json::animation::Property::Translation);
         }
-        if let Some(r) = rotations {
-            let output = w.vectors(r, Type::Vec4, None, false);
+        if let (Some(offset), Some(view)) = (r, turned) {
+            let output = w.floats_at(view, offset, count, Type::Vec4);
             animate(j, output, json::animation::Property::Rotation);
         }
     }
