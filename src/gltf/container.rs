@@ -21,11 +21,11 @@ pub const MAGIC: u32 = 0x4654_6C67;
 /// The document as a `.glb` file.
 pub fn glb(doc: &Document) -> Vec<u8> {
     let mut json = serde_json::to_vec(&doc.root).expect("documents serialise");
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
     let mut bin = doc.bin.clone();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };

@@ -59,7 +59,7 @@ impl Writer {
     ) -> json::Index<json::buffer::View> {
         let offset = self.bin.len();
         self.bin.extend_from_slice(bytes);
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         self.root.push(json::buffer::View {
@@ -75,7 +75,6 @@ impl Writer {
     }
 
     /// Appends an accessor over a new view of `bytes`.
-    #[allow(clippy::too_many_arguments)]
     fn accessor(
         &mut self,
         bytes: &[u8],
