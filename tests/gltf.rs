@@ -465,6 +465,36 @@ fn awkward_names_are_made_unique_and_safe() {
 }
 
 #[test]
+fn a_clip_of_two_roots_gets_one_skeleton_node_above_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip = dir.path().join("two.bvh");
+    std::fs::write(&clip, common::TWO_ROOTS).unwrap();
+    let glb = dir.path().join("two.glb");
+    run_json(&[
+        "export",
+        s(&clip),
+        "--all-frames",
+        "--units",
+        "cm",
+        "-o",
+        s(&glb),
+    ]);
+    let g = read_glb(&glb);
+    let names = check_names(&g);
+    // body, head, prop, head_end, prop_end, the common root, then the mesh.
+    assert_eq!(
+        names,
+        [
+            "body", "head", "prop", "head_end", "prop_end", "Skeleton", "Sticks"
+        ]
+    );
+    assert_eq!(g.json["nodes"][5]["children"], serde_json::json!([0, 2]));
+    assert_eq!(g.json["skins"][0]["skeleton"], 5);
+    assert_eq!(g.json["scenes"][0]["nodes"], serde_json::json!([5, 6]));
+    assert!(check_against_fk(&clip, &glb, &[0, 1, 2], 0.01) < 1e-6);
+}
+
+#[test]
 fn bad_input_is_one_line_naming_the_file_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let clip = fixture("wave.bvh");

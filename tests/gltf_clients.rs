@@ -230,6 +230,23 @@ fn the_khronos_validator_finds_nothing_in_any_export() {
             files.push(gltf);
         }
     }
+    // Two roots: the one shape of skeleton the shared clips lack.
+    let two = dir.path().join("two_roots.bvh");
+    std::fs::write(&two, common::TWO_ROOTS).unwrap();
+    let two_glb = dir.path().join("two_roots.glb");
+    run(
+        BIN,
+        &[
+            "export",
+            s(&two),
+            "--all-frames",
+            "--units",
+            "cm",
+            "-o",
+            s(&two_glb),
+        ],
+    );
+    files.push(two_glb);
     let script = root().join("tests/js/validate_gltf.mjs");
     let mut args = vec![s(&script)];
     args.extend(files.iter().map(|f| s(f)));

@@ -37,8 +37,8 @@ pub(crate) struct ExportArgs {
     #[arg(long, value_parser = choice::<UnitChoice>(), default_value = "auto")]
     units: UnitChoice,
 
-    /// Export the file's Euler angles as written instead of continuous ones (the poses, and so
-    /// the quaternions, are the same; kept for symmetry with extract).
+    /// Take the file's Euler angles as written instead of continuous ones (the poses, and so the
+    /// rotations exported, are the same; accepted for symmetry with extract).
     #[arg(long)]
     raw_angles: bool,
 }

@@ -2,9 +2,9 @@
 //! mesh, and one animation, with every array in one binary buffer.
 //!
 //! Nodes come in a fixed order: the BVH joints in file order, then one node
-//! per End Site (in the order of their joints), then the stick mesh, and,
-//! when the clip has several roots, one node holding them all (a skin's
-//! joints need a common root). A joint node's own translation and rotation
+//! per End Site (in the order of their joints), then, when the clip has
+//! several roots, one node holding them all (a skin's joints need a common
+//! root), and last the stick mesh. A joint node's own translation and rotation
 //! are the rest pose: its OFFSET in metres and no rotation. The mesh node is
 //! a root of the scene with no transform of its own, as a skinned mesh must
 //! be. Each buffer view starts on a 4-byte boundary.

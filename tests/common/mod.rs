@@ -122,3 +122,9 @@ pub fn all_key_sets(n: usize) -> Vec<Vec<usize>> {
 pub fn blessing() -> bool {
     std::env::var_os("GWO_KEYS_BLESS").is_some()
 }
+
+/// A clip of two root joints (a prop beside a figure), as some exporters write.
+pub const TWO_ROOTS: &str = "HIERARCHY\nROOT body\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n \
+     JOINT head\n {\n  OFFSET 0 20 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\n\
+     ROOT prop\n{\n OFFSET 50 0 0\n CHANNELS 3 Xposition Yposition Zposition\n End Site\n {\n  OFFSET 0 10 0\n }\n}\n\
+     MOTION\nFrames: 3\nFrame Time: 0.1\n0 0 0 0 0 0 0 0 0 50 0 0\n1 0 0 10 0 0 20 0 0 50 1 0\n2 0 0 20 0 0 40 0 0 50 2 0\n";
