@@ -23,6 +23,8 @@ pub struct StoredKeys {
     pub frames: usize,
     /// Per-channel keys (file frames), when the file is a `--per-channel` report.
     pub channels: Option<ChannelKeys>,
+    /// The report's `interp`, when the file is a report.
+    pub interp: Option<crate::interpolate::Interpolation>,
 }
 
 impl StoredKeys {
@@ -70,10 +72,15 @@ impl StoredKeys {
                 Some(ck)
             }
         };
+        let interp = value
+            .get("interp")
+            .and_then(|v| v.as_str())
+            .map(crate::interpolate::Interpolation::from_name);
         Ok(StoredKeys {
             keys,
             frames,
             channels,
+            interp,
         })
     }
 

@@ -94,6 +94,7 @@ fn polishing_for_the_cubic_never_loses_to_the_straight_line_keys() {
                 keys: straight.key_indices(),
                 frames: clip.motion.frames(),
                 channels: None,
+                interp: None,
             };
             let rescored =
                 gwo_keys::score::score(&clip, &stored, &config(MethodKind::Optimal, metric))

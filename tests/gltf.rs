@@ -305,6 +305,64 @@ fn keys_export_rebuilds_the_clips_poses_at_every_key() {
 }
 
 #[test]
+fn cubic_and_per_channel_reports_export_every_frame_of_their_rebuild() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip = fixture("wave.bvh");
+    let frames: Vec<usize> = (0..300).collect();
+    for flags in [
+        vec!["--per-channel", "--ratio", "0.1"],
+        vec!["--interp", "cubic"],
+        vec!["--per-channel", "--interp", "cubic", "--ratio", "0.05"],
+    ] {
+        let keys = dir.path().join("keys.json");
+        let glb = dir.path().join("k.glb");
+        let mut args = vec!["extract", s(&clip), "-o", s(&keys), "--gltf", s(&glb)];
+        args.extend(&flags);
+        run_ok(&args);
+        let report: Value = serde_json::from_slice(&std::fs::read(&keys).unwrap()).unwrap();
+        assert_eq!(report["gltf"]["resampled"], true, "{flags:?}");
+        assert_eq!(report["gltf"]["frames"].as_u64(), Some(300), "{flags:?}");
+        // The document plays the rebuild `reconstruct` writes, at every frame.
+        let rebuilt = dir.path().join("rebuilt.bvh");
+        let interp = report["interp"].as_str().unwrap();
+        run_ok(&[
+            "reconstruct",
+            s(&clip),
+            "--keys",
+            s(&keys),
+            "--interp",
+            interp,
+            "-o",
+            s(&rebuilt),
+        ]);
+        let scale = report["metres_per_unit"].as_f64().unwrap();
+        let worst = check_against_fk(&rebuilt, &glb, &frames, scale);
+        assert!(
+            worst < 1e-6,
+            "{flags:?}: worst mismatch {worst:e} of the height"
+        );
+        // export of the same report does the same.
+        let again = dir.path().join("again.glb");
+        let summary = run_json(&["export", s(&clip), "--keys", s(&keys), "-o", s(&again)]);
+        assert_eq!(summary["resampled"], true);
+        assert_eq!(std::fs::read(&again).unwrap(), std::fs::read(&glb).unwrap());
+    }
+    // Whole-pose linear keys stay key poses.
+    let keys = dir.path().join("keys.json");
+    run_ok(&["extract", s(&clip), "-o", s(&keys)]);
+    let summary = run_json(&[
+        "export",
+        s(&clip),
+        "--keys",
+        s(&keys),
+        "-o",
+        s(&dir.path().join("w.glb")),
+    ]);
+    assert_eq!(summary["resampled"], false);
+    assert!(summary["frames"].as_u64().unwrap() < 300);
+}
+
+#[test]
 fn reports_without_gltf_have_no_gltf_field() {
     let v = run_json(&["extract", s(&fixture("wave.bvh"))]);
     assert!(v.get("gltf").is_none());

@@ -11,6 +11,7 @@ use super::args::choice;
 use super::{json_line, refuse_overwrite};
 use gwo_keys::bvh;
 use gwo_keys::gltf::{self, Format};
+use gwo_keys::interpolate::Interpolation;
 use gwo_keys::keyfile::StoredKeys;
 use gwo_keys::units::{UnitChoice, Units};
 use gwo_keys::{Error, Result};
@@ -21,7 +22,9 @@ pub(crate) struct ExportArgs {
     /// BVH file to export.
     input: PathBuf,
 
-    /// Keys to export: a JSON report from extract (its `keyframes`) or a JSON array of frame indices.
+    /// Keys to export: a JSON report from extract (its `keyframes`) or a JSON array of frame
+    /// indices. A report with `--interp cubic` or `--per-channel` keys is exported as every
+    /// frame of its rebuild (glTF's LINEAR between key poses could not play it).
     #[arg(long, value_name = "FILE")]
     keys: Option<PathBuf>,
 
@@ -52,6 +55,9 @@ struct Summary {
     format: &'static str,
     /// Frames whose poses the file holds.
     frames: usize,
+    /// Whether those are every frame of a cubic or per-channel rebuild
+    /// instead of the key poses.
+    resampled: bool,
     /// Frames in the clip.
     clip_frames: usize,
     /// Seconds the animation plays.
@@ -89,11 +95,26 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
     }
     let scale = units.metres_per_unit();
     let all: Vec<usize> = (0..n).collect();
-    let frames = match &args.keys {
-        Some(path) => StoredKeys::read(path, n)?.keys,
-        None => all.clone(),
+    let stored = match &args.keys {
+        Some(path) => {
+            let stored = StoredKeys::read(path, n)?;
+            stored.check_columns(path, clip.motion.channels())?;
+            Some(stored)
+        }
+        None => None,
     };
-    let doc = gltf::build(&clip, &frames, scale)?;
+    // A cubic or per-channel report plays as every frame of its rebuild.
+    let (played, frames) = match &stored {
+        Some(s) => gltf::playback(
+            &clip,
+            &s.keys,
+            s.channels.as_ref(),
+            s.interp.unwrap_or(Interpolation::Slerp),
+        ),
+        None => (std::borrow::Cow::Borrowed(&*clip), all.clone()),
+    };
+    let resampled = stored.as_ref().is_some_and(|s| frames != s.keys);
+    let doc = gltf::build(&played, &frames, scale)?;
     let bytes = gltf::write(&doc, &args.output, "-o")?;
     let glb_len = |d: &gltf::Document| gltf::glb(d).len() as u64;
     let (keys_glb, all_frames_glb) = if args.keys.is_some() {
@@ -115,6 +136,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
             Format::Gltf => "gltf",
         },
         frames: frames.len(),
+        resampled,
         clip_frames: n,
         duration_s: (frames[frames.len() - 1] - frames[0]) as f64 * clip.frame_time,
         units: units.unit.name(),

@@ -160,14 +160,18 @@ fn write_gltf(
         gwo_keys::euler::continuous_clip(clip)
     };
     let keys = report.key_indices();
-    let doc = gwo_keys::gltf::build(&angles, &keys, report.metres_per_unit)?;
+    let interp = gwo_keys::interpolate::Interpolation::from_name(&report.interp);
+    let (played, frames) =
+        gwo_keys::gltf::playback(&angles, &keys, report.channel_keys.as_ref(), interp);
+    let doc = gwo_keys::gltf::build(&played, &frames, report.metres_per_unit)?;
     let bytes = gwo_keys::gltf::write(&doc, path, "--gltf")?;
     Ok(gwo_keys::gltf::Written {
         path: path.display().to_string(),
         bytes,
-        frames: keys.len(),
+        frames: frames.len(),
         units: report.units.clone(),
         metres_per_unit: report.metres_per_unit,
+        resampled: frames != keys,
     })
 }
 

@@ -78,6 +78,46 @@ pub struct Written {
     pub units: String,
     /// The scale applied to every length: metres in one file unit.
     pub metres_per_unit: f64,
+    /// Whether the file holds every frame of the rebuild instead of the key
+    /// poses (a cubic or per-channel rebuild, which glTF's LINEAR between
+    /// key poses would not play; see [`playback`]).
+    pub resampled: bool,
+}
+
+/// The clip and frames a glTF file must hold to play the rebuild of `keys`
+/// (file frames of `clip`) as the report measured it:
+/// - whole-pose keys rebuilt by straight lines or slerp: the key poses
+///   themselves (glTF's LINEAR is slerp between them; for `linear` that is
+///   the nearest glTF has);
+/// - a cubic rebuild or per-channel keys: every frame of the rebuild
+///   (resampled), since a rotation's Catmull-Rom curve in Euler angles, or
+///   one channel keyed apart from the others, is no quaternion curve.
+///
+/// Frames outside the keys' span are kept as they are.
+pub fn playback<'c>(
+    clip: &'c Clip,
+    keys: &[usize],
+    channel_keys: Option<&crate::per_channel::ChannelKeys>,
+    interp: crate::interpolate::Interpolation,
+) -> (std::borrow::Cow<'c, Clip>, Vec<usize>) {
+    use crate::interpolate::{Interpolation, reconstruct_with};
+    let n = clip.motion.frames();
+    let rebuilt = match channel_keys {
+        Some(ck) => ck.rebuild(&clip.motion, &clip.skeleton, interp),
+        None if interp == Interpolation::Cubic => {
+            let (first, last) = (keys[0], keys[keys.len() - 1]);
+            let spanning: Vec<usize> = (0..first)
+                .chain(keys.iter().copied())
+                .chain(last + 1..n)
+                .collect();
+            reconstruct_with(&clip.motion, &clip.skeleton, &spanning, interp)
+        }
+        None => return (std::borrow::Cow::Borrowed(clip), keys.to_vec()),
+    };
+    (
+        std::borrow::Cow::Owned(clip.with_motion(rebuilt)),
+        (0..n).collect(),
+    )
 }
 
 /// The glTF document of `clip` at `frames` (sorted, distinct file frames;
