@@ -521,3 +521,80 @@ fn degenerate_clips_and_static_positions_answer_at_once() {
     // Rounding is not error: a tolerance of 0 needs only the ends.
     assert_eq!(fewest_keys_within(&locked, 0.0), vec![0, 7, n - 1]);
 }
+
+/// `--method optimal --tolerance` with joint positions against a naive
+/// min-# shortest path on 150 frames of the wave: a segment is feasible when
+/// every interior frame, rebuilt and run through forward kinematics, has
+/// every point within the tolerance; the fewest keys, and among those the
+/// least summed squared displacement. Long segments are refuted by a chord
+/// bound before any frame is rebuilt, so this holds that bound to never
+/// refute a feasible one.
+#[test]
+fn positions_tolerance_is_the_naive_fewest() {
+    use gwo_keys::kinematics::pose;
+    let file = bvh::load(&fixture("wave.bvh")).unwrap();
+    let c = file.motion.channels();
+    let n = 150;
+    let motion = Motion::from_rows(n, c, file.motion.values()[..n * c].to_vec());
+    let clip = file.with_motion(motion);
+    let rows: Vec<Vec<f64>> = clip.motion.rows().map(|r| r.to_vec()).collect();
+    let original: Vec<_> = rows.iter().map(|r| pose(&clip.skeleton, r)).collect();
+    // (largest displacement, summed squared displacement) of segment i..j.
+    let segment = |i: usize, j: usize| -> (f64, f64) {
+        let (mut largest, mut sum) = (0.0f64, 0.0);
+        for (f, points) in original.iter().enumerate().take(j).skip(i + 1) {
+            let t = (f - i) as f64 / (j - i) as f64;
+            let row: Vec<f64> = (0..c)
+                .map(|k| rows[i][k] + t * (rows[j][k] - rows[i][k]))
+                .collect();
+            for (p, q) in points.iter().zip(&pose(&clip.skeleton, &row)) {
+                let d = p.distance(*q);
+                largest = largest.max(d);
+                sum += d * d;
+            }
+        }
+        (largest, sum)
+    };
+    let table: Vec<Vec<(f64, f64)>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| if j > i { segment(i, j) } else { (0.0, 0.0) })
+                .collect()
+        })
+        .collect();
+    let mut longest_used = 0;
+    for tolerance in [0.3, 1.0, 2.5, 6.0, 15.0] {
+        let mut best = vec![(usize::MAX, f64::INFINITY); n];
+        best[0] = (1, 0.0);
+        for j in 1..n {
+            for i in 0..j {
+                let (largest, sum) = table[i][j];
+                if largest <= tolerance && best[i].0 != usize::MAX {
+                    let candidate = (best[i].0 + 1, best[i].1 + sum);
+                    if candidate.0 < best[j].0
+                        || (candidate.0 == best[j].0 && candidate.1 < best[j].1)
+                    {
+                        best[j] = candidate;
+                    }
+                }
+            }
+        }
+        let mut config = ExtractConfig::new(MethodKind::Optimal);
+        config.metric = gwo_keys::objective::Metric::Positions;
+        config.prepare.raw_angles = true;
+        config.prepare.keep_tpose = true;
+        config.target = Target::Tolerance(gwo_keys::units::Length::File(tolerance));
+        let report = extract(&clip, &config).unwrap();
+        let (fewest, least) = best[n - 1];
+        assert_eq!(report.count, fewest, "tolerance {tolerance}");
+        let sum = report.error * n as f64;
+        assert!(
+            (sum - least).abs() <= 1e-9 * least.max(1e-9),
+            "tolerance {tolerance}: {sum} vs {least}"
+        );
+        let keys = report.key_indices();
+        longest_used = longest_used.max(keys.windows(2).map(|w| w[1] - w[0]).max().unwrap());
+    }
+    // Segments long enough for the chord bound (over 8 frames) were used.
+    assert!(longest_used > 20, "longest segment {longest_used}");
+}

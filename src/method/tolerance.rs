@@ -11,6 +11,8 @@
 //! that fails usually fails after a frame or two; a feasible one costs its
 //! length.
 
+use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+
 use rayon::prelude::*;
 
 use crate::objective::Objective;
@@ -33,7 +35,12 @@ pub fn fewest_keys_within(objective: &Objective, tolerance: f64) -> Vec<usize> {
     let mut parent = vec![0usize; n];
     best[0] = (1, 0.0);
     for j in 1..n {
-        let starts: Vec<usize> = (0..j).rev().collect();
+        // Starts with fewer keys first (nearest first among equals): once a
+        // feasible start is found, no start with more keys can win, and every
+        // thread skips those.
+        let mut starts: Vec<usize> = (0..j).rev().collect();
+        starts.sort_by_key(|&i| best[i].0);
+        let fewest = AtomicUsize::new(usize::MAX);
         let found = starts
             .par_chunks(CHUNK)
             .map_init(
@@ -42,10 +49,11 @@ pub fn fewest_keys_within(objective: &Objective, tolerance: f64) -> Vec<usize> {
                     let mut local: Option<((usize, f64), usize)> = None;
                     for &i in chunk {
                         let keys = best[i].0.saturating_add(1);
-                        if local.is_some_and(|(b, _)| keys > b.0) {
+                        if local.is_some_and(|(b, _)| keys > b.0) || keys > fewest.load(Relaxed) {
                             continue;
                         }
                         if let Some(c) = costs.cost_within(i, j, tolerance, work) {
+                            fewest.fetch_min(keys, Relaxed);
                             let candidate = (keys, best[i].1 + c);
                             // Start frames come in falling order: on a tie the earlier wins.
                             if local.is_none_or(|(b, _)| !lexically_below(b, candidate)) {

@@ -215,6 +215,15 @@ impl PositionCosts {
             return None;
         }
         let len = j - i;
+        // Every frame within the tolerance keeps the segment's cost within
+        // (interior frames) x points x tolerance^2, so a chord lower bound
+        // above that refutes the segment without rebuilding a frame.
+        if len > self.gap {
+            let most = (len - 1) as f64 * self.model.points as f64 * tolerance * tolerance;
+            if self.model.chord_bound(i, j, work) > most * (1.0 + 1e-9) {
+                return None;
+            }
+        }
         // The per-frame errors, summed in frame order once all are in.
         let mut errors = std::mem::take(&mut work.errors);
         errors.clear();
