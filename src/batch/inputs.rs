@@ -35,7 +35,9 @@ pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
                     if kind.is_dir() {
                         // Symbolic links to folders are not followed, so a loop cannot recur.
                         stack.push(p);
-                    } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("bvh")) {
+                    } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("bvh"))
+                        && regular_or_link(&p, &kind)
+                    {
                         out.push(Input {
                             path: p,
                             base: path.clone(),
@@ -54,6 +56,18 @@ pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
     out.sort();
     out.dedup_by(|a, b| a.path == b.path);
     Ok(out)
+}
+
+/// Whether a file found in a folder is one to read: a regular file, or a
+/// symbolic link that does not lead to a named pipe, socket or device (a
+/// broken link is kept, so that its record says what is wrong). Such special
+/// files are left out at discovery; named on the command line, they become
+/// failure records when loaded.
+fn regular_or_link(path: &Path, kind: &std::fs::FileType) -> bool {
+    if kind.is_file() {
+        return true;
+    }
+    kind.is_symlink() && std::fs::metadata(path).map_or(true, |m| m.is_file() || m.is_dir())
 }
 
 /// Shard `index` of `count` (1-based): every `count`-th input of the sorted list, starting at `index`.

@@ -12,6 +12,7 @@
 //! its record is `<name>.failed.json`, never a `.keys.json`.
 
 mod inputs;
+mod lock;
 mod records;
 
 use std::collections::{BTreeMap, HashSet};
@@ -29,6 +30,7 @@ use crate::output::write_atomic;
 pub use inputs::{
     Input, check_folder_collisions, discover, failure_path, folder_path, parse_shard, shard,
 };
+pub use lock::{OutputLock, folder_lock_path, lock_path};
 pub use records::{Record, failure_line, is_failure, record};
 use records::{identity, read_recorded};
 
@@ -87,15 +89,27 @@ enum Sink {
 
 impl Sink {
     fn put(&mut self, line: &str) -> Result<()> {
-        let (w, name): (&mut dyn Write, PathBuf) = match self {
-            Sink::Stdout(s) => (s, PathBuf::from("<stdout>")),
-            Sink::File(f, p) => (f, p.clone()),
-            Sink::Nowhere => return Ok(()),
-        };
-        w.write_all(line.as_bytes())
-            .and_then(|()| w.write_all(b"\n"))
-            .and_then(|()| w.flush())
-            .map_err(|e| Error::write(&name, &e))
+        // One write per record, newline included, so that a process ended at
+        // any moment leaves whole lines and at most one partial last line.
+        let mut bytes = Vec::with_capacity(line.len() + 1);
+        bytes.extend_from_slice(line.as_bytes());
+        bytes.push(b'\n');
+        match self {
+            Sink::Stdout(s) => {
+                let mut s = s.lock();
+                s.write_all(&bytes)
+                    .and_then(|()| s.flush())
+                    .map_err(|e| Error::write(Path::new("<stdout>"), &e))
+            }
+            Sink::File(f, p) => f.write_all(&bytes).map_err(|e| Error::Write {
+                path: p.clone(),
+                message: format!(
+                    "{e}; the records before it are kept, rerun with --resume when it can be written"
+                ),
+                closed: false,
+            }),
+            Sink::Nowhere => Ok(()),
+        }
     }
 }
 
@@ -110,6 +124,15 @@ pub fn run(
 ) -> Result<Summary> {
     let start = Instant::now();
     config.validate()?;
+    // Held until the function returns, the final rename included.
+    let _lock = match destination {
+        Destination::Stdout => None,
+        Destination::JsonLines(out) => Some(OutputLock::acquire(&lock_path(out), out)?),
+        Destination::Folder(root) => {
+            std::fs::create_dir_all(root).map_err(|e| Error::write(root, &e))?;
+            Some(OutputLock::acquire(&folder_lock_path(root), root)?)
+        }
+    };
     let mut done: HashSet<PathBuf> = HashSet::new();
     let mut finish: Option<(PathBuf, PathBuf)> = None;
     let mut sink = match destination {

@@ -1,5 +1,6 @@
 //! `gwo-keys extract` over many clips: a progress bar on a terminal, Ctrl-C
-//! and SIGTERM as a clean stop, and a summary that names the failed clips.
+//! and SIGTERM as a clean stop (a second one as an immediate one), and a
+//! summary that names the failed clips.
 
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -61,6 +62,22 @@ impl batch::Progress for Bar {
     }
 }
 
+/// The flag that Ctrl-C or SIGTERM sets: the batch stops after the clips in
+/// flight. A second signal ends the process at once (a clip in flight may
+/// take long); every record written so far is a whole line, so the output
+/// is as resumable as after a first signal.
+pub(super) fn stop_on_signal() -> &'static AtomicBool {
+    static STOP: AtomicBool = AtomicBool::new(false);
+    // A second handler cannot be installed in one process; the first one stays.
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            eprintln!("gwo-keys: stopped at once; finished records are kept, rerun with --resume");
+            std::process::exit(i32::from(EXIT_INTERRUPTED));
+        }
+    });
+    &STOP
+}
+
 pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
     let config = args.config()?;
     let mut inputs = batch::discover(&args.inputs, args.recursive)?;
@@ -86,12 +103,10 @@ pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
         (None, Some(dir)) => Destination::Folder(dir.clone()),
         (None, None) => Destination::Stdout,
     };
-    static STOP: AtomicBool = AtomicBool::new(false);
-    // A second handler cannot be installed in one process; the first one stays.
-    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    let stop = stop_on_signal();
     let terminal = std::io::stderr().is_terminal() && !args.quiet;
     let bar = Bar::new(terminal, inputs.len());
-    let summary = batch::run(&inputs, &config, &destination, args.resume, &STOP, &bar)?;
+    let summary = batch::run(&inputs, &config, &destination, args.resume, stop, &bar)?;
     bar.finish();
     for e in &summary.write_errors {
         eprintln!("error: {e}");

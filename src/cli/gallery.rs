@@ -3,7 +3,6 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Args;
 
@@ -46,12 +45,10 @@ pub(crate) struct GalleryArgs {
 pub(crate) fn run(args: GalleryArgs) -> Result<u8> {
     let config = args.select.config()?;
     let inputs = batch::discover(&args.inputs, args.recursive)?;
-    static STOP: AtomicBool = AtomicBool::new(false);
-    // A second handler cannot be installed in one process; the first one stays.
-    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    let stop = super::batch::stop_on_signal();
     let terminal = std::io::stderr().is_terminal() && !args.quiet;
     let bar = super::batch::Bar::new(terminal, inputs.len());
-    let built = gallery::build(&inputs, &args.output, &config, args.resume, &STOP, &bar)?;
+    let built = gallery::build(&inputs, &args.output, &config, args.resume, stop, &bar)?;
     bar.finish();
     let s = &built.batch;
     if s.interrupted {
