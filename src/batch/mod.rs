@@ -13,6 +13,7 @@
 
 mod inputs;
 mod lock;
+mod merge;
 mod records;
 
 use std::collections::{BTreeMap, HashSet};
@@ -31,6 +32,7 @@ pub use inputs::{
     Input, check_folder_collisions, discover, failure_path, folder_path, parse_shard, shard,
 };
 pub use lock::{OutputLock, folder_lock_path, lock_path};
+pub use merge::{Merged, merge};
 pub use records::{Record, failure_line, is_failure, record};
 use records::{identity, read_recorded};
 

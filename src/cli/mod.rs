@@ -11,6 +11,7 @@ mod compare;
 mod extract;
 mod gallery;
 mod info;
+mod merge;
 mod plot;
 mod reconstruct;
 mod score;
@@ -53,6 +54,8 @@ pub struct Cli {
 enum Command {
     /// Extract keyframes from BVH files: one file gives a JSON object, several (or -r folders) JSON Lines.
     Extract(extract::ExtractArgs),
+    /// Merge the JSON Lines parts of a sharded batch into one file in input order; refuses duplicates, names missing clips.
+    Merge(merge::MergeArgs),
     /// Score stored keys on a clip (the extract report's figures); exit 4 when over a threshold.
     Score(score::ScoreArgs),
     /// Show a BVH file's joints, channels, frames, frame time and warnings.
@@ -82,6 +85,7 @@ pub fn run(cli: Cli) -> Result<u8> {
         .map_err(|e| Error::Config(format!("--threads/--jobs: {e}")))?;
     pool.install(|| match cli.command {
         Command::Extract(args) => extract::run(args),
+        Command::Merge(args) => merge::run(args),
         Command::Score(args) => score::run(args),
         Command::Info(args) => info::run(args).map(|()| 0),
         Command::Compare(args) => compare::run(args).map(|()| 0),
