@@ -121,3 +121,20 @@ fn every_relative_link_in_the_docs_resolves() {
         }
     }
 }
+
+#[test]
+fn the_job_script_in_the_batch_docs_is_the_one_the_slurm_test_submits() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let script = std::fs::read_to_string(root.join("docs/slurm/extract.sbatch")).unwrap();
+    let doc = std::fs::read_to_string(root.join("docs/batch.md")).unwrap();
+    let shown = doc
+        .split("```\n")
+        .find(|block| block.starts_with("#!/bin/bash\n"))
+        .expect("docs/batch.md shows the job script");
+    assert_eq!(
+        shown, script,
+        "docs/batch.md and docs/slurm/extract.sbatch differ"
+    );
+    let runner = std::fs::read_to_string(root.join("tests/slurm/run.sh")).unwrap();
+    assert!(runner.contains("docs/slurm/extract.sbatch"));
+}
