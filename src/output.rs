@@ -8,13 +8,25 @@ use crate::error::{Error, Result};
 
 /// Atomically replaces `path` with `contents`.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    if path.file_name().is_none() {
+        return Err(Error::Config(format!(
+            "{}: not a file name",
+            path.display()
+        )));
+    }
+    write_atomic_io(path, contents).map_err(|e| Error::write(path, &e))
+}
+
+/// [`write_atomic`] with the operating system's error, for callers that
+/// tell a full disk from other failures.
+pub fn write_atomic_io(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
     let name = path
         .file_name()
-        .ok_or_else(|| Error::Config(format!("{}: not a file name", path.display())))?;
+        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"))?;
     // Unique per process and per call, so two writers of one path never
     // share a temporary.
     static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
@@ -30,11 +42,10 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
         file.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
-    if let Err(e) = result {
+    if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        return Err(Error::write(path, &e));
     }
-    Ok(())
+    result
 }
 
 #[cfg(test)]

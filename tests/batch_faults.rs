@@ -392,6 +392,47 @@ fn a_full_disk_is_a_clear_error_and_resume_completes_the_records() {
     assert!(!partial.exists());
 }
 
+#[test]
+fn a_full_disk_under_out_dir_stops_the_batch_and_resume_completes_it() {
+    let test = "a_full_disk_under_out_dir_stops_the_batch_and_resume_completes_it";
+    // Each record takes a 4 kB page: 24 kB holds a few of the 40.
+    let Some(mount) = Mount::tmpfs("size=24k", test) else {
+        return;
+    };
+    let dir = clips(40);
+    let keys = mount.path().join("keys");
+    let mut args = strings(&["extract", "-r", dir.path().to_str().unwrap()]);
+    args.extend(strings(&SLOW));
+    args.extend(["--out-dir".to_string(), keys.display().to_string()]);
+    let run = gwo_keys().args(&args).output().unwrap();
+    assert_eq!(run.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    // One line, naming the record that did not fit, not one per clip left.
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with(&format!("error: {}/clip", keys.display()))
+            && stderr.contains(
+                ".keys.json: No space left on device (os error 28); the records before it are kept"
+            ),
+        "{stderr}"
+    );
+    let written = |k: usize| keys.join(format!("clip{k:02}.keys.json"));
+    let done = (0..40).filter(|&k| written(k).exists()).count();
+    assert!((1..40).contains(&done), "{done} records written");
+    let expected = uninterrupted(dir.path());
+    for k in 0..done {
+        assert_eq!(read_records(&written(k)), expected[k..=k], "clip {k}");
+    }
+
+    mount.remount("size=1m");
+    args.push("--resume".into());
+    gwo_keys().args(&args).assert().success();
+    for (k, record) in expected.iter().enumerate() {
+        assert_eq!(&read_records(&written(k))[0], record, "clip {k}");
+    }
+    assert!(!keys.join(".gwo-keys.lock").exists());
+}
+
 /// `frames` frames of the wave fixture, repeated: a clip that takes long.
 fn long_clip(path: &Path, frames: usize) {
     let text = std::fs::read_to_string(fixture("wave.bvh")).unwrap();

@@ -27,7 +27,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::extract::ExtractConfig;
-use crate::output::write_atomic;
+use crate::output::{write_atomic, write_atomic_io};
 pub use inputs::{
     Input, check_folder_collisions, discover, failure_path, folder_path, parse_shard, shard,
 };
@@ -103,13 +103,7 @@ impl Sink {
                     .and_then(|()| s.flush())
                     .map_err(|e| Error::write(Path::new("<stdout>"), &e))
             }
-            Sink::File(f, p) => f.write_all(&bytes).map_err(|e| Error::Write {
-                path: p.clone(),
-                message: format!(
-                    "{e}; the records before it are kept, rerun with --resume when it can be written"
-                ),
-                closed: false,
-            }),
+            Sink::File(f, p) => f.write_all(&bytes).map_err(|e| kept_on_error(p, &e)),
             Sink::Nowhere => Ok(()),
         }
     }
@@ -197,6 +191,7 @@ pub fn run(
     let failed = AtomicUsize::new(0);
     let abort = AtomicBool::new(false);
     let write_errors = std::sync::Mutex::new(Vec::<String>::new());
+    let fatal = std::sync::Mutex::new(None::<Error>);
     let (send, receive) = mpsc::channel::<(usize, Option<(Record, &Input)>)>();
     let outcome: Result<Summary> = std::thread::scope(|scope| {
         let sink = &mut sink;
@@ -243,8 +238,17 @@ pub fn run(
                 }
                 let mut rec = record(input, config);
                 if let Destination::Folder(root) = destination
-                    && let Err(e) = write_folder_record(root, input, &rec)
+                    && let Err((path, e)) = write_folder_record(root, input, &rec)
                 {
+                    if no_room(&e) {
+                        // Every clip after this one would fail the same way.
+                        abort.store(true, Ordering::SeqCst);
+                        fatal
+                            .lock()
+                            .expect("no panics while locked")
+                            .get_or_insert_with(|| kept_on_error(&path, &e));
+                    }
+                    let e = Error::write(&path, &e);
                     write_errors
                         .lock()
                         .expect("no panics while locked")
@@ -259,6 +263,9 @@ pub fn run(
             });
         writer.join().expect("the writer thread does not panic")
     });
+    if let Some(e) = fatal.into_inner().expect("no panics while locked") {
+        return Err(e);
+    }
     let mut summary = outcome?;
     let complete = summary.ok + summary.failed == todo.len();
     if let Sink::File(file, partial) = &sink {
@@ -280,20 +287,42 @@ pub fn run(
     Ok(summary)
 }
 
+/// The error that ends a batch whose output cannot take more records.
+fn kept_on_error(path: &Path, err: &std::io::Error) -> Error {
+    Error::Write {
+        path: path.to_path_buf(),
+        message: format!(
+            "{err}; the records before it are kept, rerun with --resume when it can be written"
+        ),
+        closed: false,
+    }
+}
+
+/// Whether a write failed for want of room (or of a writable file system),
+/// as every later write to the same output would.
+fn no_room(err: &std::io::Error) -> bool {
+    use std::io::ErrorKind::{QuotaExceeded, ReadOnlyFilesystem, StorageFull};
+    matches!(err.kind(), StorageFull | QuotaExceeded | ReadOnlyFilesystem)
+}
+
 /// Writes a clip's record below `root`: `<name>.keys.json` when it was
 /// extracted, `<name>.failed.json` when it failed; the other is removed, so
 /// the folder never holds a stale result beside a new failure.
-fn write_folder_record(root: &Path, input: &Input, rec: &Record) -> Result<()> {
+fn write_folder_record(
+    root: &Path,
+    input: &Input,
+    rec: &Record,
+) -> std::result::Result<(), (PathBuf, std::io::Error)> {
     let (path, stale) = match rec.frames {
         Some(_) => (folder_path(root, input), failure_path(root, input)),
         None => (failure_path(root, input), folder_path(root, input)),
     };
     path.parent()
         .map_or(Ok(()), std::fs::create_dir_all)
-        .map_err(|e| Error::write(&path, &e))?;
-    write_atomic(&path, format!("{}\n", rec.line).as_bytes())?;
+        .and_then(|()| write_atomic_io(&path, format!("{}\n", rec.line).as_bytes()))
+        .map_err(|e| (path.clone(), e))?;
     match std::fs::remove_file(&stale) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::write(&stale, &e)),
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err((stale, e)),
         _ => Ok(()),
     }
 }
