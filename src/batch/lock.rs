@@ -90,9 +90,10 @@ pub fn folder_lock_path(root: &Path) -> PathBuf {
 
 /// A write error at the lock file, said as what it means for the run.
 fn not_writable(path: &Path, err: &std::io::Error) -> Error {
-    let why = match err.kind() {
-        ErrorKind::PermissionDenied => "permission denied",
-        ErrorKind::ReadOnlyFilesystem => "read-only file system",
+    let message = match err.kind() {
+        ErrorKind::PermissionDenied => "is not writable (permission denied)",
+        ErrorKind::ReadOnlyFilesystem => "is not writable (read-only file system)",
+        ErrorKind::NotFound => "does not exist",
         _ => return Error::write(path, err),
     };
     let folder = match path.parent() {
@@ -101,7 +102,7 @@ fn not_writable(path: &Path, err: &std::io::Error) -> Error {
     };
     Error::Write {
         path: folder.to_path_buf(),
-        message: format!("the output folder is not writable ({why}); nothing was run"),
+        message: format!("the output folder {message}; nothing was run"),
         closed: false,
     }
 }
@@ -165,6 +166,16 @@ mod tests {
             format!("{}\n", std::process::id())
         );
         drop(again);
+    }
+
+    #[test]
+    fn a_missing_output_folder_is_named() {
+        let out = Path::new("/nonexistent-dir/keys.jsonl");
+        let err = OutputLock::acquire(&lock_path(out), out).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "/nonexistent-dir: the output folder does not exist; nothing was run"
+        );
     }
 
     #[test]
