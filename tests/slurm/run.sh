@@ -13,7 +13,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 repo=$(pwd)
-started=$(date +%s)
 
 missing=()
 for tool in munged slurmctld slurmd sbatch squeue scancel sinfo jq; do
@@ -33,14 +32,20 @@ fi
 
 cargo build --release --locked --quiet
 export PATH="$repo/target/release:$PATH"
+started=$(date +%s)
 
 tmp=$(mktemp -d /tmp/gwo-keys-slurm.XXXXXX)
 pids=()
 cleanup() {
     local status=$?
-    # Jobs first, while slurmctld can still cancel them; then the daemons.
-    if [ -n "${SLURM_CONF:-}" ] && [ -n "${job:-}" ]; then
-        scancel "$job" 2>/dev/null || true
+    # Jobs first (every job of this cluster is ours), while slurmctld can
+    # still end their processes; then the daemons.
+    if [ -n "${SLURM_CONF:-}" ] && [ -n "$(squeue -h 2>/dev/null)" ]; then
+        scancel --user=root 2>/dev/null || true
+        for _ in $(seq 100); do
+            [ -z "$(squeue -h 2>/dev/null)" ] && break
+            sleep 0.1
+        done
     fi
     for pid in "${pids[@]}"; do
         kill "$pid" 2>/dev/null || true
@@ -88,7 +93,11 @@ pids+=($!)
 wait_for 10 "munged" test -S "$tmp/munge.sock"
 
 node=$(hostname -s)
+in_use() { (echo >"/dev/tcp/127.0.0.1/$1") 2>/dev/null; }
 port=$((20000 + RANDOM % 20000))
+while in_use $port || in_use $((port + 1)); do
+    port=$((20000 + RANDOM % 20000))
+done
 mkdir -p "$tmp/state" "$tmp/spool" "$tmp/work"
 # The node as slurmd sees it: real CPUs, sockets, cores and memory.
 hardware=$(slurmd -C | head -n 1 | sed "s/^NodeName=[^ ]*//")
@@ -199,4 +208,4 @@ set -e
 if ! diff <(jq -c 'del(.elapsed_ms)' keys.jsonl) <(jq -c 'del(.elapsed_ms)' "$tmp/single.jsonl") >/dev/null; then
     fail "merged records differ from the single-machine run"
 fi
-echo "slurm test: ok, $(wc -l <keys.jsonl) records merged from 4 shards equal one run ($(($(date +%s) - started)) s)"
+echo "slurm test: ok, $(wc -l <keys.jsonl) records merged from 4 shards equal one run ($(($(date +%s) - started)) s after the build)"
