@@ -12,6 +12,8 @@
 //! its record is `<name>.failed.json`, never a `.keys.json`.
 
 mod inputs;
+mod lock;
+mod merge;
 mod records;
 
 use std::collections::{BTreeMap, HashSet};
@@ -25,10 +27,12 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::extract::ExtractConfig;
-use crate::output::write_atomic;
+use crate::output::{write_atomic, write_atomic_io};
 pub use inputs::{
     Input, check_folder_collisions, discover, failure_path, folder_path, parse_shard, shard,
 };
+pub use lock::{OutputLock, folder_lock_path, lock_path};
+pub use merge::{Merged, merge};
 pub use records::{Record, failure_line, is_failure, record};
 use records::{identity, read_recorded};
 
@@ -87,15 +91,21 @@ enum Sink {
 
 impl Sink {
     fn put(&mut self, line: &str) -> Result<()> {
-        let (w, name): (&mut dyn Write, PathBuf) = match self {
-            Sink::Stdout(s) => (s, PathBuf::from("<stdout>")),
-            Sink::File(f, p) => (f, p.clone()),
-            Sink::Nowhere => return Ok(()),
-        };
-        w.write_all(line.as_bytes())
-            .and_then(|()| w.write_all(b"\n"))
-            .and_then(|()| w.flush())
-            .map_err(|e| Error::write(&name, &e))
+        // One write per record, newline included, so that a process ended at
+        // any moment leaves whole lines and at most one partial last line.
+        let mut bytes = Vec::with_capacity(line.len() + 1);
+        bytes.extend_from_slice(line.as_bytes());
+        bytes.push(b'\n');
+        match self {
+            Sink::Stdout(s) => {
+                let mut s = s.lock();
+                s.write_all(&bytes)
+                    .and_then(|()| s.flush())
+                    .map_err(|e| Error::write(Path::new("<stdout>"), &e))
+            }
+            Sink::File(f, p) => f.write_all(&bytes).map_err(|e| kept_on_error(p, &e)),
+            Sink::Nowhere => Ok(()),
+        }
     }
 }
 
@@ -110,6 +120,15 @@ pub fn run(
 ) -> Result<Summary> {
     let start = Instant::now();
     config.validate()?;
+    // Held until the function returns, the final rename included.
+    let _lock = match destination {
+        Destination::Stdout => None,
+        Destination::JsonLines(out) => Some(OutputLock::acquire(&lock_path(out), out)?),
+        Destination::Folder(root) => {
+            std::fs::create_dir_all(root).map_err(|e| Error::write(root, &e))?;
+            Some(OutputLock::acquire(&folder_lock_path(root), root)?)
+        }
+    };
     let mut done: HashSet<PathBuf> = HashSet::new();
     let mut finish: Option<(PathBuf, PathBuf)> = None;
     let mut sink = match destination {
@@ -172,6 +191,7 @@ pub fn run(
     let failed = AtomicUsize::new(0);
     let abort = AtomicBool::new(false);
     let write_errors = std::sync::Mutex::new(Vec::<String>::new());
+    let fatal = std::sync::Mutex::new(None::<Error>);
     let (send, receive) = mpsc::channel::<(usize, Option<(Record, &Input)>)>();
     let outcome: Result<Summary> = std::thread::scope(|scope| {
         let sink = &mut sink;
@@ -218,8 +238,17 @@ pub fn run(
                 }
                 let mut rec = record(input, config);
                 if let Destination::Folder(root) = destination
-                    && let Err(e) = write_folder_record(root, input, &rec)
+                    && let Err((path, e)) = write_folder_record(root, input, &rec)
                 {
+                    if no_room(&e) {
+                        // Every clip after this one would fail the same way.
+                        abort.store(true, Ordering::SeqCst);
+                        fatal
+                            .lock()
+                            .expect("no panics while locked")
+                            .get_or_insert_with(|| kept_on_error(&path, &e));
+                    }
+                    let e = Error::write(&path, &e);
                     write_errors
                         .lock()
                         .expect("no panics while locked")
@@ -234,6 +263,9 @@ pub fn run(
             });
         writer.join().expect("the writer thread does not panic")
     });
+    if let Some(e) = fatal.into_inner().expect("no panics while locked") {
+        return Err(e);
+    }
     let mut summary = outcome?;
     let complete = summary.ok + summary.failed == todo.len();
     if let Sink::File(file, partial) = &sink {
@@ -255,20 +287,42 @@ pub fn run(
     Ok(summary)
 }
 
+/// The error that ends a batch whose output cannot take more records.
+fn kept_on_error(path: &Path, err: &std::io::Error) -> Error {
+    Error::Write {
+        path: path.to_path_buf(),
+        message: format!(
+            "{err}; the records before it are kept, rerun with --resume when it can be written"
+        ),
+        closed: false,
+    }
+}
+
+/// Whether a write failed for want of room (or of a writable file system),
+/// as every later write to the same output would.
+fn no_room(err: &std::io::Error) -> bool {
+    use std::io::ErrorKind::{QuotaExceeded, ReadOnlyFilesystem, StorageFull};
+    matches!(err.kind(), StorageFull | QuotaExceeded | ReadOnlyFilesystem)
+}
+
 /// Writes a clip's record below `root`: `<name>.keys.json` when it was
 /// extracted, `<name>.failed.json` when it failed; the other is removed, so
 /// the folder never holds a stale result beside a new failure.
-fn write_folder_record(root: &Path, input: &Input, rec: &Record) -> Result<()> {
+fn write_folder_record(
+    root: &Path,
+    input: &Input,
+    rec: &Record,
+) -> std::result::Result<(), (PathBuf, std::io::Error)> {
     let (path, stale) = match rec.frames {
         Some(_) => (folder_path(root, input), failure_path(root, input)),
         None => (failure_path(root, input), folder_path(root, input)),
     };
     path.parent()
         .map_or(Ok(()), std::fs::create_dir_all)
-        .map_err(|e| Error::write(&path, &e))?;
-    write_atomic(&path, format!("{}\n", rec.line).as_bytes())?;
+        .and_then(|()| write_atomic_io(&path, format!("{}\n", rec.line).as_bytes()))
+        .map_err(|e| (path.clone(), e))?;
     match std::fs::remove_file(&stale) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::write(&stale, &e)),
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err((stale, e)),
         _ => Ok(()),
     }
 }
