@@ -177,7 +177,18 @@ impl<'a> Plan<'a> {
         let surrogate = if config.method == MethodKind::Optimal {
             None
         } else {
-            objective.surrogate()
+            // An optimizer's count is reached by greedy moves on the surrogate,
+            // which misjudges segments far longer than the count's spacing (on
+            // a 2752-frame jump-and-turn, 275 keys kept 9 cm of joint error
+            // unlimited, 0.47 cm within the band): keep them to the band.
+            let band = match (count, config.max_gap) {
+                (Some(k), None) if config.method.is_optimizer() && k >= 2 => Some(count_band(k, n)),
+                _ => None,
+            };
+            objective.surrogate().map(|s| match band {
+                Some(g) => s.with_max_gap(g),
+                None => s,
+            })
         };
         let build_ms = start.elapsed().as_secs_f64() * 1e3;
         let exact = config.gap.then(|| {
@@ -278,15 +289,10 @@ fn gap_limits(config: &ExtractConfig, count: Option<usize>, n: usize) -> GapLimi
             from_user: false,
         };
     }
-    let longest = n.saturating_sub(1).max(1);
     let band = match count {
-        Some(k) if k >= 2 => {
-            let spacing = n.saturating_sub(1).div_ceil(k - 1);
-            DEFAULT_SEARCH_GAP.max((2 * spacing).min(WIDEST_COUNT_BAND))
-        }
-        _ => DEFAULT_SEARCH_GAP,
-    }
-    .min(longest);
+        Some(k) if k >= 2 => count_band(k, n),
+        _ => DEFAULT_SEARCH_GAP.min(n.saturating_sub(1).max(1)),
+    };
     // The exact solver's fixed count tabulates segments: it needs the band.
     // Every other search is unlimited (the heuristics search the chord
     // surrogate, whose costs are lookups).
@@ -298,6 +304,16 @@ fn gap_limits(config: &ExtractConfig, count: Option<usize>, n: usize) -> GapLimi
         levels: Some(search.unwrap_or(band)),
         from_user: false,
     }
+}
+
+/// The band a count of `k` keys on `n` frames searches with joint positions:
+/// twice the keys' even spacing, at least [`DEFAULT_SEARCH_GAP`] and at most
+/// [`WIDEST_COUNT_BAND`] frames (and no longer than the clip).
+fn count_band(k: usize, n: usize) -> usize {
+    let spacing = n.saturating_sub(1).div_ceil(k - 1);
+    DEFAULT_SEARCH_GAP
+        .max((2 * spacing).min(WIDEST_COUNT_BAND))
+        .min(n.saturating_sub(1).max(1))
 }
 
 /// Refuses a positions table over [`TABLE_LIMIT`] entries.

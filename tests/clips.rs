@@ -598,3 +598,31 @@ fn positions_tolerance_is_the_naive_fewest() {
     // Segments long enough for the chord bound (over 8 frames) were used.
     assert!(longest_used > 20, "longest segment {longest_used}");
 }
+
+/// An optimizer's `--count` with joint positions is brought to the count on
+/// the chord surrogate within a band of twice the count's spacing: unlimited,
+/// 275 keys on the 2752-frame CMU jump-and-turn kept 9 cm of joint RMSE where
+/// evenly spaced keys keep 0.67 cm. It must beat even spacing there.
+#[test]
+fn an_optimizers_count_beats_even_spacing_on_a_long_turning_clip() {
+    let Some(dir) = shared_mocap("an_optimizers_count_beats_even_spacing_on_a_long_turning_clip")
+    else {
+        return;
+    };
+    let clip = bvh::load(&dir.join("cmu_01_01_forward_jumps_turn.bvh")).unwrap();
+    for count in [138, 275] {
+        let run = |method| {
+            let mut config = ExtractConfig::new(method);
+            config.target = Target::Count(count);
+            extract(&clip, &config).unwrap()
+        };
+        let (gwo, uniform) = (run(MethodKind::Gwo), run(MethodKind::Uniform));
+        assert_eq!(gwo.count, count);
+        assert!(
+            gwo.position_rmse < uniform.position_rmse,
+            "{count} keys: gwo {} cm, uniform {} cm",
+            gwo.position_rmse_cm,
+            uniform.position_rmse_cm
+        );
+    }
+}
