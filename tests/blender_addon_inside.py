@@ -26,6 +26,7 @@ ratio = float(ratio)
 bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
 bpy.ops.preferences.addon_enable(module="gwo_keys")
 bpy.context.preferences.addons["gwo_keys"].preferences.binary = binary
+from gwo_keys import bridge  # noqa: E402 (importable once the add-on is installed)
 
 bpy.ops.import_anim.bvh(filepath=clip, axis_forward="Y", axis_up="Z", global_scale=1.0,
                         frame_start=1, update_scene_fps=True, update_scene_duration=True,
@@ -38,17 +39,7 @@ scene = bpy.context.scene
 
 
 def points_now():
-    """Armature-space head of every bone and tail of every leaf, per frame."""
-    out = []
-    for f in range(start, end + 1):
-        scene.frame_set(f)
-        frame = {}
-        for pb in arm.pose.bones:
-            frame[pb.name] = Vector(pb.head)
-            if not pb.bone.children:
-                frame[pb.name + " end"] = Vector(pb.tail)
-        out.append(frame)
-    return out
+    return bridge.played_points(arm, start, end)
 
 
 def read_bvh(path):

@@ -23,6 +23,17 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gwo-keys"))
 }
 
+/// Runs `command`, which must succeed; its stdout.
+fn succeed(command: &mut Command) -> Vec<u8> {
+    let out = command.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
 fn config(metric: Metric, target: Target) -> ExtractConfig {
     let mut c = ExtractConfig::new(MethodKind::Gwo);
     c.per_channel = true;
@@ -252,59 +263,38 @@ fn score_and_reconstruct_take_a_per_channel_report() {
     let dir = tmp.path();
     let wave = common::fixture("wave.bvh");
     let keys = dir.join("k.json");
-    let out = bin()
-        .args([
-            "extract",
-            "--per-channel",
-            "--ratio",
-            "0.15",
-            "--stable",
-            "-o",
-        ])
-        .arg(&keys)
-        .arg(&wave)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        bin()
+            .args([
+                "extract",
+                "--per-channel",
+                "--ratio",
+                "0.15",
+                "--stable",
+                "-o",
+            ])
+            .arg(&keys)
+            .arg(&wave),
     );
     let report: Report = serde_json::from_slice(&std::fs::read(&keys).unwrap()).unwrap();
     assert_eq!(report.method, "per-channel");
 
-    let scored = bin()
-        .arg("score")
-        .arg(&wave)
-        .arg("--keys")
-        .arg(&keys)
-        .output()
-        .unwrap();
-    assert!(
-        scored.status.success(),
-        "{}",
-        String::from_utf8_lossy(&scored.stderr)
-    );
-    let scored: Report = serde_json::from_slice(&scored.stdout).unwrap();
+    let scored = succeed(bin().arg("score").arg(&wave).arg("--keys").arg(&keys));
+    let scored: Report = serde_json::from_slice(&scored).unwrap();
     assert_eq!(scored.method, "stored");
     assert_eq!(scored.key_points, report.key_points);
     assert!((scored.position_rmse - report.position_rmse).abs() <= 1e-12);
     assert!((scored.error - report.error).abs() <= 1e-12 * report.error.max(1e-12));
 
     let bvh_out = dir.join("r.bvh");
-    let rebuilt = bin()
-        .arg("reconstruct")
-        .arg(&wave)
-        .arg("--keys")
-        .arg(&keys)
-        .arg("-o")
-        .arg(&bvh_out)
-        .output()
-        .unwrap();
-    assert!(
-        rebuilt.status.success(),
-        "{}",
-        String::from_utf8_lossy(&rebuilt.stderr)
+    succeed(
+        bin()
+            .arg("reconstruct")
+            .arg(&wave)
+            .arg("--keys")
+            .arg(&keys)
+            .arg("-o")
+            .arg(&bvh_out),
     );
     // The written rebuild, read back, has the report's joint error.
     let clip = bvh::load(&wave).unwrap();
@@ -367,24 +357,18 @@ fn per_channel_refuses_what_it_cannot_do_and_is_the_same_on_any_thread_count() {
         assert_eq!(line.trim().lines().count(), 1, "{line}");
     }
     let run = |threads: &str| {
-        let out = bin()
-            .env("RAYON_NUM_THREADS", threads)
-            .args([
-                "extract",
-                "--per-channel",
-                "--tolerance",
-                "0.5cm",
-                "--stable",
-            ])
-            .arg(&wave)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        out.stdout
+        succeed(
+            bin()
+                .env("RAYON_NUM_THREADS", threads)
+                .args([
+                    "extract",
+                    "--per-channel",
+                    "--tolerance",
+                    "0.5cm",
+                    "--stable",
+                ])
+                .arg(&wave),
+        )
     };
     let one = run("1");
     assert_eq!(one, run("2"));

@@ -19,7 +19,6 @@ import sys
 import time
 
 import bpy
-from mathutils import Vector
 
 _open = builtins.open
 builtins.open = lambda file, mode="r", *a, **k: _open(file, mode.replace("U", ""), *a, **k)
@@ -29,6 +28,7 @@ ratios = [float(r) for r in ratios.split(",")]
 bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
 bpy.ops.preferences.addon_enable(module="gwo_keys")
 bpy.context.preferences.addons["gwo_keys"].preferences.binary = binary
+from gwo_keys import bridge  # noqa: E402 (importable once the add-on is installed)
 bpy.ops.import_anim.bvh(filepath=clip, axis_forward="Y", axis_up="Z", global_scale=1.0,
                         frame_start=1, update_scene_fps=True, update_scene_duration=True,
                         rotate_mode="NATIVE")
@@ -41,16 +41,7 @@ start, end = (int(round(v)) for v in source.frame_range)
 
 
 def points_now():
-    out = []
-    for f in range(start, end + 1):
-        scene.frame_set(f)
-        frame = {}
-        for pb in arm.pose.bones:
-            frame[pb.name] = Vector(pb.head)
-            if not pb.bone.children:
-                frame[pb.name + " end"] = Vector(pb.tail)
-        out.append(frame)
-    return out
+    return bridge.played_points(arm, start, end)
 
 
 original = points_now()

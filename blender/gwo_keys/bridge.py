@@ -248,6 +248,25 @@ def apply_keys(layout, report, interp):
     return stored
 
 
+def played_points(obj, start, end):
+    """What Blender plays: every bone head and leaf tail (`<bone> end`) in
+    armature space, frame by frame from `start` to `end` (the scene is set
+    to each frame in turn)."""
+    import bpy
+
+    scene = bpy.context.scene
+    out = []
+    for f in range(start, end + 1):
+        scene.frame_set(f)
+        frame = {}
+        for pose_bone in obj.pose.bones:
+            frame[pose_bone.name] = pose_bone.head.copy()
+            if not pose_bone.bone.children:
+                frame[pose_bone.name + " end"] = pose_bone.tail.copy()
+        out.append(frame)
+    return out
+
+
 def stored_points(action):
     """Key points an action stores: keyframe points over all its F-curves."""
     return sum(len(c.keyframe_points) for c in action.fcurves)
