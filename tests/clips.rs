@@ -15,7 +15,7 @@ use gwo_keys::method::{MethodKind, MethodSettings};
 use gwo_keys::motion::Motion;
 use gwo_keys::objective::Objective;
 use gwo_keys::prepare::{self, FileFrame, Preparation};
-use gwo_keys::skeleton::{Channel, Joint, Skeleton};
+use gwo_keys::skeleton::Skeleton;
 use proptest::prelude::*;
 
 /// The exact optimum's report (channel metric), with continuous or raw angles.
@@ -38,29 +38,7 @@ fn optimal_method() -> MethodKind {
 /// A two-joint clip whose root Y rotation turns steadily through +-180
 /// degrees, written as a file would have it (wrapped into -180..180).
 fn turning_clip() -> Clip {
-    use Channel::*;
-    let joints = vec![
-        Joint {
-            name: "Hips".into(),
-            parent: None,
-            offset: [0.0; 3],
-            channels: vec![
-                Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation,
-            ],
-            first_column: 0,
-            end_site: None,
-            line: 0,
-        },
-        Joint {
-            name: "Spine".into(),
-            parent: Some(0),
-            offset: [0.0, 10.0, 2.0],
-            channels: vec![Zrotation, Xrotation, Yrotation],
-            first_column: 6,
-            end_site: Some([0.0, 5.0, 0.0]),
-            line: 0,
-        },
-    ];
+    let skeleton = common::two_joint_skeleton("Spine", [0.0, 10.0, 2.0], [0.0, 5.0, 0.0]);
     let frames = 60;
     let mut values = Vec::new();
     for n in 0..frames {
@@ -78,11 +56,7 @@ fn turning_clip() -> Clip {
             0.0,
         ]);
     }
-    let text = bvh::to_bvh_string(
-        &Skeleton { joints },
-        &Motion::from_rows(frames, 9, values),
-        1.0 / 30.0,
-    );
+    let text = bvh::to_bvh_string(&skeleton, &Motion::from_rows(frames, 9, values), 1.0 / 30.0);
     bvh::parse(text.as_bytes(), std::path::Path::new("turning.bvh")).unwrap()
 }
 

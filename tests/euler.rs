@@ -11,7 +11,7 @@ use gwo_keys::bvh::{self, Clip};
 use gwo_keys::euler::{continuous, count_wraps};
 use gwo_keys::kinematics;
 use gwo_keys::motion::Motion;
-use gwo_keys::skeleton::{Channel, Joint, Skeleton};
+use gwo_keys::skeleton::Skeleton;
 
 /// The largest distance between the poses of two motions, frame by frame,
 /// relative to the largest coordinate.
@@ -52,29 +52,7 @@ fn largest_step(skeleton: &Skeleton, m: &Motion) -> f64 {
 /// exporter writes it, with X folded into [-90, 90] (so Z and Y flip by 180
 /// where X passes 90) and every angle into (-180, 180].
 fn gimbal_clip() -> Clip {
-    use Channel::*;
-    let joints = vec![
-        Joint {
-            name: "Hips".into(),
-            parent: None,
-            offset: [0.0; 3],
-            channels: vec![
-                Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation,
-            ],
-            first_column: 0,
-            end_site: None,
-            line: 0,
-        },
-        Joint {
-            name: "Arm".into(),
-            parent: Some(0),
-            offset: [0.0, 20.0, 0.0],
-            channels: vec![Zrotation, Xrotation, Yrotation],
-            first_column: 6,
-            end_site: Some([15.0, 0.0, 5.0]),
-            line: 0,
-        },
-    ];
+    let skeleton = common::two_joint_skeleton("Arm", [0.0, 20.0, 0.0], [15.0, 0.0, 5.0]);
     let frames = 120;
     let mut values = Vec::new();
     for n in 0..frames {
@@ -98,7 +76,7 @@ fn gimbal_clip() -> Clip {
     }
     Clip {
         path: "gimbal.bvh".into(),
-        skeleton: Skeleton { joints },
+        skeleton,
         motion: Motion::from_rows(frames, 9, values),
         frame_time: 1.0 / 30.0,
         header_frames: frames as u64,

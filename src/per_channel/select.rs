@@ -32,6 +32,19 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
     let n = motion.frames();
     let channels = motion.channels();
     let cubic = plan.interp == Interpolation::Cubic;
+    // The weighted error of the two end keys alone (every group keyed at its ends).
+    let ends_error = || {
+        choose(
+            motion,
+            skeleton,
+            plan.interp,
+            &weights,
+            Budget::Price(f64::INFINITY),
+            locks,
+            max_gap,
+        )
+        .error
+    };
     // The keys for one price or budget, polished per group for the cubic.
     let keys_for = |budget: Budget| -> (ChannelKeys, f64, Option<f64>) {
         let chosen = choose(
@@ -77,18 +90,10 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
         }
         Goal::Fitness => {
             // f = l E / Emax + (1 - l) points / (N C): one price per point in error units.
-            let ends = choose(
-                motion,
-                skeleton,
-                plan.interp,
-                &weights,
-                Budget::Price(f64::INFINITY),
-                locks,
-                max_gap,
-            );
+            let ends = ends_error();
             let l = objective.weight();
-            let price = if l > 0.0 && ends.error > 0.0 {
-                (1.0 - l) * ends.error / (l * channels as f64)
+            let price = if l > 0.0 && ends > 0.0 {
+                (1.0 - l) * ends / (l * channels as f64)
             } else {
                 f64::INFINITY
             };
@@ -101,17 +106,7 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
                 let rebuilt = keys.rebuild(motion, skeleton, plan.interp);
                 largest_frame_error(motion, &rebuilt, skeleton, positions).0
             };
-            let scale = choose(
-                motion,
-                skeleton,
-                plan.interp,
-                &weights,
-                Budget::Price(f64::INFINITY),
-                locks,
-                max_gap,
-            )
-            .error
-            .max(1e-300);
+            let scale = ends_error().max(1e-300);
             let (mut lo, mut hi) = (scale * 1e-18, scale * 10.0);
             let (mut best, _, _) = keys_for(Budget::Price(lo));
             if worst(&best) > t {

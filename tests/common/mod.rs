@@ -128,3 +128,38 @@ pub const TWO_ROOTS: &str = "HIERARCHY\nROOT body\n{\n OFFSET 0 0 0\n CHANNELS 6
      JOINT head\n {\n  OFFSET 0 20 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\n\
      ROOT prop\n{\n OFFSET 50 0 0\n CHANNELS 3 Xposition Yposition Zposition\n End Site\n {\n  OFFSET 0 10 0\n }\n}\n\
      MOTION\nFrames: 3\nFrame Time: 0.1\n0 0 0 0 0 0 0 0 0 50 0 0\n1 0 0 10 0 0 20 0 0 50 1 0\n2 0 0 20 0 0 40 0 0 50 2 0\n";
+
+/// A root with six channels (ZXY rotations) and one child joint `child`
+/// with three (ZXY), at `offset` from the root, its End Site at `end`:
+/// nine motion columns.
+pub fn two_joint_skeleton(
+    child: &str,
+    offset: [f64; 3],
+    end: [f64; 3],
+) -> gwo_keys::skeleton::Skeleton {
+    use gwo_keys::skeleton::{Channel::*, Joint, Skeleton};
+    Skeleton {
+        joints: vec![
+            Joint {
+                name: "Hips".into(),
+                parent: None,
+                offset: [0.0; 3],
+                channels: vec![
+                    Xposition, Yposition, Zposition, Zrotation, Xrotation, Yrotation,
+                ],
+                first_column: 0,
+                end_site: None,
+                line: 0,
+            },
+            Joint {
+                name: child.into(),
+                parent: Some(0),
+                offset,
+                channels: vec![Zrotation, Xrotation, Yrotation],
+                first_column: 6,
+                end_site: Some(end),
+                line: 0,
+            },
+        ],
+    }
+}
