@@ -79,6 +79,33 @@ fn euler_order(channels: &[Channel]) -> Option<(EulerRot, [usize; 3])> {
     Some((order, [rot[0].0, rot[1].0, rot[2].0]))
 }
 
+/// `keys` with every frame before the first and after the last a key too,
+/// so a rebuild keeps those frames as they are (keys of a range, or of a
+/// clip whose T-pose lead-in was left out).
+pub fn spanning(keys: &[usize], frames: usize) -> Vec<usize> {
+    let (first, last) = (keys[0], keys[keys.len() - 1]);
+    (0..first)
+        .chain(keys.iter().copied())
+        .chain(last + 1..frames)
+        .collect()
+}
+
+/// The full-length rebuild of stored keys: per-channel keys group by group
+/// ([`ChannelKeys::rebuild`]), else whole-pose `keys` over their span
+/// ([`spanning`]), frames outside it kept as they are.
+pub fn rebuild_stored(
+    motion: &Motion,
+    skeleton: &Skeleton,
+    keys: &[usize],
+    channel_keys: Option<&crate::per_channel::ChannelKeys>,
+    interp: Interpolation,
+) -> Motion {
+    match channel_keys {
+        Some(ck) => ck.rebuild(motion, skeleton, interp),
+        None => reconstruct_with(motion, skeleton, &spanning(keys, motion.frames()), interp),
+    }
+}
+
 /// The full-length motion rebuilt from `keys` with `interp`. Key frames are
 /// copied exactly. Slerp needs the skeleton; joints without three distinct
 /// rotation axes are interpolated linearly.

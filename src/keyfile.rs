@@ -117,11 +117,7 @@ impl StoredKeys {
     /// The keys, with every frame before the first and after the last a key
     /// too (so a rebuild keeps them as they are).
     pub fn spanning(&self) -> Vec<usize> {
-        let (first, last) = (self.keys[0], self.keys[self.keys.len() - 1]);
-        (0..first)
-            .chain(self.keys.iter().copied())
-            .chain(last + 1..self.frames)
-            .collect()
+        crate::interpolate::spanning(&self.keys, self.frames)
     }
 
     /// The frames outside the keys' span, as `a..=b` ranges, for a warning.

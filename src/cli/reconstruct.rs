@@ -8,7 +8,7 @@ use super::args::choice;
 use super::{emit, refuse_overwrite};
 use gwo_keys::Result;
 use gwo_keys::bvh;
-use gwo_keys::interpolate::{Interpolation, reconstruct_with};
+use gwo_keys::interpolate::{Interpolation, rebuild_stored};
 use gwo_keys::keyfile::StoredKeys;
 
 #[derive(Debug, Args)]
@@ -46,16 +46,14 @@ pub(crate) fn run(args: ReconstructArgs) -> Result<()> {
     let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
     stored.check_columns(&args.keys, clip.motion.channels())?;
     warn_outside(&stored, &args.keys.display().to_string());
-    let rebuilt = match &stored.channels {
-        // Per-channel keys: each group rebuilt between its own keys.
-        Some(ck) => ck.rebuild(&clip.motion, &clip.skeleton, args.interp),
-        None => reconstruct_with(
-            &clip.motion,
-            &clip.skeleton,
-            &stored.spanning(),
-            args.interp,
-        ),
-    };
+    // Per-channel keys are rebuilt group by group; frames outside the keys' span are kept.
+    let rebuilt = rebuild_stored(
+        &clip.motion,
+        &clip.skeleton,
+        &stored.keys,
+        stored.channels.as_ref(),
+        args.interp,
+    );
     let text = bvh::to_bvh_string(&clip.skeleton, &rebuilt, clip.frame_time);
     emit(args.output.as_ref(), text.as_bytes())
 }

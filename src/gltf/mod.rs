@@ -100,20 +100,17 @@ pub fn playback<'c>(
     channel_keys: Option<&crate::per_channel::ChannelKeys>,
     interp: crate::interpolate::Interpolation,
 ) -> (std::borrow::Cow<'c, Clip>, Vec<usize>) {
-    use crate::interpolate::{Interpolation, reconstruct_with};
     let n = clip.motion.frames();
-    let rebuilt = match channel_keys {
-        Some(ck) => ck.rebuild(&clip.motion, &clip.skeleton, interp),
-        None if interp == Interpolation::Cubic => {
-            let (first, last) = (keys[0], keys[keys.len() - 1]);
-            let spanning: Vec<usize> = (0..first)
-                .chain(keys.iter().copied())
-                .chain(last + 1..n)
-                .collect();
-            reconstruct_with(&clip.motion, &clip.skeleton, &spanning, interp)
-        }
-        None => return (std::borrow::Cow::Borrowed(clip), keys.to_vec()),
-    };
+    if channel_keys.is_none() && interp != crate::interpolate::Interpolation::Cubic {
+        return (std::borrow::Cow::Borrowed(clip), keys.to_vec());
+    }
+    let rebuilt = crate::interpolate::rebuild_stored(
+        &clip.motion,
+        &clip.skeleton,
+        keys,
+        channel_keys,
+        interp,
+    );
     (
         std::borrow::Cow::Owned(clip.with_motion(rebuilt)),
         (0..n).collect(),

@@ -20,7 +20,7 @@ use serde_json::json;
 
 use crate::bvh::Clip;
 use crate::error::Result;
-use crate::interpolate::{Interpolation, reconstruct_with};
+use crate::interpolate::{Interpolation, rebuild_stored, spanning};
 use crate::kinematics;
 use crate::report::Report;
 use crate::units::{Unit, UnitChoice, Units};
@@ -78,16 +78,14 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
     let keys = report.key_indices();
     let n = clip.motion.frames();
     // Frames outside the keys' range (a T-pose lead-in) are kept as they are.
-    let (first, last) = (keys[0], keys[keys.len() - 1]);
-    let spanning: Vec<usize> = (0..first)
-        .chain(keys.iter().copied())
-        .chain(last + 1..n)
-        .collect();
-    let rebuilt = match &report.channel_keys {
-        // Per-channel keys: every group between its own keys, stored as rows.
-        Some(ck) => ck.rebuild(&clip.motion, &clip.skeleton, interp),
-        None => reconstruct_with(&clip.motion, &clip.skeleton, &spanning, interp),
-    };
+    let spanning = spanning(&keys, n);
+    let rebuilt = rebuild_stored(
+        &clip.motion,
+        &clip.skeleton,
+        &keys,
+        report.channel_keys.as_ref(),
+        interp,
+    );
     let units = report_units(clip, report);
     let error_cm: Vec<f64> = clip
         .motion
