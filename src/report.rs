@@ -175,6 +175,25 @@ pub struct Measured {
     pub fitness: f64,
 }
 
+impl Measured {
+    /// E and Emax with the fitness they give (eq. 9) when `stored` of `of`
+    /// are kept (keys of frames, or key points of values). A (numerically)
+    /// zero Emax drops the error term, as in the objective.
+    fn new(objective: &Objective, error: f64, error_max: f64, stored: f64, of: f64) -> Measured {
+        let normalised = if objective.is_linear() {
+            0.0
+        } else {
+            error / error_max
+        };
+        let weight = objective.weight();
+        Measured {
+            error,
+            error_max,
+            fitness: weight * normalised + (1.0 - weight) * stored / of,
+        }
+    }
+}
+
 /// Measures `keys` on the clip's motion by direct interpolation, in the
 /// objective's metric: channels (rebuilt linearly, or by the cubic with
 /// `interp` cubic), or joint positions rebuilt with `interp`.
@@ -202,18 +221,7 @@ pub fn measure(
     } else {
         0.0
     };
-    // The same rule as the objective: a (numerically) zero Emax drops the error term.
-    let normalised = if objective.is_linear() {
-        0.0
-    } else {
-        error / error_max
-    };
-    let weight = objective.weight();
-    Measured {
-        error,
-        error_max,
-        fitness: weight * normalised + (1.0 - weight) * keys.len() as f64 / n as f64,
-    }
+    Measured::new(objective, error, error_max, keys.len() as f64, n as f64)
 }
 
 /// E, Emax and f, the joint-position error and the largest frame error of
@@ -246,22 +254,20 @@ fn measure_per_channel(
     } else {
         0.0
     };
-    let normalised = if objective.is_linear() {
-        0.0
+    // The joint-position figures already hold the largest displacement.
+    let largest = if positions {
+        (pos.max, pos.max_frame)
     } else {
-        error / error_max
+        crate::per_channel::select::largest_frame_error(motion, &rebuilt, skeleton, false)
     };
-    let weight = objective.weight();
-    let fitness = weight * normalised
-        + (1.0 - weight) * keys.key_points() as f64 / (n * motion.channels()) as f64;
-    let largest =
-        crate::per_channel::select::largest_frame_error(motion, &rebuilt, skeleton, positions);
     (
-        Measured {
+        Measured::new(
+            objective,
             error,
             error_max,
-            fitness,
-        },
+            keys.key_points() as f64,
+            (n * motion.channels()) as f64,
+        ),
         pos,
         largest,
     )

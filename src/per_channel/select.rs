@@ -147,24 +147,18 @@ pub(crate) fn largest_frame_error(
     skeleton: &crate::skeleton::Skeleton,
     positions: bool,
 ) -> (f64, usize) {
+    if positions {
+        let e = crate::interpolate::position_error(motion, rebuilt, skeleton);
+        return (e.max, e.max_frame);
+    }
     let mut best = (0.0, 0);
     for (n, (a, b)) in motion.rows().zip(rebuilt.rows()).enumerate() {
-        let e = if positions {
-            let (p, q) = (
-                crate::kinematics::pose(skeleton, a),
-                crate::kinematics::pose(skeleton, b),
-            );
-            p.iter()
-                .zip(&q)
-                .map(|(x, y)| x.distance(*y))
-                .fold(0.0, f64::max)
-        } else {
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y) * (x - y))
-                .sum::<f64>()
-                .sqrt()
-        };
+        let e = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt();
         if e > best.0 {
             best = (e, n);
         }
