@@ -133,15 +133,18 @@ pub fn choose(
             g.keys = k;
         }
     };
+    let error_of = |groups: &[Group]| -> f64 {
+        groups
+            .iter()
+            .zip(&lines)
+            .map(|(g, l)| l.total(&g.keys))
+            .sum()
+    };
     match budget {
         Budget::Price(price) => {
             let paths = solve(price);
             finish(&mut groups, paths);
-            let error = groups
-                .iter()
-                .zip(&lines)
-                .map(|(g, l)| l.total(&g.keys))
-                .sum();
+            let error = error_of(&groups);
             Chosen {
                 keys: ChannelKeys { groups },
                 price,
@@ -197,18 +200,10 @@ pub fn choose(
                 }
             }
             let dual: f64 = below.iter().map(|(_, v)| v).sum::<f64>() - below_price * target as f64;
+            let exact = points(&below) == target;
             finish(&mut groups, below);
-            let exact = ChannelKeys {
-                groups: groups.clone(),
-            }
-            .key_points()
-                == target;
             fill(&mut groups, &lines, target);
-            let error: f64 = groups
-                .iter()
-                .zip(&lines)
-                .map(|(g, l)| l.total(&g.keys))
-                .sum();
+            let error = error_of(&groups);
             Chosen {
                 keys: ChannelKeys { groups },
                 price: below_price,

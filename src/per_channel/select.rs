@@ -46,7 +46,7 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
         .error
     };
     // The keys for one price or budget, polished per group for the cubic.
-    let keys_for = |budget: Budget| -> (ChannelKeys, f64, Option<f64>) {
+    let keys_for = |budget: Budget| -> (ChannelKeys, Option<f64>) {
         let chosen = choose(
             motion,
             skeleton,
@@ -74,12 +74,12 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
             .then_some(chosen.error_bound)
             .flatten()
             .map(|b| b / n as f64);
-        (keys, chosen.price, bound)
+        (keys, bound)
     };
     let mut notes = Vec::new();
     let (keys, bound) = match plan.goal {
         Goal::Count(points) => {
-            let (keys, _, bound) = keys_for(Budget::Points(points));
+            let (keys, bound) = keys_for(Budget::Points(points));
             if keys.key_points() != points {
                 notes.push(format!(
                     "--per-channel: {} key points, not {points}: no key could be added without passing it",
@@ -97,7 +97,7 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
             } else {
                 f64::INFINITY
             };
-            let (keys, _, _) = keys_for(Budget::Price(price));
+            let (keys, _) = keys_for(Budget::Price(price));
             (keys, None)
         }
         Goal::Tolerance(t) => {
@@ -108,13 +108,13 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
             };
             let scale = ends_error().max(1e-300);
             let (mut lo, mut hi) = (scale * 1e-18, scale * 10.0);
-            let (mut best, _, _) = keys_for(Budget::Price(lo));
+            let (mut best, _) = keys_for(Budget::Price(lo));
             if worst(&best) > t {
                 notes.push("--tolerance: even the densest keys found are over it".into());
             }
             for _ in 0..50 {
                 let mid = (lo * hi).sqrt();
-                let (k, _, _) = keys_for(Budget::Price(mid));
+                let (k, _) = keys_for(Budget::Price(mid));
                 if worst(&k) <= t {
                     (lo, best) = (mid, k);
                 } else {
