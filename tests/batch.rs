@@ -9,7 +9,6 @@ use std::time::{Duration, Instant};
 
 use assert_cmd::Command;
 use common::fixture;
-use serde_json::Value;
 
 fn gwo_keys() -> Command {
     Command::cargo_bin("gwo-keys").expect("binary built")
@@ -29,17 +28,6 @@ fn mixed_folder() -> tempfile::TempDir {
     dir
 }
 
-/// JSON Lines without their timings.
-fn records(text: &str) -> Vec<Value> {
-    text.lines()
-        .map(|l| {
-            let mut v: Value = serde_json::from_str(l).unwrap();
-            v.as_object_mut().unwrap().remove("elapsed_ms");
-            v
-        })
-        .collect()
-}
-
 #[test]
 fn folder_gives_good_records_one_error_record_and_exit_3() {
     let dir = mixed_folder();
@@ -56,7 +44,7 @@ fn folder_gives_good_records_one_error_record_and_exit_3() {
         .unwrap();
     assert_eq!(run.status.code(), Some(3));
     let text = std::fs::read_to_string(&out).unwrap();
-    let recs = records(&text);
+    let recs = common::records(&text);
     let files: Vec<String> = recs
         .iter()
         .map(|r| r["file"].as_str().unwrap().to_string())
@@ -91,7 +79,7 @@ fn folder_gives_good_records_one_error_record_and_exit_3() {
     // Each good record is the single-file extract output.
     let single = gwo_keys().args(["extract", &files[4]]).output().unwrap();
     assert_eq!(
-        records(std::str::from_utf8(&single.stdout).unwrap())[0],
+        common::records(std::str::from_utf8(&single.stdout).unwrap())[0],
         recs[4]
     );
     // The summary counts and names the failure, off a terminal too; nothing is left but the output.
@@ -120,7 +108,7 @@ fn output_order_does_not_depend_on_jobs() {
             ])
             .output()
             .unwrap();
-        records(std::str::from_utf8(&out.stdout).unwrap())
+        common::records(std::str::from_utf8(&out.stdout).unwrap())
     };
     assert_eq!(run("1"), run("2"));
 }
@@ -133,7 +121,7 @@ fn shards_partition_the_sorted_list() {
             .args(["extract", "-r", dir.path().to_str().unwrap()])
             .output()
             .unwrap();
-        records(std::str::from_utf8(&out.stdout).unwrap())
+        common::records(std::str::from_utf8(&out.stdout).unwrap())
             .iter()
             .map(|r| r["file"].to_string())
             .collect()
@@ -152,7 +140,7 @@ fn shards_partition_the_sorted_list() {
                 .output()
                 .unwrap();
             union.extend(
-                records(std::str::from_utf8(&out.stdout).unwrap())
+                common::records(std::str::from_utf8(&out.stdout).unwrap())
                     .iter()
                     .map(|r| r["file"].to_string()),
             );
@@ -409,8 +397,8 @@ fn resume_after_a_kill_gives_the_uninterrupted_output() {
     );
     assert!(!partial.exists());
     assert_eq!(
-        records(&std::fs::read_to_string(&out).unwrap()),
-        records(&std::fs::read_to_string(&whole).unwrap())
+        common::records(&std::fs::read_to_string(&out).unwrap()),
+        common::records(&std::fs::read_to_string(&whole).unwrap())
     );
 }
 
@@ -434,5 +422,5 @@ fn sigterm_stops_cleanly_keeping_whole_records() {
     assert_eq!(code, Some(130));
     let text = std::fs::read_to_string(&partial).unwrap();
     assert!(text.ends_with('\n'));
-    assert!(records(&text).len() < 40);
+    assert!(common::records(&text).len() < 40);
 }

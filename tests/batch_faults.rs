@@ -37,19 +37,8 @@ fn strings(args: &[&str]) -> Vec<String> {
     args.iter().map(|s| s.to_string()).collect()
 }
 
-/// JSON Lines without their timings.
-fn records(text: &str) -> Vec<Value> {
-    text.lines()
-        .map(|l| {
-            let mut v: Value = serde_json::from_str(l).unwrap();
-            v.as_object_mut().unwrap().remove("elapsed_ms");
-            v
-        })
-        .collect()
-}
-
 fn read_records(path: &Path) -> Vec<Value> {
-    records(&std::fs::read_to_string(path).unwrap())
+    common::records(&std::fs::read_to_string(path).unwrap())
 }
 
 fn lines_in(path: &Path) -> usize {
@@ -218,7 +207,7 @@ fn special_files_are_skipped_in_folders_and_fail_when_named_never_hanging() {
         .output()
         .unwrap();
     assert_eq!(run.status.code(), Some(3));
-    let recs = records(std::str::from_utf8(&run.stdout).unwrap());
+    let recs = common::records(std::str::from_utf8(&run.stdout).unwrap());
     let failures: Vec<&str> = recs.iter().filter_map(|r| r["failure"].as_str()).collect();
     assert_eq!(
         failures,
@@ -378,7 +367,7 @@ fn a_full_disk_is_a_clear_error_and_resume_completes_the_records() {
     // Every complete line is a whole record of a clip, in input order.
     let text = std::fs::read_to_string(&partial).unwrap();
     let whole_lines = &text[..text.rfind('\n').map_or(0, |k| k + 1)];
-    let kept = records(whole_lines);
+    let kept = common::records(whole_lines);
     let expected = uninterrupted(dir.path());
     assert!((3..40).contains(&kept.len()), "{} records kept", kept.len());
     assert_eq!(kept, expected[..kept.len()]);
@@ -481,7 +470,7 @@ fn a_second_sigterm_ends_the_run_at_once_keeping_finished_records() {
     );
     let text = std::fs::read_to_string(&partial).unwrap();
     assert!(text.ends_with('\n'));
-    let kept = records(&text);
+    let kept = common::records(&text);
     assert_eq!(kept.len(), 3);
     assert!(kept.iter().all(|r| r.get("failure").is_none()));
 }

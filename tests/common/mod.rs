@@ -163,3 +163,14 @@ pub fn two_joint_skeleton(
         ],
     }
 }
+
+/// JSON Lines records without their timings (`elapsed_ms`), to compare runs.
+pub fn records(text: &str) -> Vec<serde_json::Value> {
+    text.lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            v.as_object_mut().unwrap().remove("elapsed_ms");
+            v
+        })
+        .collect()
+}
