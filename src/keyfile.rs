@@ -90,11 +90,7 @@ impl StoredKeys {
         let Some(ck) = &self.channels else {
             return Ok(());
         };
-        match ck
-            .groups
-            .iter()
-            .find(|g| g.columns.iter().any(|&c| c >= channels))
-        {
+        match ck.group_past(channels) {
             Some(g) => Err(Error::format(
                 path,
                 None,

@@ -65,10 +65,7 @@ pub fn score(clip: &Clip, keys: &StoredKeys, config: &ExtractConfig) -> Result<R
     let (first, last) = (keys.keys[0], keys.keys[keys.keys.len() - 1]);
     let columns = clip.motion.channels();
     if let Some(ck) = &keys.channels
-        && ck
-            .groups
-            .iter()
-            .any(|g| g.columns.iter().any(|&c| c >= columns))
+        && ck.group_past(columns).is_some()
     {
         return Err(crate::error::Error::Config(format!(
             "channel_keys name a column past the clip's {columns} channels"

@@ -81,6 +81,14 @@ impl ChannelKeys {
             .sum()
     }
 
+    /// The first group naming a column a motion of `channels` channels does
+    /// not have (keys read from a file for another clip).
+    pub fn group_past(&self, channels: usize) -> Option<&Group> {
+        self.groups
+            .iter()
+            .find(|g| g.columns.iter().any(|&c| c >= channels))
+    }
+
     /// Every frame that is a key of some group, sorted.
     pub fn union(&self) -> Vec<usize> {
         let mut all: Vec<usize> = self
