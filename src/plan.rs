@@ -174,7 +174,8 @@ impl<'a> Plan<'a> {
         };
         let start = Instant::now();
         let objective = build(gaps.search);
-        let surrogate = if config.method == MethodKind::Optimal {
+        // The exact solver and per-channel keys search no surrogate.
+        let surrogate = if config.method == MethodKind::Optimal || config.per_channel {
             None
         } else {
             // An optimizer's count is reached by greedy moves on the surrogate,
