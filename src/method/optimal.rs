@@ -205,7 +205,10 @@ fn pruned_over(
             .map_init(
                 || costs.work(),
                 |work, a| {
+                    // A carried bound only falls as it is carried: one
+                    // that could not refute as it stands is not carried.
                     if let Some(carry) = &carried[a]
+                        && best[a] + segment_weight * carry.low() > threshold
                         && best[a] + segment_weight * costs.carried(carry, j, work) > threshold
                     {
                         return Verdict::Carried;

@@ -8,8 +8,9 @@ use super::Workspace;
 use super::model::Model;
 use crate::interpolate::Interpolation;
 
-/// Stretches between rebuilt frames at least this long also get the chord bound.
-const CHORD_STRETCH: usize = 8;
+/// Stretches between rebuilt frames at least this long (every one with an
+/// interior frame) also get the chord bound, from the quarters on.
+const CHORD_STRETCH: usize = 2;
 
 impl Model {
     /// The cost of i..j if at most `bound` (summed in frame order, as
@@ -34,15 +35,13 @@ impl Model {
     ) -> Result<f64, f64> {
         let len = j - i;
         let drift = self.rate(i, j, w);
-        let curvature = self.curvature(i, j, w);
+        self.bends(i, j, w);
         // Only the offsets rebuilt so far are read: no need to clear the rest.
         if w.errors.len() < len + 1 {
             w.errors.resize(len + 1, 0.0);
         }
         w.errors[0] = 0.0;
         w.errors[len] = 0.0;
-        self.keep_original(i, 0, w);
-        self.keep_original(j, len, w);
         // Level l rebuilds the offsets len k / 2^l (rounded down) for odd k:
         // the middle first, then the quarters, and so on, until every frame
         // is rebuilt.
@@ -62,7 +61,7 @@ impl Model {
             if parts >= len {
                 break;
             }
-            let low = self.least(i, len, level, drift, curvature, w);
+            let low = self.least(i, len, level, drift, w);
             // Compared with a margin, so rounding cannot refute a segment that fits.
             if low > bound * (1.0 + 1e-9) {
                 return Err(low);
@@ -91,7 +90,6 @@ impl Model {
         len: usize,
         level: u32,
         drift: (DVec3, f64),
-        curvature: f64,
         w: &mut Workspace,
     ) -> f64 {
         let (v, rate) = drift;
@@ -148,10 +146,12 @@ impl Model {
             }
             // The chord bound pays where the continuity bound fades: long
             // stretches, once they are short enough against the segment for
-            // the curvature term to have shrunk (on the halves it beats
-            // continuity about once in fifty, on the dance clip).
+            // the curvature term to have shrunk, and short ones, where it
+            // is all but exact while continuity still allows the whole
+            // body's step (near ties were rebuilt to the last frame without
+            // it). On the halves it cost more time than it saved.
             if level >= 2 && right - left >= CHORD_STRETCH {
-                stretch = stretch.max(self.stretch_bound(i, len, left, right, curvature, w));
+                stretch = stretch.max(self.stretch_bound(i, len, left, right, w));
             }
             total += stretch;
         }

@@ -38,6 +38,11 @@ impl Carry {
     pub fn start(&self) -> usize {
         self.start
     }
+
+    /// The bound itself: what it carries to a later end can only be less.
+    pub fn low(&self) -> f64 {
+        self.root * self.root
+    }
 }
 
 /// Per joint, the longest local translation over every frame: the bone

@@ -2,21 +2,26 @@
 //! (chords), computed from prefix sums in O(points) instead of by rebuilding
 //! frames.
 //!
+//! Write P for a point's original positions over a stretch of frames, R for
+//! the rebuilt ones and Q for the chord between R at the stretch's ends.
+//! R - Q vanishes at both ends, so |R(t) - Q(t)| <= t (1 - t) / 2 sup |R''|.
 //! - **Roots, exactly.** A root joint's rebuilt position is its lerped
-//!   translation, so its error at every interior frame is its distance from
-//!   the chord between its places at the two keys: the roots' share of the
-//!   cost is a prefix-sum cost, as for channels.
-//! - **Every other point, bounded.** Write P for their original positions
-//!   over a stretch of frames (all stacked), R for the rebuilt ones and Q for
-//!   the chord between R at the stretch's ends. R - Q vanishes at both ends,
-//!   so |R(t) - Q(t)| <= t (1 - t) / 2 sup |R''|. Forward kinematics bounds
-//!   R'': with W a joint's turn over the segment (the sum of its Euler angle
-//!   changes, or the slerp arc) and Omega the sum of W along the chain from
-//!   the root, a world rotation's second derivative is at most 1.5 Omega^2,
-//!   so a point's is at most the sum over its chain of 1.5 Omega^2 |offset|
-//!   plus 2 Omega |offset change|. On a stretch of h of the segment's L frames
-//!   the bound shrinks by (h / L)^2. By Minkowski's inequality over all
-//!   frames and points, |P - R| >= |P - Q| - |R - Q|.
+//!   translation, so R = Q (up to rounding) and its share of the cost is a
+//!   prefix-sum cost, as for channels.
+//! - **Every other point, bounded.** Forward kinematics bounds R'': with W
+//!   a joint's turn over the segment (the sum of its Euler angle changes, or
+//!   the slerp arc) and Omega the sum of W along the chain from the root, a
+//!   world rotation's second derivative is at most 1.5 Omega^2, so a point's
+//!   is at most the sum over its chain of 1.5 Omega^2 |offset| plus
+//!   2 Omega |offset change| (its bend, [`Model::bends`]). On a stretch of h
+//!   of the segment's L frames the bound shrinks by (h / L)^2.
+//!
+//! By Minkowski's inequality over the stretch's frames, point by point,
+//! |P - R| >= |P - Q| - |R - Q| ([`super::lines`]). Point by point rather
+//! than all points stacked, because the bends are uneven: a hand's chain
+//! turns far more than the spine's, and stacked, the hands' deviation would
+//! swallow what the spine's chord shows (on the shared clips the bound before
+//! any frame is rebuilt rose 3 to 10 times).
 //!
 //! Before any frame is rebuilt the stretch is the whole segment and Q the
 //! chord between the key poses; once some frames are rebuilt, the stretches
@@ -25,23 +30,22 @@
 use glam::DVec3;
 
 use super::Workspace;
+use super::lines::{Lines, Stretch};
 use super::model::Model;
 use crate::interpolate::Interpolation;
 use crate::motion::Motion;
 use crate::segment::SegmentCosts;
 
-/// Prefix sums of the original world points, roots and the rest apart.
+/// Prefix sums of the original world points: all of them stacked, for the
+/// estimate, and point by point, for the bounds.
 #[derive(Debug)]
 pub(super) struct Chord {
+    /// The roots' and the other points' stacked sums (the surrogate's estimate).
     roots: SegmentCosts,
     limbs: SegmentCosts,
-    /// Indices (into a pose) of every point but the roots.
-    limb_points: Vec<usize>,
+    /// Every point's own sums.
+    lines: Lines,
 }
-
-/// Relative margin for the rounding of the expanded prefix-sum form: it
-/// loses about 1e-16 of the interior's energy per operation.
-const ENERGY_MARGIN: f64 = 1e-11;
 
 impl Chord {
     /// The chord tables of `poses` (`points` per frame); `roots` are the root joints' indices.
@@ -60,33 +64,8 @@ impl Chord {
         Chord {
             roots: table(roots),
             limbs: table(&limb_points),
-            limb_points,
+            lines: Lines::new(poses, points, frames),
         }
-    }
-
-    /// Width of a centred row of limb points.
-    pub(super) fn limb_width(&self) -> usize {
-        self.limbs.width()
-    }
-
-    /// The roots' exact share of the cost of the frames strictly between
-    /// `a` and `b` (offsets into segment i..j of `len` frames): their
-    /// distance from the chord of the whole segment.
-    fn roots_between(&self, i: usize, len: usize, a: usize, b: usize, w: &mut Workspace) -> f64 {
-        if b - a < 2 {
-            return 0.0;
-        }
-        let j = i + len;
-        if a == 0 && b == len {
-            return self.roots.cost(i, j);
-        }
-        let width = self.roots.width();
-        w.row.clear();
-        w.row.resize(2 * width, 0.0);
-        let (ca, cb) = w.row.split_at_mut(width);
-        self.roots.lerp_centred(i, j, a as f64 / len as f64, ca);
-        self.roots.lerp_centred(i, j, b as f64 / len as f64, cb);
-        self.roots.cost_against(i + a, i + b, ca, cb)
     }
 }
 
@@ -103,101 +82,86 @@ impl Model {
         self.chord.roots.cost(i, j) + self.chord.limbs.cost(i, j)
     }
 
-    /// [`Self::chord_estimate`] and [`Self::chord_bound`] together, from
-    /// one look-up of the prefix sums.
+    /// An estimate of the cost of segment i..j (every point along its
+    /// chord, summed point by point, so not [`Self::chord_estimate`] to
+    /// the bit) and [`Self::chord_bound`], together.
     pub(super) fn chord_estimate_and_bound(
         &self,
         i: usize,
         j: usize,
         w: &mut Workspace,
     ) -> (f64, f64) {
-        let chord = &self.chord;
-        let (roots, limbs) = (chord.roots.cost(i, j), chord.limbs.cost(i, j));
-        let low_roots = (roots - ENERGY_MARGIN * chord.roots.interior_energy(i, j)).max(0.0);
-        let low_limbs = (limbs - ENERGY_MARGIN * chord.limbs.interior_energy(i, j)).max(0.0);
+        self.bends(i, j, w);
+        let lines = &self.chord.lines;
         let len = j - i;
-        let curvature = self.curvature(i, j, w);
-        let low =
-            (low_roots + minkowski(low_limbs, curvature * stretch_factor(len, len))) * (1.0 - 1e-9);
-        (roots + limbs, low)
+        let stretch = self.stretch(i, 0, len, len);
+        lines.bound(stretch, lines.frame(i), lines.frame(j), &w.bends)
+    }
+
+    /// The stretch of offsets a..b of segment i..i+len for [`Lines::bound`]:
+    /// how far the rebuild can stray from the line between its ends there.
+    fn stretch(&self, i: usize, a: usize, b: usize, len: usize) -> Stretch {
+        Stretch {
+            s: i + a,
+            e: i + b,
+            scale: stretch_factor(b - a, len).sqrt(),
+            // Rounding puts a rebuilt point (a root's lerp too) up to
+            // `slack` off where exact arithmetic would.
+            floor: self.slack * ((b - a - 1) as f64).sqrt(),
+        }
     }
 
     /// The lower bound on the cost of the frames strictly between offsets
-    /// `a` and `b` of segment i..j (`len` frames), whose rebuilt limb points
-    /// (centred) are stored in `w.rebuilt`; `curvature` is
-    /// [`Self::curvature`] of the segment.
+    /// `a` and `b` of segment i..i+len, whose rebuilt points (centred) are
+    /// stored in `w.rebuilt` (the keys' are the original ones), with the
+    /// segment's bends in `w.bends` ([`Self::bends`]).
     pub(super) fn stretch_bound(
         &self,
         i: usize,
         len: usize,
         a: usize,
         b: usize,
-        curvature: f64,
-        w: &mut Workspace,
+        w: &Workspace,
     ) -> f64 {
         if b - a < 2 {
             return 0.0;
         }
-        let chord = &self.chord;
-        let width = chord.limb_width();
-        let roots = chord.roots_between(i, len, a, b, w);
-        let (ra, rb) = (
-            &w.rebuilt[a * width..(a + 1) * width],
-            &w.rebuilt[b * width..(b + 1) * width],
-        );
-        let limbs = chord.limbs.cost_against(i + a, i + b, ra, rb);
-        let energy =
-            chord.limbs.interior_energy(i + a, i + b) + chord.roots.interior_energy(i + a, i + b);
-        let limbs = (limbs - ENERGY_MARGIN * energy).max(0.0);
-        let roots = (roots - ENERGY_MARGIN * energy).max(0.0);
-        (roots + minkowski(limbs, curvature * stretch_factor(b - a, len))) * (1.0 - 1e-9)
-    }
-
-    /// Writes frame `n`'s rebuilt limb points (from the workspace's last
-    /// rebuilt pose) in the chord table's centred coordinates at `offset`.
-    pub(super) fn keep_rebuilt(&self, offset: usize, w: &mut Workspace) {
-        let chord = &self.chord;
-        let width = chord.limb_width();
-        w.row.clear();
-        for &p in &chord.limb_points {
-            let v = if p < self.joints {
-                w.pos[p]
+        let lines = &self.chord.lines;
+        let row = 3 * lines.width();
+        let pose = |offset: usize| {
+            if offset == 0 || offset == len {
+                lines.frame(i + offset)
             } else {
-                let (k, end) = self.end_sites[p - self.joints];
-                w.pos[k] + w.rot[k] * end
-            };
-            w.row.extend(v.to_array());
-        }
-        let start = offset * width;
-        if w.rebuilt.len() < start + width {
-            w.rebuilt.resize(start + width, 0.0);
-        }
-        let (row, rebuilt) = (&w.row, &mut w.rebuilt[start..start + width]);
-        chord.limbs.centre(row, rebuilt);
+                &w.rebuilt[offset * row..(offset + 1) * row]
+            }
+        };
+        lines
+            .bound(self.stretch(i, a, b, len), pose(a), pose(b), &w.bends)
+            .1
     }
 
-    /// Stores the original limb points of frame `n` (a key, which the
-    /// rebuild reproduces) at `offset`.
-    pub(super) fn keep_original(&self, n: usize, offset: usize, w: &mut Workspace) {
-        let chord = &self.chord;
-        let width = chord.limb_width();
-        w.row.clear();
-        for &p in &chord.limb_points {
-            w.row.extend(self.poses[n * self.points + p].to_array());
+    /// Writes the workspace's last rebuilt pose, centred, at `offset`.
+    pub(super) fn keep_rebuilt(&self, offset: usize, w: &mut Workspace) {
+        let lines = &self.chord.lines;
+        let row = 3 * lines.width();
+        if w.rebuilt.len() < (offset + 1) * row {
+            w.rebuilt.resize((offset + 1) * row, 0.0);
         }
-        let start = offset * width;
-        if w.rebuilt.len() < start + width {
-            w.rebuilt.resize(start + width, 0.0);
-        }
-        let (row, rebuilt) = (&w.row, &mut w.rebuilt[start..start + width]);
-        chord.limbs.centre(row, rebuilt);
+        let (pos, rot) = (&w.pos, &w.rot);
+        let points = pos
+            .iter()
+            .copied()
+            .chain(self.end_sites.iter().map(|&(k, end)| pos[k] + rot[k] * end));
+        lines.centre(points, &mut w.rebuilt[offset * row..(offset + 1) * row]);
     }
 
-    /// The sum over points of the squared bound on |R''| for segment i..j
-    /// (t running from 0 to 1 over the segment).
-    pub(super) fn curvature(&self, i: usize, j: usize, w: &mut Workspace) -> f64 {
+    /// Per point, the bound on |R''| for segment i..j (t running from 0 to
+    /// 1 over the segment), written to `w.bends` (0 for a root, which is lerped).
+    pub(super) fn bends(&self, i: usize, j: usize, w: &mut Workspace) {
         let joints = self.joints;
-        let mut total = 0.0;
+        w.bends.clear();
+        w.bends.resize(self.chord.lines.width(), 0.0);
+        let mut end_site = joints;
         // Per joint: (bound on |p''|, Omega), parents before children.
         let chain = &mut w.drift;
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
@@ -233,13 +197,13 @@ impl Model {
                 }
             };
             chain[k] = (bend, omega);
-            total += bend * bend;
+            w.bends[k] = bend * (1.0 + 1e-9);
             if let Some(e) = joint.end_site {
                 let end = bend + 1.5 * omega * omega * DVec3::from_array(e).length();
-                total += end * end;
+                w.bends[end_site] = end * (1.0 + 1e-9);
+                end_site += 1;
             }
         }
-        total * (1.0 + 1e-9)
     }
 }
 
@@ -249,10 +213,4 @@ impl Model {
 fn stretch_factor(h: usize, len: usize) -> f64 {
     let (h, len) = (h as f64, len as f64);
     (h.powi(5) - h) / 120.0 / len.powi(4)
-}
-
-/// The Minkowski bound (|P - Q| - |R - Q|)^2, 0 when negative.
-fn minkowski(chord: f64, deviation: f64) -> f64 {
-    let gap = chord.sqrt() - deviation.sqrt();
-    if gap > 0.0 { gap * gap } else { 0.0 }
 }

@@ -19,6 +19,7 @@
 mod bound;
 mod carry;
 mod chord;
+mod lines;
 mod model;
 mod trig;
 
@@ -367,10 +368,11 @@ pub struct Workspace {
     lows: Vec<f64>,
     /// Per joint: bounds on how far its world position and rotation move per frame.
     drift: Vec<(f64, f64)>,
-    /// Rebuilt limb points of the frames rebuilt so far (centred, by offset), for the chord bound.
+    /// Rebuilt points of the frames rebuilt so far (centred, by offset, in
+    /// the layout of the chord's per-point sums), for the chord bound.
     rebuilt: Vec<f64>,
-    /// Scratch row.
-    row: Vec<f64>,
+    /// Per point, the bound on its rebuilt path's second derivative over the segment.
+    bends: Vec<f64>,
     /// Half Euler angles of the frame being rebuilt, and their sines and cosines.
     half: Vec<f64>,
     sines: Vec<f64>,

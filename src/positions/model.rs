@@ -172,7 +172,7 @@ impl Model {
             lows: Vec::new(),
             drift: vec![(0.0, 0.0); self.joints],
             rebuilt: Vec::new(),
-            row: Vec::new(),
+            bends: Vec::new(),
             half: Vec::new(),
             sines: Vec::new(),
             cosines: Vec::new(),
