@@ -30,7 +30,7 @@
 use glam::DVec3;
 
 use super::Workspace;
-use super::lines::{Lines, Stretch};
+use super::lines::{LineBound, Lines, Stretch};
 use super::model::Model;
 use crate::interpolate::Interpolation;
 use crate::motion::Motion;
@@ -45,6 +45,8 @@ pub(super) struct Chord {
     limbs: SegmentCosts,
     /// Every point's own sums.
     lines: Lines,
+    /// The roots' indices in a pose.
+    root_points: Vec<usize>,
 }
 
 impl Chord {
@@ -65,6 +67,7 @@ impl Chord {
             roots: table(roots),
             limbs: table(&limb_points),
             lines: Lines::new(poses, points, frames),
+            root_points: roots.to_vec(),
         }
     }
 }
@@ -73,7 +76,7 @@ impl Model {
     /// A lower bound on the cost of segment i..j before any frame is
     /// rebuilt, with margins for rounding.
     pub(super) fn chord_bound(&self, i: usize, j: usize, w: &mut Workspace) -> f64 {
-        self.chord_estimate_and_bound(i, j, w).1
+        self.segment_chord(i, j, w).low
     }
 
     /// The cost of segment i..j were every point to move along the chord:
@@ -91,11 +94,28 @@ impl Model {
         j: usize,
         w: &mut Workspace,
     ) -> (f64, f64) {
+        let chord = self.segment_chord(i, j, w);
+        (chord.estimate, chord.low)
+    }
+
+    /// What the chord between the key poses shows of segment i..j, point by point.
+    pub(super) fn segment_chord(&self, i: usize, j: usize, w: &mut Workspace) -> LineBound {
         self.bends(i, j, w);
         let lines = &self.chord.lines;
-        let len = j - i;
-        let stretch = self.stretch(i, 0, len, len);
+        let stretch = self.stretch(i, 0, j - i, j - i);
         lines.bound(stretch, lines.frame(i), lines.frame(j), &w.bends)
+    }
+
+    /// Whether some root's share of the cost of i..j is above `most`: a
+    /// root is lerped, so its share is its distance from its chord, exactly
+    /// and without a bend to compute.
+    pub(super) fn root_exceeds(&self, i: usize, j: usize, most: f64) -> bool {
+        let lines = &self.chord.lines;
+        let (from, to) = (lines.frame(i), lines.frame(j));
+        self.chord
+            .root_points
+            .iter()
+            .any(|&p| lines.point_residual(p, i, j, from, to) > most)
     }
 
     /// The stretch of offsets a..b of segment i..i+len for [`Lines::bound`]:
@@ -137,7 +157,7 @@ impl Model {
         };
         lines
             .bound(self.stretch(i, a, b, len), pose(a), pose(b), &w.bends)
-            .1
+            .low
     }
 
     /// Writes the workspace's last rebuilt pose, centred, at `offset`.

@@ -41,6 +41,17 @@ pub(super) struct Lines {
     avx2: bool,
 }
 
+/// What [`Lines::bound`] finds over a stretch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct LineBound {
+    /// The points' summed squared distances from their lines.
+    pub(super) estimate: f64,
+    /// The lower bound on the rebuild's cost over the stretch, summed over points.
+    pub(super) low: f64,
+    /// The largest one point's share of `low`.
+    pub(super) largest: f64,
+}
+
 /// A stretch of frames s..e of a segment of `len`, for [`Lines::bound`].
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Stretch {
@@ -129,7 +140,7 @@ impl Lines {
         from: &[f64],
         to: &[f64],
         bends: &[f64],
-    ) -> (f64, f64) {
+    ) -> LineBound {
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
             // SAFETY: `avx2` is true only when the CPU was detected to support AVX2.
@@ -149,7 +160,7 @@ impl Lines {
         from: &[f64],
         to: &[f64],
         bends: &[f64],
-    ) -> (f64, f64) {
+    ) -> LineBound {
         use std::arch::x86_64::*;
         let c = self.constants(stretch);
         let width = self.width;
@@ -162,7 +173,7 @@ impl Lines {
             let diff = |at: usize| _mm256_sub_pd(load(hi, at), load(lo, at));
             let splat = _mm256_set1_pd;
             let zero = _mm256_setzero_pd();
-            let (mut estimate, mut low) = (zero, zero);
+            let (mut estimate, mut low, mut largest) = (zero, zero, zero);
             for p in (0..width).step_by(LANES) {
                 let (x, y, z) = (p, width + p, 2 * width + p);
                 let (ux, uy, uz) = (diff(x), diff(y), diff(z));
@@ -209,16 +220,63 @@ impl Lines {
                     splat(stretch.floor),
                 );
                 let gap = _mm256_max_pd(_mm256_sub_pd(_mm256_sqrt_pd(kept), reach), zero);
+                let share = _mm256_mul_pd(gap, gap);
                 estimate = _mm256_add_pd(estimate, residual);
-                low = _mm256_add_pd(low, _mm256_mul_pd(gap, gap));
+                low = _mm256_add_pd(low, share);
+                largest = _mm256_max_pd(largest, share);
             }
             let lanes = |v: __m256d| {
                 let mut out = [0.0; LANES];
                 _mm256_storeu_pd(out.as_mut_ptr(), v);
                 out
             };
-            (total(lanes(estimate)), total(lanes(low)) * (1.0 - 1e-9))
+            LineBound {
+                estimate: total(lanes(estimate)),
+                low: total(lanes(low)) * (1.0 - 1e-9),
+                largest: most(lanes(largest)) * (1.0 - 1e-9),
+            }
         }
+    }
+
+    /// Point p's squared distance from the line from `from` to `to`
+    /// (centred, in the rows' layout) summed over the interior of s..e,
+    /// less its rounding margin: its exact share of the cost when the
+    /// rebuild keeps it on that line (a root, which is lerped).
+    pub(super) fn point_residual(
+        &self,
+        p: usize,
+        s: usize,
+        e: usize,
+        from: &[f64],
+        to: &[f64],
+    ) -> f64 {
+        let stretch = Stretch {
+            s,
+            e,
+            scale: 0.0,
+            floor: 0.0,
+        };
+        let c = self.constants(stretch);
+        let width = self.width;
+        let (lo, hi, first, last) = self.ends(stretch);
+        let axis = |k: usize| k * width + p;
+        let mut au = 0.0;
+        let mut dw = 0.0;
+        let (mut aa, mut ad, mut dd) = (0.0, 0.0, 0.0);
+        for k in 0..3 {
+            let u = hi[axis(k)] - lo[axis(k)];
+            let w = (hi[axis(3 + k)] - lo[axis(3 + k)]) - u * c.start;
+            let (a, d) = (from[axis(k)], to[axis(k)] - from[axis(k)]);
+            au += a * u;
+            dw += d * w;
+            aa += a * a;
+            ad += a * d;
+            dd += d * d;
+        }
+        let line = (c.inner * aa + 2.0 * c.s1 * ad) + c.s2 * dd;
+        let residual = ((hi[axis(6)] - lo[axis(6)]) - 2.0 * (au + dw * c.per)) + line;
+        let energy = last[axis(6)] - first[axis(6)];
+        (residual - ENERGY_MARGIN * energy).max(0.0) * (1.0 - 1e-9)
     }
 
     /// The prefix rows a stretch reads: its interior's ends (s + 1 and e)
@@ -245,12 +303,13 @@ impl Lines {
     }
 
     /// [`Self::bound`] one point at a time, four running sums.
-    fn bound_lanes(&self, stretch: Stretch, from: &[f64], to: &[f64], bends: &[f64]) -> (f64, f64) {
+    fn bound_lanes(&self, stretch: Stretch, from: &[f64], to: &[f64], bends: &[f64]) -> LineBound {
         let c = self.constants(stretch);
         let width = self.width;
         let (lo, hi, first, last) = self.ends(stretch);
         let mut estimate = [0.0; LANES];
         let mut low = [0.0; LANES];
+        let mut largest = [0.0f64; LANES];
         for base in (0..width).step_by(LANES) {
             for l in 0..LANES {
                 let p = base + l;
@@ -275,11 +334,17 @@ impl Lines {
                 let kept = (residual - ENERGY_MARGIN * energy).max(0.0);
                 let reach = bends[p] * stretch.scale + stretch.floor;
                 let gap = (kept.sqrt() - reach).max(0.0);
+                let share = gap * gap;
                 estimate[l] += residual;
-                low[l] += gap * gap;
+                low[l] += share;
+                largest[l] = largest[l].max(share);
             }
         }
-        (total(estimate), total(low) * (1.0 - 1e-9))
+        LineBound {
+            estimate: total(estimate),
+            low: total(low) * (1.0 - 1e-9),
+            largest: most(largest) * (1.0 - 1e-9),
+        }
     }
 }
 
@@ -290,6 +355,11 @@ struct Constants {
     s1: f64,
     s2: f64,
     start: f64,
+}
+
+/// The largest of the lanes.
+fn most(x: [f64; LANES]) -> f64 {
+    x.iter().fold(0.0, |m, v| m.max(*v))
 }
 
 /// The lanes' running sums, added in lane order.
@@ -355,10 +425,20 @@ mod tests {
                 scale: 0.0,
                 floor: 0.0,
             };
-            let (estimate, low) = lines.bound(exact, &from, &to, &vec![0.0; width]);
+            let chord = lines.bound(exact, &from, &to, &vec![0.0; width]);
             // The SIMD path (where the CPU has it) and the portable one agree to the bit.
             let portable = lines.bound_lanes(exact, &from, &to, &vec![0.0; width]);
-            assert_eq!((estimate, low), portable, "{s}..{e}");
+            assert_eq!(chord, portable, "{s}..{e}");
+            let (estimate, low) = (chord.estimate, chord.low);
+            for (p, &sum) in per_point.iter().enumerate() {
+                let one = lines.point_residual(p, s, e, &from, &to);
+                assert!(
+                    one <= sum && one >= sum * (1.0 - 1e-8) - 1e-6,
+                    "{p} {s}..{e}"
+                );
+            }
+            let largest = per_point.iter().fold(0.0f64, |m, v| m.max(*v));
+            assert!(chord.largest <= largest && chord.largest >= largest * (1.0 - 1e-8) - 1e-6);
             assert!(
                 (estimate - direct).abs() <= 1e-9 * direct,
                 "{s}..{e}: {estimate} vs {direct}"
@@ -375,8 +455,8 @@ mod tests {
                 scale: 1.0,
                 ..exact
             };
-            let (_, lower) = lines.bound(loose, &from, &to, &bends);
-            assert_eq!(lower, lines.bound_lanes(loose, &from, &to, &bends).1);
+            let lower = lines.bound(loose, &from, &to, &bends).low;
+            assert_eq!(lower, lines.bound_lanes(loose, &from, &to, &bends).low);
             let expected: f64 =
                 per_point[1..].iter().sum::<f64>() + (per_point[0].sqrt() - 1.0).max(0.0).powi(2);
             assert!(

@@ -251,12 +251,15 @@ impl PositionCosts {
             return None;
         }
         let len = j - i;
-        // Every frame within the tolerance keeps the segment's cost within
-        // (interior frames) x points x tolerance^2, so a chord lower bound
-        // above that refutes the segment without rebuilding a frame.
+        // Every frame within the tolerance keeps each point's share of the
+        // segment's cost within (interior frames) x tolerance^2, so one
+        // point's chord lower bound above that refutes the segment without
+        // rebuilding a frame.
         if len > self.gap {
-            let most = (len - 1) as f64 * self.model.points as f64 * tolerance * tolerance;
-            if self.model.chord_bound(i, j, work) > most * (1.0 + 1e-9) {
+            let most = (len - 1) as f64 * tolerance * tolerance * (1.0 + 1e-9);
+            if self.model.root_exceeds(i, j, most)
+                || self.model.segment_chord(i, j, work).largest > most
+            {
                 return None;
             }
         }
