@@ -1,6 +1,7 @@
-//! The continuity bound that lets a long segment be refuted after a few
-//! rebuilt frames: how far a frame's error can change from one frame to the
-//! next, from the original points' steps and the rebuilt pose's drift.
+//! A segment's cost evaluated only as far as it can still fit a bound:
+//! frames rebuilt coarse to fine, the rest bounded below stretch by stretch
+//! by their chords and, on the shortest stretches, by how far a frame's
+//! error can change from one frame to the next.
 
 use glam::DVec3;
 
@@ -8,24 +9,33 @@ use super::Workspace;
 use super::model::Model;
 use crate::interpolate::Interpolation;
 
-/// Stretches between rebuilt frames at least this long (every one with an
-/// interior frame) also get the chord bound, from the quarters on.
-const CHORD_STRETCH: usize = 2;
+/// Stretches between rebuilt frames shorter than this also get the
+/// continuity bound. On longer ones the chord bound all but always wins
+/// (the continuity bound allows every frame the whole body's step), and
+/// walking their frames cost more than it refuted: on the CMU jump-and-turn
+/// and the boxing clip the exact solve took 4.9 and 4.8 s with continuity
+/// on stretches under 16 frames, 4.7 and 4.4 s under 4, 5.1 and 4.8 s
+/// with none.
+const CONTINUITY_STRETCH: usize = 4;
 
 impl Model {
     /// The cost of i..j if at most `bound` (summed in frame order, as
     /// [`Self::segment`]), else `Err` with a lower bound on it above `bound`.
     ///
-    /// Write D(n) for the length of frame n's error vector E(n) (all points'
-    /// displacements stacked), so the cost is the sum of D(n)^2. From one
-    /// frame to the next, |D(n+1) - D(n)| <= |E(n+1) - E(n)|, which is at
-    /// most the original points' move relative to the first root
-    /// (`relative_steps`), plus sqrt(points) times the gap between that
+    /// Frames are rebuilt at the middle, then the quarters, and so on. From
+    /// the quarters on, after each level the frames not rebuilt yet are
+    /// bounded stretch by stretch: by the chord between the stretch's
+    /// rebuilt ends ([`Self::stretch_bound`], nearly exact once stretches
+    /// are short against the segment), and on the shortest stretches also
+    /// by continuity. Write D(n) for the length of frame n's error vector
+    /// E(n) (all points' displacements stacked), so the cost is the sum of
+    /// D(n)^2. From one frame to the next, |D(n+1) - D(n)| <= |E(n+1) - E(n)|,
+    /// which is at most the original points' move relative to the first
+    /// root (`relative_steps`), plus sqrt(points) times the gap between that
     /// root's move and its lerped move v, plus the rebuilt points' drift
-    /// from v (see [`Self::rate`]). Frames are rebuilt at the middle, then the quarters,
-    /// and so on; after each level every frame not rebuilt yet gets the lower
-    /// bound max(0, D(s) - that distance) from its two nearest rebuilt frames
-    /// s, and the sum of exact and bounded terms is compared with `bound`.
+    /// from v (see [`Self::rate`]); so a frame not rebuilt has D at least
+    /// max(0, D(s) - that distance) from its two nearest rebuilt frames s.
+    /// The sum of exact and bounded terms is compared with `bound`.
     pub(super) fn bounded_segment(
         &self,
         i: usize,
@@ -61,6 +71,12 @@ impl Model {
             if parts >= len {
                 break;
             }
+            // The middle alone refutes too seldom to pay for its bound:
+            // bounds start from the quarters.
+            if level == 1 {
+                level += 1;
+                continue;
+            }
             let low = self.least(i, len, level, drift, w);
             // Compared with a margin, so rounding cannot refute a segment that fits.
             if low > bound * (1.0 + 1e-9) {
@@ -77,10 +93,10 @@ impl Model {
     }
 
     /// A lower bound on the cost of segment i..i+len with the frames at
-    /// every multiple of `stride` rebuilt (`errors[offset]`): the sum of
-    /// their squared errors and, over each stretch between them, the larger
-    /// of two lower bounds: the squared continuity bound from the stretch's
-    /// two ends, and the chord bound ([`Self::stretch_bound`]). The whole
+    /// the offsets of `level` rebuilt (`errors[offset]`): the sum of their
+    /// squared errors and, over each stretch between them, the chord bound
+    /// ([`Self::stretch_bound`]), or on the shortest stretches the larger
+    /// of it and the continuity bound ([`Self::continuity`]). The whole
     /// bound is summed, not only as far as a limit, because a refuted
     /// segment's bound is carried to its longer neighbours (see
     /// [`super::carry`]), and the larger it is the longer it lasts.
@@ -89,6 +105,38 @@ impl Model {
         i: usize,
         len: usize,
         level: u32,
+        drift: (DVec3, f64),
+        w: &mut Workspace,
+    ) -> f64 {
+        let mut total = 0.0;
+        for k in 0..1usize << level {
+            let (left, right) = (at(len, k, level), at(len, k + 1, level));
+            if right == left {
+                continue;
+            }
+            if right < len {
+                total += w.errors[right];
+            }
+            let mut stretch = self.stretch_bound(i, len, left, right, w);
+            if right - left < CONTINUITY_STRETCH {
+                let ends = (w.errors[left].sqrt(), w.errors[right].sqrt());
+                stretch = stretch.max(self.continuity(i, left, right, ends, drift, w));
+            }
+            total += stretch;
+        }
+        total
+    }
+
+    /// The continuity bound on the summed squared errors of the frames
+    /// strictly between offsets `left` and `right` of the segment from i,
+    /// whose errors have lengths `ends`: each frame's D is at least an end's
+    /// D less the steps between them (see [`Self::bounded_segment`]).
+    fn continuity(
+        &self,
+        i: usize,
+        left: usize,
+        right: usize,
+        ends: (f64, f64),
         drift: (DVec3, f64),
         w: &mut Workspace,
     ) -> f64 {
@@ -104,58 +152,35 @@ impl Model {
                 * (1.0 + 1e-9)
                 + self.slack
         };
-        let mut total = 0.0;
-        for k in 0..1usize << level {
-            let (left, right) = (at(len, k, level), at(len, k + 1, level));
-            if right == left {
-                continue;
+        // The bound from the left falls with m and the one from the right
+        // rises, so each is positive on one stretch at its own end.
+        let lows = &mut w.lows;
+        lows.clear();
+        let mut stretch = 0.0;
+        let mut reach = ends.0;
+        let mut m = left + 1;
+        while m < right {
+            reach -= step(m - 1);
+            if reach <= 0.0 {
+                break;
             }
-            let errors = &w.errors;
-            let (da, db) = (errors[left].sqrt(), errors[right].sqrt());
-            // The bound from the left falls with m and the one from the right
-            // rises, so each is positive on one stretch at its own end.
-            let lows = &mut w.lows;
-            lows.clear();
-            let mut stretch = 0.0;
-            let mut reach = da;
-            let mut m = left + 1;
-            while m < right {
-                reach -= step(m - 1);
-                if reach <= 0.0 {
-                    break;
-                }
-                lows.push(reach);
-                m += 1;
-            }
-            let mut reach = db;
-            let mut back = right;
-            while back > left + 1 {
-                reach -= step(back - 1);
-                back -= 1;
-                if reach <= 0.0 {
-                    break;
-                }
-                match lows.get_mut(back - left - 1) {
-                    Some(low) => *low = low.max(reach),
-                    None => stretch += reach * reach,
-                }
-            }
-            stretch += lows.iter().map(|l| l * l).sum::<f64>();
-            if right < len {
-                total += errors[right];
-            }
-            // The chord bound pays where the continuity bound fades: long
-            // stretches, once they are short enough against the segment for
-            // the curvature term to have shrunk, and short ones, where it
-            // is all but exact while continuity still allows the whole
-            // body's step (near ties were rebuilt to the last frame without
-            // it). On the halves it cost more time than it saved.
-            if level >= 2 && right - left >= CHORD_STRETCH {
-                stretch = stretch.max(self.stretch_bound(i, len, left, right, w));
-            }
-            total += stretch;
+            lows.push(reach);
+            m += 1;
         }
-        total
+        let mut reach = ends.1;
+        let mut back = right;
+        while back > left + 1 {
+            reach -= step(back - 1);
+            back -= 1;
+            if reach <= 0.0 {
+                break;
+            }
+            match lows.get_mut(back - left - 1) {
+                Some(low) => *low = low.max(reach),
+                None => stretch += reach * reach,
+            }
+        }
+        stretch + lows.iter().map(|l| l * l).sum::<f64>()
     }
 
     /// The rebuilt pose's motion between keys i and j, relative to the
