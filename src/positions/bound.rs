@@ -6,6 +6,7 @@
 use glam::DVec3;
 
 use super::Workspace;
+use super::batch::LANES;
 use super::model::Model;
 use crate::interpolate::Interpolation;
 
@@ -55,6 +56,9 @@ impl Model {
         // Level l rebuilds the offsets len k / 2^l (rounded down) for odd k:
         // the middle first, then the quarters, and so on, until every frame
         // is rebuilt.
+        // Frames are rebuilt four at a time ([`Model::rebuild_batch`]).
+        let mut pending = [0usize; LANES];
+        let mut waiting = 0;
         let mut level = 1;
         loop {
             let parts = 1usize << level;
@@ -64,18 +68,26 @@ impl Model {
                 if offset == at(len, k - 1, level) || offset == at(len, k + 1, level) {
                     continue;
                 }
-                let e = self.frame_error(i, j, i + offset, w);
-                w.errors[offset] = e;
-                self.keep_rebuilt(offset, w);
+                pending[waiting] = offset;
+                waiting += 1;
+                if waiting == LANES {
+                    self.rebuild_batch(i, j, &pending, true, w);
+                    waiting = 0;
+                }
+            }
+            // The middle alone refutes too seldom to pay for its bound:
+            // bounds start from the quarters, and the middle is rebuilt
+            // with them.
+            if level == 1 && parts < len {
+                level += 1;
+                continue;
+            }
+            if waiting > 0 {
+                self.rebuild_batch(i, j, &pending[..waiting], true, w);
+                waiting = 0;
             }
             if parts >= len {
                 break;
-            }
-            // The middle alone refutes too seldom to pay for its bound:
-            // bounds start from the quarters.
-            if level == 1 {
-                level += 1;
-                continue;
             }
             let low = self.least(i, len, level, drift, w);
             // Compared with a margin, so rounding cannot refute a segment that fits.

@@ -160,19 +160,38 @@ impl Model {
             .low
     }
 
-    /// Writes the workspace's last rebuilt pose, centred, at `offset`.
+    /// Writes the workspace's last rebuilt pose ([`Model::frame_errors`]),
+    /// centred, at `offset`, as [`Model::rebuild_batch`] does.
+    #[cfg(test)]
     pub(super) fn keep_rebuilt(&self, offset: usize, w: &mut Workspace) {
-        let lines = &self.chord.lines;
-        let row = 3 * lines.width();
-        if w.rebuilt.len() < (offset + 1) * row {
-            w.rebuilt.resize((offset + 1) * row, 0.0);
-        }
         let (pos, rot) = (&w.pos, &w.rot);
         let points = pos
             .iter()
             .copied()
             .chain(self.end_sites.iter().map(|&(k, end)| pos[k] + rot[k] * end));
-        lines.centre(points, &mut w.rebuilt[offset * row..(offset + 1) * row]);
+        self.keep_points(offset, points, &mut w.rebuilt);
+    }
+
+    /// Writes a rebuilt pose's `points` (joints, then End Sites), centred,
+    /// at `offset` of `rebuilt`.
+    pub(super) fn keep_points(
+        &self,
+        offset: usize,
+        points: impl Iterator<Item = DVec3>,
+        rebuilt: &mut Vec<f64>,
+    ) {
+        let lines = &self.chord.lines;
+        let row = 3 * lines.width();
+        if rebuilt.len() < (offset + 1) * row {
+            rebuilt.resize((offset + 1) * row, 0.0);
+        }
+        lines.centre(points, &mut rebuilt[offset * row..(offset + 1) * row]);
+    }
+
+    /// Points per row of the per-point sums (padded).
+    #[cfg(test)]
+    pub(super) fn chord_width(&self) -> usize {
+        self.chord.lines.width()
     }
 
     /// Per point, the bound on |R''| for segment i..j (t running from 0 to

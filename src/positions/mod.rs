@@ -16,6 +16,7 @@
 //!   segment coarse to fine and stops as soon as its partial sum exceeds a
 //!   bound, which is what lets the exact solver consider every segment.
 
+mod batch;
 mod bound;
 mod carry;
 mod chord;
@@ -376,10 +377,26 @@ pub struct Workspace {
     rebuilt: Vec<f64>,
     /// Per point, the bound on its rebuilt path's second derivative over the segment.
     bends: Vec<f64>,
+    /// Buffers for rebuilding four frames at once.
+    batch: batch::Batch,
+    /// Whether this CPU has AVX2.
+    avx2: bool,
     /// Half Euler angles of the frame being rebuilt, and their sines and cosines.
     half: Vec<f64>,
     sines: Vec<f64>,
     cosines: Vec<f64>,
+}
+
+/// Whether this CPU has AVX2 (the same arithmetic, four lanes per instruction).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 #[cfg(test)]

@@ -40,8 +40,8 @@ pub(super) struct Model {
     /// The rotation channels rebuilt as lerped Euler angles (column, axis),
     /// joint by joint, and per joint the range of its own (`usize::MAX`:
     /// the joint is slerped).
-    euler: Vec<(usize, Channel)>,
-    euler_joint: Vec<(usize, usize)>,
+    pub(super) euler: Vec<(usize, Channel)>,
+    pub(super) euler_joint: Vec<(usize, usize)>,
     /// Per joint, its longest local translation over every frame (for [`super::carry`]).
     pub(super) levers: Vec<f64>,
     /// Every rotation channel's value in radians, frame by frame
@@ -173,6 +173,8 @@ impl Model {
             drift: vec![(0.0, 0.0); self.joints],
             rebuilt: Vec::new(),
             bends: Vec::new(),
+            batch: Default::default(),
+            avx2: super::has_avx2(),
             half: Vec::new(),
             sines: Vec::new(),
             cosines: Vec::new(),
@@ -221,10 +223,24 @@ impl Model {
 
     /// Sum over the interior frames of i..j of the squared point distances, in frame order.
     pub(super) fn segment(&self, i: usize, j: usize, work: &mut Workspace) -> f64 {
-        (i + 1..j).map(|n| self.frame_error(i, j, n, work)).sum()
+        let len = j - i;
+        if len < 2 {
+            return 0.0;
+        }
+        if work.errors.len() < len + 1 {
+            work.errors.resize(len + 1, 0.0);
+        }
+        const LANES: usize = super::batch::LANES;
+        for first in (1..len).step_by(LANES) {
+            let group: [usize; LANES] = std::array::from_fn(|l| first + l);
+            let count = (len - first).min(LANES);
+            self.rebuild_batch(i, j, &group[..count], false, work);
+        }
+        work.errors[1..len].iter().sum()
     }
 
     /// Summed squared distance of frame n's points from the pose rebuilt between keys i and j.
+    #[cfg(test)]
     pub(super) fn frame_error(&self, i: usize, j: usize, n: usize, s: &mut Workspace) -> f64 {
         self.frame_errors(i, j, n, s).0
     }
