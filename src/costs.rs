@@ -172,8 +172,10 @@ impl Costs {
     }
 
     /// An estimate of the cost of i..j and a lower bound on it, neither
-    /// rebuilding a frame (for channels both are the cost).
-    pub fn estimate(&self, i: usize, j: usize, work: &mut Work) -> (f64, f64) {
+    /// rebuilding a frame (for channels both are the cost). Given `most`,
+    /// the cost a caller can use, a bound above it found cheaply may come
+    /// back as both.
+    pub fn estimate(&self, i: usize, j: usize, most: Option<f64>, work: &mut Work) -> (f64, f64) {
         if self.forbids(i, j) {
             return (f64::INFINITY, f64::INFINITY);
         }
@@ -184,7 +186,7 @@ impl Costs {
             }
             Measure::Positions(p) => {
                 let w = work.positions.get_or_insert_with(|| p.workspace());
-                p.estimate(i, j, w)
+                p.estimate(i, j, most, w)
             }
         }
     }

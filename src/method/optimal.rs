@@ -213,7 +213,9 @@ fn pruned_over(
                     {
                         return Verdict::Carried;
                     }
-                    let (estimate, low) = costs.estimate(frames[a], j, work);
+                    // The most i..j may cost and still beat the seed.
+                    let most = (threshold - best[a]) / segment_weight;
+                    let (estimate, low) = costs.estimate(frames[a], j, Some(most), work);
                     if best[a] + segment_weight * low > threshold {
                         return Verdict::Refuted(a, costs.carry(frames[a], j, low));
                     }

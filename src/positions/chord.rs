@@ -118,6 +118,18 @@ impl Model {
             .any(|&p| lines.point_residual(p, i, j, from, to) > most)
     }
 
+    /// The roots' share of the cost of i..j (exact, less rounding): a lower
+    /// bound on the cost that needs no bends.
+    pub(super) fn roots_share(&self, i: usize, j: usize) -> f64 {
+        let lines = &self.chord.lines;
+        let (from, to) = (lines.frame(i), lines.frame(j));
+        self.chord
+            .root_points
+            .iter()
+            .map(|&p| lines.point_residual(p, i, j, from, to))
+            .sum()
+    }
+
     /// The stretch of offsets a..b of segment i..i+len for [`Lines::bound`]:
     /// how far the rebuild can stray from the line between its ends there.
     fn stretch(&self, i: usize, a: usize, b: usize, len: usize) -> Stretch {

@@ -228,12 +228,20 @@ impl PositionCosts {
     }
 
     /// An estimate of [`Self::cost`] of i..j (the chord of the key poses)
-    /// and a lower bound on it ([`Self::lower_bound`]), neither rebuilding a frame.
-    pub fn estimate(&self, i: usize, j: usize, work: &mut Workspace) -> (f64, f64) {
+    /// and a lower bound on it ([`Self::lower_bound`]), neither rebuilding a
+    /// frame. When the roots alone already cost more than `most`, both are
+    /// their share, found without the other points' bends.
+    pub fn estimate(&self, i: usize, j: usize, most: Option<f64>, work: &mut Workspace) -> (f64, f64) {
         let len = j - i;
         if self.limit.is_some_and(|g| len > g) || len < 2 || len <= self.gap {
             let c = self.lower_bound(i, j, work);
             return (c, c);
+        }
+        if let Some(most) = most {
+            let roots = self.model.roots_share(i, j);
+            if roots > most {
+                return (roots, roots);
+            }
         }
         self.model.chord_estimate_and_bound(i, j, work)
     }
