@@ -14,6 +14,7 @@ pub mod bvh;
 pub mod compare;
 pub mod consistency;
 pub mod costs;
+pub mod cpu;
 pub mod cubic;
 pub mod error;
 pub mod euler;

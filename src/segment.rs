@@ -126,7 +126,7 @@ impl SegmentCosts {
             sum_sq,
             varying,
             mean,
-            avx2: has_avx2(),
+            avx2: crate::cpu::has_avx2(),
             short: Vec::new(),
             gap: usize::MAX,
         }
@@ -459,17 +459,6 @@ impl SegmentCosts {
         } else {
             self.sum_sq[self.frames] / self.frames as f64
         }
-    }
-}
-
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
     }
 }
 

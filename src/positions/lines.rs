@@ -101,7 +101,7 @@ impl Lines {
             mean,
             centred,
             rows,
-            avx2: has_avx2(),
+            avx2: crate::cpu::has_avx2(),
         }
     }
 
@@ -365,17 +365,6 @@ fn most(x: [f64; LANES]) -> f64 {
 /// The lanes' running sums, added in lane order.
 fn total(x: [f64; LANES]) -> f64 {
     x.iter().fold(0.0, |s, v| s + v)
-}
-
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
 }
 
 #[cfg(test)]

@@ -231,7 +231,13 @@ impl PositionCosts {
     /// and a lower bound on it ([`Self::lower_bound`]), neither rebuilding a
     /// frame. When the roots alone already cost more than `most`, both are
     /// their share, found without the other points' bends.
-    pub fn estimate(&self, i: usize, j: usize, most: Option<f64>, work: &mut Workspace) -> (f64, f64) {
+    pub fn estimate(
+        &self,
+        i: usize,
+        j: usize,
+        most: Option<f64>,
+        work: &mut Workspace,
+    ) -> (f64, f64) {
         let len = j - i;
         if self.limit.is_some_and(|g| len > g) || len < 2 || len <= self.gap {
             let c = self.lower_bound(i, j, work);
@@ -393,18 +399,6 @@ pub struct Workspace {
     half: Vec<f64>,
     sines: Vec<f64>,
     cosines: Vec<f64>,
-}
-
-/// Whether this CPU has AVX2 (the same arithmetic, four lanes per instruction).
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
 }
 
 #[cfg(test)]

@@ -174,7 +174,7 @@ impl Model {
             rebuilt: Vec::new(),
             bends: Vec::new(),
             batch: Default::default(),
-            avx2: super::has_avx2(),
+            avx2: crate::cpu::has_avx2(),
             half: Vec::new(),
             sines: Vec::new(),
             cosines: Vec::new(),
