@@ -1,5 +1,6 @@
 //! Criterion benches: one fitness evaluation, one GWO iteration, the exact
-//! solver (fitness, fixed count, tolerance, levels).
+//! solver (fitness, fixed count, tolerance, levels), and over joint
+//! positions one segment's cost and the exact solver's minimum fitness.
 //!
 //! Real clips come from ../shared/mocap when it is there; otherwise a
 //! generated clip of the same shape stands in, so `cargo bench` always runs.
@@ -8,12 +9,13 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use gwo_keys::interpolate::Interpolation;
 use gwo_keys::method::gwo::{Gwo, GwoState};
 use gwo_keys::method::optimal;
 use gwo_keys::method::search::Step;
 use gwo_keys::method::tolerance::fewest_keys_within;
 use gwo_keys::motion::Motion;
-use gwo_keys::objective::Objective;
+use gwo_keys::objective::{Metric, Objective};
 
 /// The dance clip (1124 x 96) or a synthetic stand-in of that size.
 fn dance() -> Motion {
@@ -83,6 +85,40 @@ fn benches(c: &mut Criterion) {
     });
     group.bench_function("levels, 2 to 50 keys (dance)", |b| {
         b.iter(|| optimal::minimum_errors_up_to(black_box(&objective), 50))
+    });
+    group.finish();
+    positions(c);
+}
+
+/// Joint positions on the dance clip with continuous Euler angles, as
+/// `extract` prepares it: one segment rebuilt frame by frame, and the
+/// exact solver over segments of any length. Skipped without ../shared.
+fn positions(c: &mut Criterion) {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu_05_02_dance_pirouette.bvh");
+    let Ok(clip) = gwo_keys::bvh::load(&path) else {
+        eprintln!(
+            "../shared/mocap absent: the joint-position benches need the dance clip; skipped"
+        );
+        return;
+    };
+    let clip = gwo_keys::euler::continuous_clip(&clip);
+    let objective = Objective::build(
+        &clip.motion,
+        &clip.skeleton,
+        0.3,
+        Metric::Positions,
+        Interpolation::Linear,
+        None,
+    );
+    c.bench_function(
+        "segment cost/one 40-frame segment, joint positions (dance)",
+        |b| b.iter(|| objective.costs().cost(black_box(100), black_box(140))),
+    );
+    let mut group = c.benchmark_group("exact solver, joint positions");
+    group.sample_size(10);
+    group.bench_function("minimum fitness (dance)", |b| {
+        b.iter(|| optimal::minimum_fitness_keys(black_box(&objective)))
     });
     group.finish();
 }
