@@ -265,3 +265,75 @@ fn stretch_factor(h: usize, len: usize) -> f64 {
     let (h, len) = (h as f64, len as f64);
     (h.powi(5) - h) / 120.0 / len.powi(4)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::PositionCosts;
+    use super::super::tests::clip;
+    use crate::interpolate::Interpolation;
+
+    /// The chord bounds, before any frame is rebuilt and over stretches
+    /// between rebuilt frames, never exceed what the rebuild costs frame by
+    /// frame; each point's share never exceeds its own; and they are not
+    /// vacuous (somewhere they reach half the cost).
+    #[test]
+    fn chord_bounds_stay_under_the_frame_by_frame_costs() {
+        for name in ["wave.bvh", "six_channels.bvh"] {
+            let clip = clip(name);
+            let n = clip.motion.frames();
+            for interp in [Interpolation::Linear, Interpolation::Slerp] {
+                let costs = PositionCosts::new(&clip.motion, &clip.skeleton, interp, None);
+                let model = &costs.model;
+                let mut w = model.workspace();
+                let mut tightest: f64 = 0.0;
+                for i in (0..n).step_by(9) {
+                    for j in (i + 3..n).step_by(7) {
+                        let len = j - i;
+                        // Every interior frame's error, point by point.
+                        let mut per_point = vec![0.0; model.points];
+                        let mut errors = vec![0.0; len + 1];
+                        w.errors.resize(len + 1, 0.0);
+                        for (offset, error) in errors.iter_mut().enumerate().take(len).skip(1) {
+                            *error = model.frame_error(i, j, i + offset, &mut w);
+                            model.keep_rebuilt(offset, &mut w);
+                            let original = &model.poses[(i + offset) * model.points..];
+                            let ends = model
+                                .end_sites
+                                .iter()
+                                .map(|&(k, e)| w.pos[k] + w.rot[k] * e);
+                            for (p, v) in w.pos.iter().copied().chain(ends).enumerate() {
+                                per_point[p] += v.distance_squared(original[p]);
+                            }
+                        }
+                        let cost: f64 = errors.iter().sum();
+                        let chord = model.segment_chord(i, j, &mut w);
+                        assert!(
+                            chord.low <= cost * (1.0 + 1e-12),
+                            "{name} {i}..{j}: {} > {cost}",
+                            chord.low
+                        );
+                        let most = per_point.iter().fold(0.0f64, |m, v| m.max(*v));
+                        assert!(chord.largest <= most * (1.0 + 1e-12), "{name} {i}..{j}");
+                        assert!(model.roots_share(i, j) <= cost * (1.0 + 1e-12));
+                        tightest = tightest.max(chord.low / cost.max(1e-300));
+                        // Stretches between every fourth frame.
+                        let cuts: Vec<usize> = (0..len).step_by(4).chain([len]).collect();
+                        for pair in cuts.windows(2) {
+                            let (a, b) = (pair[0], pair[1]);
+                            let inside: f64 = errors[a + 1..b].iter().sum();
+                            let low = model.stretch_bound(i, len, a, b, &w);
+                            assert!(
+                                low <= inside * (1.0 + 1e-12) + 1e-300,
+                                "{name} {i}..{j} {a}..{b}"
+                            );
+                        }
+                    }
+                }
+                assert!(
+                    tightest > 0.5,
+                    "{name} {interp:?}: at best {tightest} of the cost"
+                );
+            }
+        }
+    }
+}
