@@ -256,27 +256,44 @@ impl Lines {
             scale: 0.0,
             floor: 0.0,
         };
-        let c = self.constants(stretch);
-        let width = self.width;
-        let (lo, hi, first, last) = self.ends(stretch);
-        let axis = |k: usize| k * width + p;
-        let mut au = 0.0;
-        let mut dw = 0.0;
-        let (mut aa, mut ad, mut dd) = (0.0, 0.0, 0.0);
-        for k in 0..3 {
-            let u = hi[axis(k)] - lo[axis(k)];
-            let w = (hi[axis(3 + k)] - lo[axis(3 + k)]) - u * c.start;
-            let (a, d) = (from[axis(k)], to[axis(k)] - from[axis(k)]);
-            au += a * u;
-            dw += d * w;
-            aa += a * a;
-            ad += a * d;
-            dd += d * d;
-        }
-        let line = (c.inner * aa + 2.0 * c.s1 * ad) + c.s2 * dd;
-        let residual = ((hi[axis(6)] - lo[axis(6)]) - 2.0 * (au + dw * c.per)) + line;
-        let energy = last[axis(6)] - first[axis(6)];
+        let (c, rows) = (self.constants(stretch), self.ends(stretch));
+        let (residual, energy) = self.residual(p, &c, rows, from, to);
         (residual - ENERGY_MARGIN * energy).max(0.0) * (1.0 - 1e-9)
+    }
+
+    /// Point p's residual from its line over a stretch (at least 0) and
+    /// the energy of the stretch's frames, from the stretch's constants and
+    /// prefix rows ([`Self::constants`], [`Self::ends`]): the portable
+    /// arithmetic [`Self::bound_avx2`] repeats four points at a time.
+    #[inline(always)]
+    fn residual(
+        &self,
+        p: usize,
+        c: &Constants,
+        (lo, hi, first, last): (&[f64], &[f64], &[f64], &[f64]),
+        from: &[f64],
+        to: &[f64],
+    ) -> (f64, f64) {
+        let width = self.width;
+        let (x, y, z) = (p, width + p, 2 * width + p);
+        let (ux, uy, uz) = (hi[x] - lo[x], hi[y] - lo[y], hi[z] - lo[z]);
+        let (mx, my, mz) = (3 * width + p, 4 * width + p, 5 * width + p);
+        let wx = (hi[mx] - lo[mx]) - ux * c.start;
+        let wy = (hi[my] - lo[my]) - uy * c.start;
+        let wz = (hi[mz] - lo[mz]) - uz * c.start;
+        let q = 6 * width + p;
+        let interior = hi[q] - lo[q];
+        let energy = last[q] - first[q];
+        let (ax, ay, az) = (from[x], from[y], from[z]);
+        let (dx, dy, dz) = (to[x] - ax, to[y] - ay, to[z] - az);
+        let aa = (ax * ax + ay * ay) + az * az;
+        let ad = (ax * dx + ay * dy) + az * dz;
+        let dd = (dx * dx + dy * dy) + dz * dz;
+        let au = (ax * ux + ay * uy) + az * uz;
+        let dw = (dx * wx + dy * wy) + dz * wz;
+        let line = (c.inner * aa + 2.0 * c.s1 * ad) + c.s2 * dd;
+        let residual = ((interior - 2.0 * (au + dw * c.per)) + line).max(0.0);
+        (residual, energy)
     }
 
     /// The prefix rows a stretch reads: its interior's ends (s + 1 and e)
@@ -304,33 +321,14 @@ impl Lines {
 
     /// [`Self::bound`] one point at a time, four running sums.
     fn bound_lanes(&self, stretch: Stretch, from: &[f64], to: &[f64], bends: &[f64]) -> LineBound {
-        let c = self.constants(stretch);
-        let width = self.width;
-        let (lo, hi, first, last) = self.ends(stretch);
+        let (c, rows) = (self.constants(stretch), self.ends(stretch));
         let mut estimate = [0.0; LANES];
         let mut low = [0.0; LANES];
         let mut largest = [0.0f64; LANES];
-        for base in (0..width).step_by(LANES) {
+        for base in (0..self.width).step_by(LANES) {
             for l in 0..LANES {
                 let p = base + l;
-                let (x, y, z) = (p, width + p, 2 * width + p);
-                let (ux, uy, uz) = (hi[x] - lo[x], hi[y] - lo[y], hi[z] - lo[z]);
-                let (mx, my, mz) = (3 * width + p, 4 * width + p, 5 * width + p);
-                let wx = (hi[mx] - lo[mx]) - ux * c.start;
-                let wy = (hi[my] - lo[my]) - uy * c.start;
-                let wz = (hi[mz] - lo[mz]) - uz * c.start;
-                let q = 6 * width + p;
-                let interior = hi[q] - lo[q];
-                let energy = last[q] - first[q];
-                let (ax, ay, az) = (from[x], from[y], from[z]);
-                let (dx, dy, dz) = (to[x] - ax, to[y] - ay, to[z] - az);
-                let aa = (ax * ax + ay * ay) + az * az;
-                let ad = (ax * dx + ay * dy) + az * dz;
-                let dd = (dx * dx + dy * dy) + dz * dz;
-                let au = (ax * ux + ay * uy) + az * uz;
-                let dw = (dx * wx + dy * wy) + dz * wz;
-                let line = (c.inner * aa + 2.0 * c.s1 * ad) + c.s2 * dd;
-                let residual = ((interior - 2.0 * (au + dw * c.per)) + line).max(0.0);
+                let (residual, energy) = self.residual(p, &c, rows, from, to);
                 let kept = (residual - ENERGY_MARGIN * energy).max(0.0);
                 let reach = bends[p] * stretch.scale + stretch.floor;
                 let gap = (kept.sqrt() - reach).max(0.0);
