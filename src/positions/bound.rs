@@ -45,7 +45,9 @@ impl Model {
         w: &mut Workspace,
     ) -> Result<f64, f64> {
         let len = j - i;
-        let drift = self.rate(i, j, w);
+        // The rebuild's drift, for the continuity bound: found when a
+        // stretch short enough to need it first comes up.
+        let mut drift = None;
         self.bends(i, j, w);
         // Only the offsets rebuilt so far are read: no need to clear the rest.
         if w.errors.len() < len + 1 {
@@ -89,7 +91,7 @@ impl Model {
             if parts >= len {
                 break;
             }
-            let low = self.least(i, len, level, drift, w);
+            let low = self.least(i, len, level, &mut drift, w);
             // Compared with a margin, so rounding cannot refute a segment that fits.
             if low > bound * (1.0 + 1e-9) {
                 return Err(low);
@@ -117,7 +119,7 @@ impl Model {
         i: usize,
         len: usize,
         level: u32,
-        drift: (DVec3, f64),
+        drift: &mut Option<(DVec3, f64)>,
         w: &mut Workspace,
     ) -> f64 {
         let mut total = 0.0;
@@ -132,6 +134,10 @@ impl Model {
             let mut stretch = self.stretch_bound(i, len, left, right, w);
             if right - left < CONTINUITY_STRETCH {
                 let ends = (w.errors[left].sqrt(), w.errors[right].sqrt());
+                let drift = match *drift {
+                    Some(d) => d,
+                    None => *drift.insert(self.rate(i, i + len, w)),
+                };
                 stretch = stretch.max(self.continuity(i, left, right, ends, drift, w));
             }
             total += stretch;
