@@ -85,20 +85,10 @@ impl Model {
         self.chord.roots.cost(i, j) + self.chord.limbs.cost(i, j)
     }
 
-    /// An estimate of the cost of segment i..j (every point along its
-    /// chord, summed point by point, so not [`Self::chord_estimate`] to
-    /// the bit) and [`Self::chord_bound`], together.
-    pub(super) fn chord_estimate_and_bound(
-        &self,
-        i: usize,
-        j: usize,
-        w: &mut Workspace,
-    ) -> (f64, f64) {
-        let chord = self.segment_chord(i, j, w);
-        (chord.estimate, chord.low)
-    }
-
-    /// What the chord between the key poses shows of segment i..j, point by point.
+    /// What the chord between the key poses shows of segment i..j, point
+    /// by point: an estimate of its cost (every point along its chord,
+    /// summed point by point, so not [`Self::chord_estimate`] to the bit),
+    /// the lower bound [`Self::chord_bound`], and the largest point's share.
     pub(super) fn segment_chord(&self, i: usize, j: usize, w: &mut Workspace) -> LineBound {
         self.bends(i, j, w);
         let lines = &self.chord.lines;

@@ -163,8 +163,9 @@ impl PositionCosts {
     /// The cost of `i..j` when it is at most `bound` (equal to
     /// [`Self::cost`]), else `Err` with a lower bound on it that is above
     /// `bound` (infinite beyond the gap limit). Frames are rebuilt coarse to
-    /// fine (the middle first), and after each level the frames not yet
-    /// rebuilt are bounded below by continuity (see
+    /// fine (the middle and the quarters first), and after each level the
+    /// frames not yet rebuilt are bounded below by their stretches' chords
+    /// and, on the shortest stretches, by continuity (see
     /// [`Model::bounded_segment`]), so a segment far worse than the bound is
     /// refuted after a few frames.
     /// With `low_checked`, the caller has already found the lower bound of
@@ -249,7 +250,8 @@ impl PositionCosts {
                 return (roots, roots);
             }
         }
-        self.model.chord_estimate_and_bound(i, j, work)
+        let chord = self.model.segment_chord(i, j, work);
+        (chord.estimate, chord.low)
     }
 
     /// The summed squared error of `i..j` when no interior frame has a point
