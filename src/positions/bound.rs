@@ -232,7 +232,7 @@ impl Model {
                 let d = qa.conjugate() * qb;
                 2.0 * d.xyz().length().atan2(d.w.abs()) * 1.001
             } else {
-                self.euler_turn(k, i, j)
+                self.euler_turn(k, i, j).speed
             } * per_frame;
             let shift = ta.distance(tb) * per_frame;
             let (moved, turned) = match joint.parent {

@@ -112,13 +112,21 @@ impl Model {
         let slope = |a: f64, e: f64, t: f64| (t - a) * new - (e - a) * old;
         let mut total = 0.0;
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
-            let turn: f64 = self
-                .joint_radians(k, start)
-                .iter()
-                .zip(self.joint_radians(k, end))
-                .zip(self.joint_radians(k, to))
-                .map(|((&a, &e), &t)| slope(a, e, t).abs())
-                .sum();
+            let (ra, re, rt) = (
+                self.joint_radians(k, start),
+                self.joint_radians(k, end),
+                self.joint_radians(k, to),
+            );
+            let turn = if ra.len() <= 3 {
+                let mut g = [0.0; 3];
+                for (c, g) in g.iter_mut().enumerate().take(ra.len()) {
+                    *g = slope(ra[c], re[c], rt[c]);
+                }
+                self.euler_change(k, &g[..ra.len()])
+            } else {
+                let g: Vec<f64> = (0..ra.len()).map(|c| slope(ra[c], re[c], rt[c])).collect();
+                self.euler_change(k, &g)
+            };
             let (ta, te, tt) = (
                 self.translations[start * joints + k],
                 self.translations[end * joints + k],

@@ -32,6 +32,7 @@ use glam::DVec3;
 use super::Workspace;
 use super::lines::{LineBound, Lines, Stretch};
 use super::model::Model;
+use super::turn::Turn;
 use crate::interpolate::Interpolation;
 use crate::motion::Motion;
 use crate::segment::SegmentCosts;
@@ -203,8 +204,9 @@ impl Model {
         w.bends.clear();
         w.bends.resize(self.chord.lines.width(), 0.0);
         let mut end_site = joints;
-        // Per joint: (bound on |p''|, Omega), parents before children.
-        let chain = &mut w.drift;
+        // Per joint: (bound on |p''|, Omega), and the bound on its world
+        // rotation's angular acceleration; parents before children.
+        let (chain, accels) = (&mut w.drift, &mut w.accels);
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
             let slerp = self.interp == Interpolation::Slerp && self.slerp_joint[k];
             let turn = if slerp {
@@ -214,7 +216,13 @@ impl Model {
                 );
                 let d = qa.conjugate() * qb;
                 // glam blends nearly equal quaternions linearly: allow for it.
-                2.0 * d.xyz().length().atan2(d.w.abs()) * 1.001
+                let arc = 2.0 * d.xyz().length().atan2(d.w.abs()) * 1.001;
+                // A slerp turns about one axis at a constant rate; half its
+                // square covers a blend's small acceleration.
+                Turn {
+                    speed: arc,
+                    accel: 0.5 * arc * arc,
+                }
             } else {
                 self.euler_turn(k, i, j)
             };
@@ -222,25 +230,28 @@ impl Model {
                 self.translations[i * joints + k],
                 self.translations[j * joints + k],
             );
-            let (bend, omega) = match joint.parent {
+            let (bend, omega, accel) = match joint.parent {
                 // A root's position is lerped: it has no second derivative.
-                None => (0.0, turn),
+                None => (0.0, turn.speed, turn.accel),
                 Some(p) => {
                     let (parent_bend, parent_omega) = chain[p];
+                    let parent_accel = accels[p];
                     let reach = ta.length().max(tb.length());
                     let shift = ta.distance(tb);
                     (
                         parent_bend
-                            + 1.5 * parent_omega * parent_omega * reach
+                            + (parent_omega * parent_omega + parent_accel) * reach
                             + 2.0 * parent_omega * shift,
-                        parent_omega + turn,
+                        parent_omega + turn.speed,
+                        parent_accel + parent_omega * turn.speed + turn.accel,
                     )
                 }
             };
             chain[k] = (bend, omega);
+            accels[k] = accel;
             w.bends[k] = bend * (1.0 + 1e-9);
             if let Some(e) = joint.end_site {
-                let end = bend + 1.5 * omega * omega * DVec3::from_array(e).length();
+                let end = bend + (omega * omega + accel) * DVec3::from_array(e).length();
                 w.bends[end_site] = end * (1.0 + 1e-9);
                 end_site += 1;
             }

@@ -23,6 +23,7 @@ mod chord;
 mod lines;
 mod model;
 mod trig;
+mod turn;
 
 use std::sync::Arc;
 
@@ -388,6 +389,8 @@ pub struct Workspace {
     lows: Vec<f64>,
     /// Per joint: bounds on how far its world position and rotation move per frame.
     drift: Vec<(f64, f64)>,
+    /// Per joint: the bound on its world rotation's angular acceleration (for the bends).
+    accels: Vec<f64>,
     /// Rebuilt points of the frames rebuilt so far (centred, by offset, in
     /// the layout of the chord's per-point sums), for the chord bound.
     rebuilt: Vec<f64>,

@@ -5,6 +5,7 @@
 use glam::{DQuat, DVec3};
 
 use super::Workspace;
+use super::turn::{Turn, Turns};
 use crate::interpolate::Interpolation;
 use crate::kinematics;
 use crate::motion::Motion;
@@ -50,6 +51,8 @@ pub(super) struct Model {
     radians: Vec<f64>,
     rotation_count: usize,
     rotation_range: Vec<(usize, usize)>,
+    /// How fast each joint's lerped rotation can turn ([`super::turn`]).
+    turns: Turns,
 }
 
 impl Model {
@@ -134,11 +137,12 @@ impl Model {
             }
             rotation_range.push((first, rotation_columns.len()));
         }
-        let radians = motion
+        let radians: Vec<f64> = motion
             .rows()
             .flat_map(|row| rotation_columns.iter().map(|&c| row[c].to_radians()))
             .collect();
         Model {
+            turns: Turns::new(skeleton, &radians, &rotation_range),
             levers: super::carry::levers(&translations, joints),
             radians,
             rotation_count: rotation_columns.len(),
@@ -171,6 +175,7 @@ impl Model {
             errors: Vec::new(),
             lows: Vec::new(),
             drift: vec![(0.0, 0.0); self.joints],
+            accels: vec![0.0; self.joints],
             rebuilt: Vec::new(),
             bends: Vec::new(),
             batch: Default::default(),
@@ -189,12 +194,26 @@ impl Model {
         &self.radians[row + first..row + last]
     }
 
-    /// The sum of joint k's Euler angle changes (radians) from frame a to
-    /// frame b: the angle its lerped rotation can turn by at most.
+    /// How fast joint k's rotation can turn, and accelerate, when its
+    /// Euler angles are lerped from frame a to frame b (t from 0 to 1).
     #[inline]
-    pub(super) fn euler_turn(&self, k: usize, a: usize, b: usize) -> f64 {
+    pub(super) fn euler_turn(&self, k: usize, a: usize, b: usize) -> Turn {
         let (ra, rb) = (self.joint_radians(k, a), self.joint_radians(k, b));
-        ra.iter().zip(rb).map(|(x, y)| (y - x).abs()).sum()
+        let mut d = [0.0; 3];
+        if ra.len() > 3 {
+            let d: Vec<f64> = ra.iter().zip(rb).map(|(x, y)| y - x).collect();
+            return self.turns.lerped(k, a, b, &d);
+        }
+        for ((d, x), y) in d.iter_mut().zip(ra).zip(rb) {
+            *d = y - x;
+        }
+        self.turns.lerped(k, a, b, &d[..ra.len()])
+    }
+
+    /// The most joint k's rotation can turn when its Euler angles change by `d`.
+    #[inline]
+    pub(super) fn euler_change(&self, k: usize, d: &[f64]) -> f64 {
+        self.turns.change(k, d)
     }
 
     /// Mean over frames of the summed squared distance of the points to their mean.
