@@ -198,16 +198,8 @@ impl Model {
     /// Euler angles are lerped from frame a to frame b (t from 0 to 1).
     #[inline]
     pub(super) fn euler_turn(&self, k: usize, a: usize, b: usize) -> Turn {
-        let (ra, rb) = (self.joint_radians(k, a), self.joint_radians(k, b));
-        let mut d = [0.0; 3];
-        if ra.len() > 3 {
-            let d: Vec<f64> = ra.iter().zip(rb).map(|(x, y)| y - x).collect();
-            return self.turns.lerped(k, a, b, &d);
-        }
-        for ((d, x), y) in d.iter_mut().zip(ra).zip(rb) {
-            *d = y - x;
-        }
-        self.turns.lerped(k, a, b, &d[..ra.len()])
+        let (from, to) = (self.joint_radians(k, a), self.joint_radians(k, b));
+        self.turns.lerped(k, a, b, from, to)
     }
 
     /// The most joint k's rotation can turn when its Euler angles change by `d`.

@@ -121,53 +121,57 @@ impl Turns {
         }
     }
 
-    /// Joint k lerped from frame a to frame b, its angles changing by `d`
-    /// (radians, channel order) over the way.
-    pub(super) fn lerped(&self, k: usize, a: usize, b: usize, d: &[f64]) -> Turn {
-        let (sin, cos) = match self.kinds[k] {
-            Kind::Three => {
-                let (x, y) = (
-                    self.middle[a * self.joints + k],
-                    self.middle[b * self.joints + k],
-                );
-                // Between two peaks |sin| is largest at an end of the range.
-                let sin = if x.sin_piece == y.sin_piece {
-                    x.sin.max(y.sin) + ROOM
-                } else {
-                    1.0
-                };
-                let cos = if x.cos_piece == y.cos_piece {
-                    x.cos.max(y.cos) + ROOM
-                } else {
-                    1.0
-                };
-                (sin.min(1.0), cos.min(1.0))
+    /// Joint k lerped from frame a to frame b, from angles `from` to
+    /// angles `to` (radians, channel order).
+    #[inline]
+    pub(super) fn lerped(&self, k: usize, a: usize, b: usize, from: &[f64], to: &[f64]) -> Turn {
+        let kind = self.kinds[k];
+        if let (Kind::Three, &[a1, a2, a3], &[b1, b2, b3]) = (kind, from, to) {
+            let (x, y) = (
+                self.middle[a * self.joints + k],
+                self.middle[b * self.joints + k],
+            );
+            // Between two peaks |sin| is largest at an end of the range.
+            let sin = if x.sin_piece == y.sin_piece {
+                (x.sin.max(y.sin) + ROOM).min(1.0)
+            } else {
+                1.0
+            };
+            let cos = if x.cos_piece == y.cos_piece {
+                (x.cos.max(y.cos) + ROOM).min(1.0)
+            } else {
+                1.0
+            };
+            return three(b1 - a1, b2 - a2, b3 - a3, sin, cos);
+        }
+        let mut d = [0.0; 3];
+        if from.len() <= 3 {
+            for ((d, x), y) in d.iter_mut().zip(from).zip(to) {
+                *d = y - x;
             }
-            _ => (1.0, 1.0),
-        };
-        self.bound(k, d, sin, cos)
+            return self.bound(k, &d[..from.len()]);
+        }
+        let d: Vec<f64> = from.iter().zip(to).map(|(x, y)| y - x).collect();
+        self.bound(k, &d)
     }
 
     /// The most joint k's rotation can turn when its angles change by `d`,
     /// from any angles: the speed of [`Self::lerped`] with the middle
     /// angle's sine at its largest.
+    #[inline]
     pub(super) fn change(&self, k: usize, d: &[f64]) -> f64 {
-        self.bound(k, d, 1.0, 1.0).speed
+        self.bound(k, d).speed
     }
 
-    fn bound(&self, k: usize, d: &[f64], sin: f64, cos: f64) -> Turn {
-        let turn = match (self.kinds[k], d) {
-            (Kind::Two, &[d1, d2]) => Turn {
+    /// The bounds for angle changes `d`, the middle angle anywhere.
+    #[inline(always)]
+    fn bound(&self, k: usize, d: &[f64]) -> Turn {
+        match (self.kinds[k], d) {
+            (Kind::Two, &[d1, d2]) => with_room(Turn {
                 speed: (d1 * d1 + d2 * d2).sqrt(),
                 accel: (d1 * d2).abs(),
-            },
-            (Kind::Three, &[d1, d2, d3]) => {
-                let ends = (d1 * d3).abs();
-                Turn {
-                    speed: (d1 * d1 + d2 * d2 + d3 * d3 + 2.0 * ends * sin).sqrt(),
-                    accel: (d1 * d2).abs() + (d2 * d3).abs() + ends * cos,
-                }
-            }
+            }),
+            (Kind::Three, &[d1, d2, d3]) => three(d1, d2, d3, 1.0, 1.0),
             _ => {
                 // Any axes: the rates add, and so do their pairwise products.
                 let (mut speed, mut accel) = (0.0, 0.0);
@@ -175,13 +179,29 @@ impl Turns {
                     accel += speed * x.abs();
                     speed += x.abs();
                 }
-                Turn { speed, accel }
+                with_room(Turn { speed, accel })
             }
-        };
-        Turn {
-            speed: turn.speed * (1.0 + ROOM),
-            accel: turn.accel * (1.0 + ROOM),
         }
+    }
+}
+
+/// The bounds of a three-axis joint whose angles change by d1, d2, d3,
+/// with the middle angle's |sin| and |cos| at most `sin` and `cos`.
+#[inline(always)]
+fn three(d1: f64, d2: f64, d3: f64, sin: f64, cos: f64) -> Turn {
+    let ends = (d1 * d3).abs();
+    with_room(Turn {
+        speed: (d1 * d1 + d2 * d2 + d3 * d3 + 2.0 * ends * sin).sqrt(),
+        accel: (d1 * d2).abs() + (d2 * d3).abs() + ends * cos,
+    })
+}
+
+/// Room for rounding.
+#[inline(always)]
+fn with_room(turn: Turn) -> Turn {
+    Turn {
+        speed: turn.speed * (1.0 + ROOM),
+        accel: turn.accel * (1.0 + ROOM),
     }
 }
 
@@ -242,7 +262,7 @@ mod tests {
                 let radians: Vec<f64> = a.iter().chain(&b).copied().collect();
                 let turns = Turns::new(&skeleton, &radians, &[(0, axes.len())]);
                 let d: Vec<f64> = a.iter().zip(&b).map(|(x, y)| y - x).collect();
-                let bound = turns.lerped(0, 0, 1, &d);
+                let bound = turns.lerped(0, 0, 1, &a, &b);
                 assert!(turns.change(0, &d) >= bound.speed);
                 let at = |t: f64| {
                     let angles: Vec<f64> = a.iter().zip(&d).map(|(x, dx)| x + t * dx).collect();
