@@ -144,12 +144,13 @@ impl Costs {
     }
 
     /// A lower bound on the cost of the carried segment's start to `j`
-    /// (0 once the carried bound has worn off).
-    pub fn carried(&self, carry: &Carry, j: usize, work: &mut Work) -> f64 {
+    /// (0 once the carried bound has worn off), exact as far as it is above
+    /// `need`: one that cannot pass `need` may come back as 0.
+    pub fn carried(&self, carry: &Carry, j: usize, need: f64, work: &mut Work) -> f64 {
         match &self.measure {
             Measure::Positions(p) => {
                 let w = work.positions.get_or_insert_with(|| p.workspace());
-                p.carried(carry, j, w)
+                p.carried(carry, j, need, w)
             }
             Measure::Channels(_) | Measure::Chord(_) => 0.0,
         }

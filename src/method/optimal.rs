@@ -207,14 +207,15 @@ fn pruned_over(
                 |work, a| {
                     // A carried bound only falls as it is carried: one
                     // that could not refute as it stands is not carried.
+                    // The most i..j may cost and still beat the seed.
+                    let most = (threshold - best[a]) / segment_weight;
                     if let Some(carry) = &carried[a]
                         && best[a] + segment_weight * carry.low() > threshold
-                        && best[a] + segment_weight * costs.carried(carry, j, work) > threshold
+                        && best[a] + segment_weight * costs.carried(carry, j, most, work)
+                            > threshold
                     {
                         return Verdict::Carried;
                     }
-                    // The most i..j may cost and still beat the seed.
-                    let most = (threshold - best[a]) / segment_weight;
                     let (estimate, low) = costs.estimate(frames[a], j, Some(most), work);
                     if best[a] + segment_weight * low > threshold {
                         return Verdict::Refuted(a, costs.carry(frames[a], j, low));

@@ -245,8 +245,8 @@ impl Model {
             };
             w.drift[k] = (moved, turned);
             total += moved * moved;
-            if let Some(e) = joint.end_site {
-                let end = moved + turned * DVec3::from_array(e).length();
+            if joint.end_site.is_some() {
+                let end = moved + turned * self.end_lengths[k];
                 total += end * end;
             }
         }

@@ -74,16 +74,35 @@ impl Model {
 
     /// A lower bound on the cost of `carry.start..to` (0 when the carried
     /// bound has worn off, or `to` is not past the carried segment's end).
-    pub(super) fn carried(&self, carry: &Carry, to: usize, chain: &mut [(f64, f64)]) -> f64 {
+    /// Only a bound above `need` is of use to the caller: once the rebuilds
+    /// are found to move apart too far for that, 0 is returned without
+    /// finishing the sum.
+    pub(super) fn carried(
+        &self,
+        carry: &Carry,
+        to: usize,
+        need: f64,
+        chain: &mut [(f64, f64)],
+    ) -> f64 {
         let Carry { start, end, root } = *carry;
         if to <= end {
             return 0.0;
         }
-        let rate = self.move_rate(start, end, to, chain);
         // Sum of (n - start)^2 over the interior of start..end.
         let m = (end - start) as f64;
         let squares = (m - 1.0) * m * (2.0 * m - 1.0) / 6.0;
         let interior = (self.points as f64 * (m - 1.0)).sqrt();
+        // The bound is (root - delta)^2, delta = rate sqrt(squares) + slack
+        // x interior, so it stays above `need` (less a margin far wider
+        // than rounding) only while the rate's square does not pass `most`.
+        let room = root - (need.max(0.0) * (1.0 - 1e-6)).sqrt() - self.slack * interior;
+        if room <= 0.0 {
+            return 0.0;
+        }
+        let most = (room / squares.sqrt()).powi(2) * (1.0 + 1e-6);
+        let Some(rate) = self.move_rate_within(start, end, to, most, chain) else {
+            return 0.0;
+        };
         let delta = rate * squares.sqrt() + self.slack * interior;
         let gap = root - delta;
         if gap > 0.0 {
@@ -100,6 +119,7 @@ impl Model {
     /// plus the parent's turn times the bone's longest length, plus its own
     /// translation's change; a joint turns by its parent's turn plus the sum
     /// of its own angle changes.
+    #[cfg(test)]
     pub(super) fn move_rate(
         &self,
         start: usize,
@@ -107,6 +127,20 @@ impl Model {
         to: usize,
         chain: &mut [(f64, f64)],
     ) -> f64 {
+        self.move_rate_within(start, end, to, f64::INFINITY, chain)
+            .expect("no limit")
+    }
+
+    /// [`Self::move_rate`], or `None` as soon as the sum of its squares
+    /// passes `most`.
+    fn move_rate_within(
+        &self,
+        start: usize,
+        end: usize,
+        to: usize,
+        most: f64,
+        chain: &mut [(f64, f64)],
+    ) -> Option<f64> {
         let joints = self.joints;
         let (old, new) = (1.0 / (end - start) as f64, 1.0 / (to - start) as f64);
         let slope = |a: f64, e: f64, t: f64| (t - a) * new - (e - a) * old;
@@ -127,12 +161,17 @@ impl Model {
                 let g: Vec<f64> = (0..ra.len()).map(|c| slope(ra[c], re[c], rt[c])).collect();
                 self.euler_change(k, &g)
             };
-            let (ta, te, tt) = (
-                self.translations[start * joints + k],
-                self.translations[end * joints + k],
-                self.translations[to * joints + k],
-            );
-            let shift = ((tt - ta) * new - (te - ta) * old).length();
+            // A joint without position channels keeps its offset.
+            let shift = if self.fixed_offsets[k].is_some() {
+                0.0
+            } else {
+                let (ta, te, tt) = (
+                    self.translations[start * joints + k],
+                    self.translations[end * joints + k],
+                    self.translations[to * joints + k],
+                );
+                ((tt - ta) * new - (te - ta) * old).length()
+            };
             let (moved, turned) = match joint.parent {
                 None => (shift, turn),
                 Some(p) => {
@@ -142,12 +181,15 @@ impl Model {
             };
             chain[k] = (moved, turned);
             total += moved * moved;
-            if let Some(e) = joint.end_site {
-                let end = moved + turned * DVec3::from_array(e).length();
+            if joint.end_site.is_some() {
+                let end = moved + turned * self.end_lengths[k];
                 total += end * end;
             }
+            if total > most {
+                return None;
+            }
         }
-        total.sqrt() * (1.0 + 1e-9)
+        Some(total.sqrt() * (1.0 + 1e-9))
     }
 }
 
@@ -178,7 +220,7 @@ mod tests {
                             continue;
                         };
                         for t in e + 1..n.min(e + 40) {
-                            let bound = costs.carried(&carry, t, &mut work);
+                            let bound = costs.carried(&carry, t, 0.0, &mut work);
                             let truth = costs.cost(a, t);
                             assert!(
                                 bound <= truth * (1.0 + 1e-12),

@@ -226,18 +226,22 @@ impl Model {
             } else {
                 self.euler_turn(k, i, j)
             };
-            let (ta, tb) = (
-                self.translations[i * joints + k],
-                self.translations[j * joints + k],
-            );
             let (bend, omega, accel) = match joint.parent {
                 // A root's position is lerped: it has no second derivative.
                 None => (0.0, turn.speed, turn.accel),
                 Some(p) => {
                     let (parent_bend, parent_omega) = chain[p];
                     let parent_accel = accels[p];
-                    let reach = ta.length().max(tb.length());
-                    let shift = ta.distance(tb);
+                    let (reach, shift) = match self.fixed_offsets[k] {
+                        Some(length) => (length, 0.0),
+                        None => {
+                            let (ta, tb) = (
+                                self.translations[i * joints + k],
+                                self.translations[j * joints + k],
+                            );
+                            (ta.length().max(tb.length()), ta.distance(tb))
+                        }
+                    };
                     (
                         parent_bend
                             + (parent_omega * parent_omega + parent_accel) * reach
@@ -250,8 +254,8 @@ impl Model {
             chain[k] = (bend, omega);
             accels[k] = accel;
             w.bends[k] = bend * (1.0 + 1e-9);
-            if let Some(e) = joint.end_site {
-                let end = bend + (omega * omega + accel) * DVec3::from_array(e).length();
+            if joint.end_site.is_some() {
+                let end = bend + (omega * omega + accel) * self.end_lengths[k];
                 w.bends[end_site] = end * (1.0 + 1e-9);
                 end_site += 1;
             }

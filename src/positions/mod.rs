@@ -207,12 +207,13 @@ impl PositionCosts {
     }
 
     /// A lower bound on the cost of `carry`'s start to `j`, from the carried
-    /// bound alone (0 once it has worn off); infinite beyond the gap limit.
-    pub fn carried(&self, carry: &Carry, j: usize, work: &mut Workspace) -> f64 {
+    /// bound alone (0 once it has worn off, or once it cannot pass `need`);
+    /// infinite beyond the gap limit.
+    pub fn carried(&self, carry: &Carry, j: usize, need: f64, work: &mut Workspace) -> f64 {
         if self.limit.is_some_and(|g| j - carry.start() > g) {
             return f64::INFINITY;
         }
-        self.model.carried(carry, j, &mut work.drift)
+        self.model.carried(carry, j, need, &mut work.drift)
     }
 
     /// A lower bound on [`Self::cost`] of i..j that rebuilds no frame.

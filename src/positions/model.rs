@@ -45,6 +45,11 @@ pub(super) struct Model {
     pub(super) euler_joint: Vec<(usize, usize)>,
     /// Per joint, its longest local translation over every frame (for [`super::carry`]).
     pub(super) levers: Vec<f64>,
+    /// Per joint without position channels, the length of its offset
+    /// (its local translation at every frame); `None` for the others.
+    pub(super) fixed_offsets: Vec<Option<f64>>,
+    /// Per joint, the length of its End Site's offset (0 without one).
+    pub(super) end_lengths: Vec<f64>,
     /// Every rotation channel's value in radians, frame by frame
     /// (`rotation_count` per frame, joint by joint), and per joint the range
     /// of its own: what the bounds read to know how far a joint turns.
@@ -144,6 +149,19 @@ impl Model {
         Model {
             turns: Turns::new(skeleton, &radians, &rotation_range),
             levers: super::carry::levers(&translations, joints),
+            end_lengths: skeleton
+                .joints
+                .iter()
+                .map(|j| j.end_site.map_or(0.0, |e| DVec3::from_array(e).length()))
+                .collect(),
+            fixed_offsets: skeleton
+                .joints
+                .iter()
+                .map(|j| {
+                    let moves = j.channels.iter().any(|c| !c.is_rotation());
+                    (!moves).then(|| DVec3::from_array(j.offset).length())
+                })
+                .collect(),
             radians,
             rotation_count: rotation_columns.len(),
             rotation_range,
