@@ -221,6 +221,18 @@ mod tests {
                         };
                         for t in e + 1..n.min(e + 40) {
                             let bound = costs.carried(&carry, t, 0.0, &mut work);
+                            // Given a need, the bound is the same where it
+                            // passes it, and 0 only where it would not.
+                            for need in [bound * 0.5, bound, bound * 2.0 + 1e-6] {
+                                let early = costs.carried(&carry, t, need, &mut work);
+                                if early != bound {
+                                    assert_eq!(early, 0.0, "{name}: {a}..{e} to {t}");
+                                    assert!(bound <= need * (1.0 + 1e-9), "{name}: {a}..{e}");
+                                }
+                                if bound > need * (1.0 + 1e-3) {
+                                    assert_eq!(early, bound, "{name}: {a}..{e} to {t}");
+                                }
+                            }
                             let truth = costs.cost(a, t);
                             assert!(
                                 bound <= truth * (1.0 + 1e-12),
