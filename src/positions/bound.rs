@@ -214,6 +214,7 @@ impl Model {
         let per_frame = 1.0 / (j - i) as f64;
         let v = (self.translations[j * joints] - self.translations[i * joints]) * per_frame;
         let mut total = 0.0;
+        self.turns.lerped(i, j, &mut w.speeds, &mut w.accels);
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
             let (ta, tb) = (
                 self.translations[i * joints + k],
@@ -232,7 +233,7 @@ impl Model {
                 let d = qa.conjugate() * qb;
                 2.0 * d.xyz().length().atan2(d.w.abs()) * 1.001
             } else {
-                self.euler_turn(k, i, j).speed
+                w.speeds[k]
             } * per_frame;
             let shift = ta.distance(tb) * per_frame;
             let (moved, turned) = match joint.parent {

@@ -83,6 +83,7 @@ impl Model {
         to: usize,
         need: f64,
         chain: &mut [(f64, f64)],
+        speeds: &mut [f64],
     ) -> f64 {
         let Carry { start, end, root } = *carry;
         if to <= end {
@@ -100,7 +101,7 @@ impl Model {
             return 0.0;
         }
         let most = (room / squares.sqrt()).powi(2) * (1.0 + 1e-6);
-        let Some(rate) = self.move_rate_within(start, end, to, most, chain) else {
+        let Some(rate) = self.move_rate_within(start, end, to, most, chain, speeds) else {
             return 0.0;
         };
         let delta = rate * squares.sqrt() + self.slack * interior;
@@ -126,8 +127,9 @@ impl Model {
         end: usize,
         to: usize,
         chain: &mut [(f64, f64)],
+        speeds: &mut [f64],
     ) -> f64 {
-        self.move_rate_within(start, end, to, f64::INFINITY, chain)
+        self.move_rate_within(start, end, to, f64::INFINITY, chain, speeds)
             .expect("no limit")
     }
 
@@ -140,27 +142,14 @@ impl Model {
         to: usize,
         most: f64,
         chain: &mut [(f64, f64)],
+        speeds: &mut [f64],
     ) -> Option<f64> {
         let joints = self.joints;
         let (old, new) = (1.0 / (end - start) as f64, 1.0 / (to - start) as f64);
-        let slope = |a: f64, e: f64, t: f64| (t - a) * new - (e - a) * old;
+        self.turns.slope_changes(start, end, to, speeds);
         let mut total = 0.0;
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
-            let (ra, re, rt) = (
-                self.joint_radians(k, start),
-                self.joint_radians(k, end),
-                self.joint_radians(k, to),
-            );
-            let turn = if ra.len() <= 3 {
-                let mut g = [0.0; 3];
-                for (c, g) in g.iter_mut().enumerate().take(ra.len()) {
-                    *g = slope(ra[c], re[c], rt[c]);
-                }
-                self.euler_change(k, &g[..ra.len()])
-            } else {
-                let g: Vec<f64> = (0..ra.len()).map(|c| slope(ra[c], re[c], rt[c])).collect();
-                self.euler_change(k, &g)
-            };
+            let turn = speeds[k];
             // A joint without position channels keeps its offset.
             let shift = if self.fixed_offsets[k].is_some() {
                 0.0
@@ -266,11 +255,12 @@ mod tests {
             let model = &costs.model;
             let (mut one, mut two) = (model.workspace(), model.workspace());
             let mut chain = vec![(0.0, 0.0); model.joints];
+            let mut speeds = vec![0.0; model.joints];
             let mut tightest: f64 = 0.0;
             for a in (0..n).step_by(11) {
                 for e in (a + 2..n).step_by(6) {
                     for t in (e + 1..n).step_by(5) {
-                        let rate = model.move_rate(a, e, t, &mut chain);
+                        let rate = model.move_rate(a, e, t, &mut chain, &mut speeds);
                         for f in a + 1..e {
                             model.frame_errors(a, e, f, &mut one);
                             model.frame_errors(a, t, f, &mut two);

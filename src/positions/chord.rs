@@ -32,7 +32,6 @@ use glam::DVec3;
 use super::Workspace;
 use super::lines::{LineBound, Lines, Stretch};
 use super::model::Model;
-use super::turn::Turn;
 use crate::interpolate::Interpolation;
 use crate::motion::Motion;
 use crate::segment::SegmentCosts;
@@ -205,11 +204,13 @@ impl Model {
         w.bends.resize(self.chord.lines.width(), 0.0);
         let mut end_site = joints;
         // Per joint: (bound on |p''|, Omega), and the bound on its world
-        // rotation's angular acceleration; parents before children.
-        let (chain, accels) = (&mut w.drift, &mut w.accels);
+        // rotation's angular acceleration (first its own rotation's, then
+        // its chain's); parents before children.
+        self.turns.lerped(i, j, &mut w.speeds, &mut w.accels);
+        let (chain, speeds, accels) = (&mut w.drift, &w.speeds, &mut w.accels);
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
             let slerp = self.interp == Interpolation::Slerp && self.slerp_joint[k];
-            let turn = if slerp {
+            let (speed, own) = if slerp {
                 let (qa, qb) = (
                     self.rotations[i * joints + k],
                     self.rotations[j * joints + k],
@@ -219,16 +220,13 @@ impl Model {
                 let arc = 2.0 * d.xyz().length().atan2(d.w.abs()) * 1.001;
                 // A slerp turns about one axis at a constant rate; half its
                 // square covers a blend's small acceleration.
-                Turn {
-                    speed: arc,
-                    accel: 0.5 * arc * arc,
-                }
+                (arc, 0.5 * arc * arc)
             } else {
-                self.euler_turn(k, i, j)
+                (speeds[k], accels[k])
             };
             let (bend, omega, accel) = match joint.parent {
                 // A root's position is lerped: it has no second derivative.
-                None => (0.0, turn.speed, turn.accel),
+                None => (0.0, speed, own),
                 Some(p) => {
                     let (parent_bend, parent_omega) = chain[p];
                     let parent_accel = accels[p];
@@ -246,8 +244,8 @@ impl Model {
                         parent_bend
                             + (parent_omega * parent_omega + parent_accel) * reach
                             + 2.0 * parent_omega * shift,
-                        parent_omega + turn.speed,
-                        parent_accel + parent_omega * turn.speed + turn.accel,
+                        parent_omega + speed,
+                        parent_accel + parent_omega * speed + own,
                     )
                 }
             };

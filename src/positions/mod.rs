@@ -213,7 +213,8 @@ impl PositionCosts {
         if self.limit.is_some_and(|g| j - carry.start() > g) {
             return f64::INFINITY;
         }
-        self.model.carried(carry, j, need, &mut work.drift)
+        self.model
+            .carried(carry, j, need, &mut work.drift, &mut work.speeds)
     }
 
     /// A lower bound on [`Self::cost`] of i..j that rebuilds no frame.
@@ -390,7 +391,9 @@ pub struct Workspace {
     lows: Vec<f64>,
     /// Per joint: bounds on how far its world position and rotation move per frame.
     drift: Vec<(f64, f64)>,
-    /// Per joint: the bound on its world rotation's angular acceleration (for the bends).
+    /// Per joint: the bound on its rotation's angular speed, and on its
+    /// world rotation's angular acceleration (for the bends).
+    speeds: Vec<f64>,
     accels: Vec<f64>,
     /// Rebuilt points of the frames rebuilt so far (centred, by offset, in
     /// the layout of the chord's per-point sums), for the chord bound.

@@ -5,7 +5,7 @@
 use glam::{DQuat, DVec3};
 
 use super::Workspace;
-use super::turn::{Turn, Turns};
+use super::turn::Turns;
 use crate::interpolate::Interpolation;
 use crate::kinematics;
 use crate::motion::Motion;
@@ -50,14 +50,9 @@ pub(super) struct Model {
     pub(super) fixed_offsets: Vec<Option<f64>>,
     /// Per joint, the length of its End Site's offset (0 without one).
     pub(super) end_lengths: Vec<f64>,
-    /// Every rotation channel's value in radians, frame by frame
-    /// (`rotation_count` per frame, joint by joint), and per joint the range
-    /// of its own: what the bounds read to know how far a joint turns.
-    radians: Vec<f64>,
-    rotation_count: usize,
-    rotation_range: Vec<(usize, usize)>,
-    /// How fast each joint's lerped rotation can turn ([`super::turn`]).
-    turns: Turns,
+    /// Every rotation channel in radians, and how fast each joint's lerped
+    /// rotation can turn ([`super::turn`]).
+    pub(super) turns: Turns,
 }
 
 impl Model {
@@ -131,23 +126,8 @@ impl Model {
             }
             euler_joint.push((first, euler.len()));
         }
-        let mut rotation_columns = Vec::new();
-        let mut rotation_range = Vec::with_capacity(joints);
-        for joint in &skeleton.joints {
-            let first = rotation_columns.len();
-            for (c, channel) in joint.channels.iter().enumerate() {
-                if channel.is_rotation() {
-                    rotation_columns.push(joint.first_column + c);
-                }
-            }
-            rotation_range.push((first, rotation_columns.len()));
-        }
-        let radians: Vec<f64> = motion
-            .rows()
-            .flat_map(|row| rotation_columns.iter().map(|&c| row[c].to_radians()))
-            .collect();
         Model {
-            turns: Turns::new(skeleton, &radians, &rotation_range),
+            turns: Turns::new(skeleton, motion),
             levers: super::carry::levers(&translations, joints),
             end_lengths: skeleton
                 .joints
@@ -162,9 +142,6 @@ impl Model {
                     (!moves).then(|| DVec3::from_array(j.offset).length())
                 })
                 .collect(),
-            radians,
-            rotation_count: rotation_columns.len(),
-            rotation_range,
             euler,
             euler_joint,
             chord: super::chord::Chord::new(&poses, points, n, &roots),
@@ -194,6 +171,7 @@ impl Model {
             lows: Vec::new(),
             drift: vec![(0.0, 0.0); self.joints],
             accels: vec![0.0; self.joints],
+            speeds: vec![0.0; self.joints],
             rebuilt: Vec::new(),
             bends: Vec::new(),
             batch: Default::default(),
@@ -202,28 +180,6 @@ impl Model {
             sines: Vec::new(),
             cosines: Vec::new(),
         }
-    }
-
-    /// Joint k's rotation channels (radians) at frame n.
-    #[inline]
-    pub(super) fn joint_radians(&self, k: usize, n: usize) -> &[f64] {
-        let (first, last) = self.rotation_range[k];
-        let row = n * self.rotation_count;
-        &self.radians[row + first..row + last]
-    }
-
-    /// How fast joint k's rotation can turn, and accelerate, when its
-    /// Euler angles are lerped from frame a to frame b (t from 0 to 1).
-    #[inline]
-    pub(super) fn euler_turn(&self, k: usize, a: usize, b: usize) -> Turn {
-        let (from, to) = (self.joint_radians(k, a), self.joint_radians(k, b));
-        self.turns.lerped(k, a, b, from, to)
-    }
-
-    /// The most joint k's rotation can turn when its Euler angles change by `d`.
-    #[inline]
-    pub(super) fn euler_change(&self, k: usize, d: &[f64]) -> f64 {
-        self.turns.change(k, d)
     }
 
     /// Mean over frames of the summed squared distance of the points to their mean.

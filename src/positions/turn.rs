@@ -20,7 +20,8 @@
 //! a point's bend (which grows with the square of the chain's turn) falls
 //! by up to half.
 
-use crate::skeleton::{Channel, Skeleton};
+use crate::motion::Motion;
+use crate::skeleton::Skeleton;
 
 /// How one joint's rotation channels combine.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,15 +37,6 @@ enum Kind {
     Other,
 }
 
-/// A bound on how a rotation turns along a path (t from 0 to 1): the most
-/// its angular velocity can be, and the most its angular acceleration can
-/// be from its own angles' rates (a chain adds its parents' cross terms).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Turn {
-    pub(super) speed: f64,
-    pub(super) accel: f64,
-}
-
 /// The middle angle of a three-axis joint at one frame: what the largest
 /// |sin| and |cos| over a range of it need.
 #[derive(Debug, Clone, Copy, Default)]
@@ -57,12 +49,18 @@ struct Middle {
     cos_piece: f64,
 }
 
-/// Per joint, how its rotation channels combine, and per frame the middle
-/// angles of the three-axis joints.
+/// Every rotation channel in radians, how each joint's channels combine,
+/// and per frame the middle angles of the three-axis joints.
 #[derive(Debug)]
 pub(super) struct Turns {
     kinds: Vec<Kind>,
     joints: usize,
+    /// Every rotation channel's value in radians, frame by frame
+    /// (`per_frame` per frame, joint by joint), and per joint the range of
+    /// its own.
+    radians: Vec<f64>,
+    per_frame: usize,
+    ranges: Vec<(usize, usize)>,
     /// At `n * joints + k`: joint k's middle angle at frame n (default
     /// unless joint k is [`Kind::Three`]).
     middle: Vec<Middle>,
@@ -72,32 +70,36 @@ pub(super) struct Turns {
 const ROOM: f64 = 1e-9;
 
 impl Turns {
-    /// The kinds of `skeleton`'s joints, and the middle angles read from
-    /// `radians` (`frames` rows of every rotation channel, joint by joint,
-    /// joint k's at `ranges[k]`).
-    pub(super) fn new(skeleton: &Skeleton, radians: &[f64], ranges: &[(usize, usize)]) -> Self {
+    /// The rotation channels of `motion`, and how `skeleton`'s joints turn.
+    pub(super) fn new(skeleton: &Skeleton, motion: &Motion) -> Self {
         let joints = skeleton.joints.len();
-        let kinds: Vec<Kind> = skeleton
-            .joints
-            .iter()
-            .map(|joint| {
-                let axes: Vec<Channel> = joint
-                    .channels
-                    .iter()
-                    .copied()
-                    .filter(|c| c.is_rotation())
-                    .collect();
-                let distinct = axes.iter().enumerate().all(|(i, a)| !axes[..i].contains(a));
-                match (axes.len(), distinct) {
-                    (0 | 1, _) => Kind::One,
-                    (2, true) => Kind::Two,
-                    (3, true) => Kind::Three,
-                    _ => Kind::Other,
+        let mut columns = Vec::new();
+        let mut ranges = Vec::with_capacity(joints);
+        let mut kinds = Vec::with_capacity(joints);
+        for joint in &skeleton.joints {
+            let first = columns.len();
+            let mut axes = Vec::new();
+            for (c, channel) in joint.channels.iter().enumerate() {
+                if channel.is_rotation() {
+                    columns.push(joint.first_column + c);
+                    axes.push(*channel);
                 }
-            })
+            }
+            ranges.push((first, columns.len()));
+            let distinct = axes.iter().enumerate().all(|(i, a)| !axes[..i].contains(a));
+            kinds.push(match (axes.len(), distinct) {
+                (0 | 1, _) => Kind::One,
+                (2, true) => Kind::Two,
+                (3, true) => Kind::Three,
+                _ => Kind::Other,
+            });
+        }
+        let radians: Vec<f64> = motion
+            .rows()
+            .flat_map(|row| columns.iter().map(|&c| row[c].to_radians()))
             .collect();
-        let per_frame: usize = ranges.last().map_or(0, |r| r.1);
-        let frames = radians.len().checked_div(per_frame).unwrap_or(0);
+        let per_frame = columns.len();
+        let frames = motion.frames();
         let mut middle = vec![Middle::default(); frames * joints];
         for n in 0..frames {
             for (k, &kind) in kinds.iter().enumerate() {
@@ -117,97 +119,133 @@ impl Turns {
         Turns {
             kinds,
             joints,
+            radians,
+            per_frame,
+            ranges,
             middle,
         }
     }
 
-    /// Joint k lerped from frame a to frame b, from angles `from` to
-    /// angles `to` (radians, channel order).
-    #[inline]
-    pub(super) fn lerped(&self, k: usize, a: usize, b: usize, from: &[f64], to: &[f64]) -> Turn {
-        let kind = self.kinds[k];
-        if let (Kind::Three, &[a1, a2, a3], &[b1, b2, b3]) = (kind, from, to) {
-            let (x, y) = (
-                self.middle[a * self.joints + k],
-                self.middle[b * self.joints + k],
-            );
-            // Between two peaks |sin| is largest at an end of the range.
-            let sin = if x.sin_piece == y.sin_piece {
-                (x.sin.max(y.sin) + ROOM).min(1.0)
-            } else {
-                1.0
-            };
-            let cos = if x.cos_piece == y.cos_piece {
-                (x.cos.max(y.cos) + ROOM).min(1.0)
-            } else {
-                1.0
-            };
-            return three(b1 - a1, b2 - a2, b3 - a3, sin, cos);
-        }
-        let mut d = [0.0; 3];
-        if from.len() <= 3 {
-            for ((d, x), y) in d.iter_mut().zip(from).zip(to) {
-                *d = y - x;
-            }
-            return self.bound(k, &d[..from.len()]);
-        }
-        let d: Vec<f64> = from.iter().zip(to).map(|(x, y)| y - x).collect();
-        self.bound(k, &d)
+    /// Joint k's rotation channels (radians) at frame n.
+    #[cfg(test)]
+    pub(super) fn joint(&self, k: usize, n: usize) -> &[f64] {
+        let (first, last) = self.ranges[k];
+        let row = n * self.per_frame;
+        &self.radians[row + first..row + last]
     }
 
-    /// The most joint k's rotation can turn when its angles change by `d`,
-    /// from any angles: the speed of [`Self::lerped`] with the middle
-    /// angle's sine at its largest.
-    #[inline]
-    pub(super) fn change(&self, k: usize, d: &[f64]) -> f64 {
-        self.bound(k, d).speed
-    }
-
-    /// The bounds for angle changes `d`, the middle angle anywhere.
-    #[inline(always)]
-    fn bound(&self, k: usize, d: &[f64]) -> Turn {
-        match (self.kinds[k], d) {
-            (Kind::Two, &[d1, d2]) => with_room(Turn {
-                speed: (d1 * d1 + d2 * d2).sqrt(),
-                accel: (d1 * d2).abs(),
-            }),
-            (Kind::Three, &[d1, d2, d3]) => three(d1, d2, d3, 1.0, 1.0),
-            _ => {
-                // Any axes: the rates add, and so do their pairwise products.
-                let (mut speed, mut accel) = (0.0, 0.0);
-                for x in d {
-                    accel += speed * x.abs();
-                    speed += x.abs();
+    /// Every joint lerped from frame a to frame b: its most angular speed
+    /// into `speeds` and its own angles' most angular acceleration into
+    /// `accels` (one per joint; t from 0 to 1 over the segment).
+    pub(super) fn lerped(&self, a: usize, b: usize, speeds: &mut [f64], accels: &mut [f64]) {
+        let (ra, rb) = (self.row(a), self.row(b));
+        let (ma, mb) = (self.middles(a), self.middles(b));
+        for (k, &kind) in self.kinds.iter().enumerate() {
+            let (first, last) = self.ranges[k];
+            let (from, to) = (&ra[first..last], &rb[first..last]);
+            (speeds[k], accels[k]) = match (kind, from, to) {
+                (Kind::Three, &[a1, a2, a3], &[b1, b2, b3]) => {
+                    let (x, y) = (ma[k], mb[k]);
+                    // Between two peaks |sin| is largest at an end of the range.
+                    let sin = if x.sin_piece == y.sin_piece {
+                        (x.sin.max(y.sin) + ROOM).min(1.0)
+                    } else {
+                        1.0
+                    };
+                    let cos = if x.cos_piece == y.cos_piece {
+                        (x.cos.max(y.cos) + ROOM).min(1.0)
+                    } else {
+                        1.0
+                    };
+                    three(b1 - a1, b2 - a2, b3 - a3, sin, cos)
                 }
-                with_room(Turn { speed, accel })
-            }
+                _ => other(kind, from.iter().zip(to).map(|(x, y)| y - x)),
+            };
         }
+        finish(speeds, accels);
+    }
+
+    /// Every joint's most angular speed (into `speeds`, one per joint) when
+    /// each of its angles changes by g = (c(to) - c(start)) / (to - start)
+    /// - (c(end) - c(start)) / (end - start), the change of its mean slope
+    /// from segment start..end to start..to, from any angles.
+    pub(super) fn slope_changes(&self, start: usize, end: usize, to: usize, speeds: &mut [f64]) {
+        let (old, new) = (1.0 / (end - start) as f64, 1.0 / (to - start) as f64);
+        let slope = |a: f64, e: f64, t: f64| (t - a) * new - (e - a) * old;
+        let (ra, re, rt) = (self.row(start), self.row(end), self.row(to));
+        for (k, &kind) in self.kinds.iter().enumerate() {
+            let (first, last) = self.ranges[k];
+            let g = (first..last).map(|c| slope(ra[c], re[c], rt[c]));
+            speeds[k] = match kind {
+                Kind::Three => {
+                    let (a, b, c) = (
+                        slope(ra[first], re[first], rt[first]),
+                        slope(ra[first + 1], re[first + 1], rt[first + 1]),
+                        slope(ra[first + 2], re[first + 2], rt[first + 2]),
+                    );
+                    three(a, b, c, 1.0, 1.0).0
+                }
+                _ => other(kind, g).0,
+            };
+        }
+        for s in speeds.iter_mut().take(self.joints) {
+            *s = s.sqrt() * (1.0 + ROOM);
+        }
+    }
+
+    fn row(&self, n: usize) -> &[f64] {
+        &self.radians[n * self.per_frame..(n + 1) * self.per_frame]
+    }
+
+    fn middles(&self, n: usize) -> &[Middle] {
+        &self.middle[n * self.joints..(n + 1) * self.joints]
     }
 }
 
-/// The bounds of a three-axis joint whose angles change by d1, d2, d3,
-/// with the middle angle's |sin| and |cos| at most `sin` and `cos`.
+/// The square of the most angular speed, and the most acceleration, of a
+/// three-axis joint whose angles change by d1, d2, d3, with the middle
+/// angle's |sin| and |cos| at most `sin` and `cos`.
 #[inline(always)]
-fn three(d1: f64, d2: f64, d3: f64, sin: f64, cos: f64) -> Turn {
+fn three(d1: f64, d2: f64, d3: f64, sin: f64, cos: f64) -> (f64, f64) {
     let ends = (d1 * d3).abs();
-    with_room(Turn {
-        speed: (d1 * d1 + d2 * d2 + d3 * d3 + 2.0 * ends * sin).sqrt(),
-        accel: (d1 * d2).abs() + (d2 * d3).abs() + ends * cos,
-    })
+    (
+        d1 * d1 + d2 * d2 + d3 * d3 + 2.0 * ends * sin,
+        (d1 * d2).abs() + (d2 * d3).abs() + ends * cos,
+    )
 }
 
-/// Room for rounding.
+/// [`three`] for the other kinds of joint.
 #[inline(always)]
-fn with_room(turn: Turn) -> Turn {
-    Turn {
-        speed: turn.speed * (1.0 + ROOM),
-        accel: turn.accel * (1.0 + ROOM),
+fn other(kind: Kind, d: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut speed, mut accel, mut squares) = (0.0, 0.0, 0.0);
+    for x in d {
+        // Any axes: the rates add, and so do their pairwise products.
+        accel += speed * x.abs();
+        speed += x.abs();
+        squares += x * x;
+    }
+    match kind {
+        // About different axes, two rates are at right angles.
+        Kind::Two => (squares, accel),
+        _ => (speed * speed, accel),
+    }
+}
+
+/// Square roots of the squared speeds, and room for rounding.
+#[inline(always)]
+fn finish(speeds: &mut [f64], accels: &mut [f64]) {
+    for s in speeds.iter_mut() {
+        *s = s.sqrt() * (1.0 + ROOM);
+    }
+    for a in accels.iter_mut() {
+        *a *= 1.0 + ROOM;
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::skeleton::Channel;
     use glam::{DQuat, DVec3};
 
     fn rotation(axes: &[Channel], angles: &[f64]) -> DQuat {
@@ -257,13 +295,26 @@ mod tests {
                 joints: vec![joint],
             };
             for _ in 0..300 {
-                let a: Vec<f64> = axes.iter().map(|_| 3.0 * next()).collect();
-                let b: Vec<f64> = a.iter().map(|x| x + 2.0 * next()).collect();
-                let radians: Vec<f64> = a.iter().chain(&b).copied().collect();
-                let turns = Turns::new(&skeleton, &radians, &[(0, axes.len())]);
-                let d: Vec<f64> = a.iter().zip(&b).map(|(x, y)| y - x).collect();
-                let bound = turns.lerped(0, 0, 1, &a, &b);
-                assert!(turns.change(0, &d) >= bound.speed);
+                let degrees: Vec<f64> = axes.iter().map(|_| 170.0 * next()).collect();
+                let later: Vec<f64> = degrees.iter().map(|x| x + 115.0 * next()).collect();
+                let rows = degrees.iter().chain(&later).copied().collect();
+                let turns = Turns::new(&skeleton, &Motion::from_rows(2, axes.len(), rows));
+                let (a, b) = (turns.joint(0, 0), turns.joint(0, 1));
+                let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
+                let (mut speed, mut accel) = ([0.0], [0.0]);
+                turns.lerped(0, 1, &mut speed, &mut accel);
+                let bound = (speed[0], accel[0]);
+                // From segment 0..1 to 0..2 with frame 2 at 4 d, the slope
+                // changes by 4 d / 2 - d = d: its bound holds for any angles.
+                let mut change = [0.0];
+                let far = degrees.iter().zip(&later).map(|(x, y)| x + 4.0 * (y - x));
+                let rows = degrees.iter().chain(&later).copied().chain(far).collect();
+                let motion = Motion::from_rows(3, axes.len(), rows);
+                Turns::new(&skeleton, &motion).slope_changes(0, 1, 2, &mut change);
+                assert!(
+                    change[0] >= bound.0 - 1e-12,
+                    "{axes:?}: {change:?} vs {bound:?}"
+                );
                 let at = |t: f64| {
                     let angles: Vec<f64> = a.iter().zip(&d).map(|(x, dx)| x + t * dx).collect();
                     rotation(axes, &angles)
@@ -275,12 +326,12 @@ mod tests {
                     // Angular speed from the relative rotation over one step.
                     let step = r1.conjugate() * r2;
                     let speed = 2.0 * step.xyz().length().atan2(step.w.abs()) / h;
-                    assert!(speed <= bound.speed * (1.0 + 1e-5), "{axes:?} speed");
-                    tightest_speed = tightest_speed.max(speed / bound.speed.max(1e-12));
+                    assert!(speed <= bound.0 * (1.0 + 1e-5), "{axes:?} speed");
+                    tightest_speed = tightest_speed.max(speed / bound.0.max(1e-12));
                     // Acceleration on unit vectors: |R''v| <= |w|^2 + |w'|.
                     for v in [DVec3::X, DVec3::Y, DVec3::Z] {
                         let second = (r2 * v - 2.0 * (r1 * v) + r0 * v).length() / (h * h);
-                        let most = bound.speed * bound.speed + bound.accel;
+                        let most = bound.0 * bound.0 + bound.1;
                         assert!(second <= most * (1.0 + 1e-4) + 1e-6, "{axes:?} accel");
                         tightest_accel = tightest_accel.max(second / most.max(1e-12));
                     }
