@@ -166,9 +166,9 @@ impl Turns {
     }
 
     /// Every joint's most angular speed (into `speeds`, one per joint) when
-    /// each of its angles changes by g = (c(to) - c(start)) / (to - start)
-    /// - (c(end) - c(start)) / (end - start), the change of its mean slope
-    /// from segment start..end to start..to, from any angles.
+    /// each of its angles c changes by the change of its mean slope from
+    /// segment start..end to start..to, (c(to) - c(start)) / (to - start)
+    /// less (c(end) - c(start)) / (end - start), from any angles.
     pub(super) fn slope_changes(&self, start: usize, end: usize, to: usize, speeds: &mut [f64]) {
         let (old, new) = (1.0 / (end - start) as f64, 1.0 / (to - start) as f64);
         let slope = |a: f64, e: f64, t: f64| (t - a) * new - (e - a) * old;
