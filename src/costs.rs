@@ -136,9 +136,10 @@ impl Costs {
     /// to the longer segments from i without rebuilding a frame
     /// ([`Self::carried`]); `None` where costs are lookups anyway or the
     /// bound cannot be carried.
-    pub fn carry(&self, i: usize, j: usize, low: f64) -> Option<Carry> {
+    /// A bound `work` has just found is carried point by point where it can be.
+    pub fn carry(&self, i: usize, j: usize, low: f64, work: &Work) -> Option<Carry> {
         match &self.measure {
-            Measure::Positions(p) => p.carry(i, j, low),
+            Measure::Positions(p) => p.carry(i, j, low, work.positions.as_ref()),
             Measure::Channels(_) | Measure::Chord(_) => None,
         }
     }

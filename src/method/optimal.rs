@@ -182,7 +182,9 @@ fn pruned_over(
                 if candidate < seed || (candidate == seed && a < seed_from) {
                     (seed, seed_from) = (candidate, a);
                 }
-                carried[a] = costs.carry(frames[a], j, c).or(carried[a]);
+                if let Some(carry) = costs.carry(frames[a], j, c, &work) {
+                    carried[a] = Some(carry);
+                }
             }
         }
         // No segment may jump a locked frame: start at the last one before j.
@@ -218,7 +220,7 @@ fn pruned_over(
                     }
                     let (estimate, low) = costs.estimate(frames[a], j, Some(most), work);
                     if best[a] + segment_weight * low > threshold {
-                        return Verdict::Refuted(a, costs.carry(frames[a], j, low));
+                        return Verdict::Refuted(a, costs.carry(frames[a], j, low, work));
                     }
                     Verdict::Open(Open {
                         estimate: best[a] + segment_weight * estimate,
@@ -277,7 +279,7 @@ fn pruned_over(
                                 Err(low) => low,
                             }
                         };
-                        if let Some(carry) = costs.carry(frames[a], j, low) {
+                        if let Some(carry) = costs.carry(frames[a], j, low, work) {
                             learnt.push((a, carry));
                         }
                     }

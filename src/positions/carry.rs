@@ -17,20 +17,31 @@
 //! taken exactly rather than bounded term by term, because for steady
 //! motion the two slopes nearly cancel. Only straight-line rebuilds carry
 //! (slerp's arc does not move this way).
+//!
+//! When the bound on a..e is a chord bound known point by point, the same
+//! holds point by point, each with its own move rate: cost(a..t) >= the
+//! sum over points of (sqrt(low_p) - delta_p)^2 where positive. As with
+//! the chord bound itself, a hand's large move then no longer swallows
+//! what the spine's share shows.
 
 use glam::DVec3;
 
+use super::Workspace;
 use super::model::Model;
 use crate::interpolate::Interpolation;
 
 /// A lower bound on the cost of segment `start..end`, ready to be carried to
 /// longer segments from the same start ([`super::PositionCosts::carried`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Carry {
     start: usize,
     end: usize,
     /// The square root of the bound.
     root: f64,
+    /// Per point (padded), the root of its share of the bound, when known,
+    /// and the sum of their squares.
+    points: Option<Box<[f64]>>,
+    shares: f64,
 }
 
 impl Carry {
@@ -58,9 +69,16 @@ pub(super) fn levers(translations: &[DVec3], joints: usize) -> Vec<f64> {
 }
 
 impl Model {
-    /// The bound `low` on the cost of `start..end`, to be carried; `None`
+    /// The bound `low` on the cost of `start..end`, to be carried, with
+    /// each point's root of its share of it where known (`roots`); `None`
     /// when nothing can be carried (slerped rebuilds, no interior, no bound).
-    pub(super) fn carry(&self, start: usize, end: usize, low: f64) -> Option<Carry> {
+    pub(super) fn carry(
+        &self,
+        start: usize,
+        end: usize,
+        low: f64,
+        roots: Option<&[f64]>,
+    ) -> Option<Carry> {
         let usable = self.interp == Interpolation::Linear
             && end >= start + 2
             && low.is_finite()
@@ -69,6 +87,8 @@ impl Model {
             start,
             end,
             root: low.sqrt(),
+            points: roots.map(Box::from),
+            shares: roots.map_or(0.0, |r| r.iter().map(|x| x * x).sum()),
         })
     }
 
@@ -76,61 +96,161 @@ impl Model {
     /// bound has worn off, or `to` is not past the carried segment's end).
     /// Only a bound above `need` is of use to the caller: once the rebuilds
     /// are found to move apart too far for that, 0 is returned without
-    /// finishing the sum.
-    pub(super) fn carried(
-        &self,
-        carry: &Carry,
-        to: usize,
-        need: f64,
-        chain: &mut [(f64, f64)],
-        speeds: &mut [f64],
-    ) -> f64 {
-        let Carry { start, end, root } = *carry;
+    /// finishing the sum, and once it passes `need`, the sum so far may be.
+    /// An infinite `need` asks for the whole bound.
+    pub(super) fn carried(&self, carry: &Carry, to: usize, need: f64, w: &mut Workspace) -> f64 {
+        let (start, end, root) = (carry.start, carry.end, carry.root);
         if to <= end {
             return 0.0;
         }
+        let need = if need.is_infinite() { -1.0 } else { need };
         // Sum of (n - start)^2 over the interior of start..end.
         let m = (end - start) as f64;
         let squares = (m - 1.0) * m * (2.0 * m - 1.0) / 6.0;
         let interior = (self.points as f64 * (m - 1.0)).sqrt();
-        // The bound is (root - delta)^2, delta = rate sqrt(squares) + slack
-        // x interior, so it stays above `need` (less a margin far wider
-        // than rounding) only while the rate's square does not pass `most`.
-        let room = root - (need.max(0.0) * (1.0 - 1e-6)).sqrt() - self.slack * interior;
-        if room <= 0.0 {
-            return 0.0;
-        }
-        let most = (room / squares.sqrt()).powi(2) * (1.0 + 1e-6);
-        let Some(rate) = self.move_rate_within(start, end, to, most, chain, speeds) else {
-            return 0.0;
+        let stacked = |rate: f64| {
+            let gap = root - (rate * squares.sqrt() + self.slack * interior);
+            if gap > 0.0 {
+                gap * gap * (1.0 - 1e-9)
+            } else {
+                0.0
+            }
         };
-        let delta = rate * squares.sqrt() + self.slack * interior;
-        let gap = root - delta;
-        if gap > 0.0 {
-            gap * gap * (1.0 - 1e-9)
-        } else {
-            0.0
-        }
+        let Some(roots) = &carry.points else {
+            if need < 0.0 {
+                let rate = self.move_rate_within(start, end, to, f64::INFINITY, w);
+                return stacked(rate.expect("no limit"));
+            }
+            // The bound is (root - delta)^2, delta = rate sqrt(squares) +
+            // slack x interior, so it stays above `need` (less a margin far
+            // wider than rounding) only while the rate's square does not
+            // pass `most`.
+            let room = root - (need.max(0.0) * (1.0 - 1e-6)).sqrt() - self.slack * interior;
+            if room <= 0.0 {
+                return 0.0;
+            }
+            let most = (room / squares.sqrt()).powi(2) * (1.0 + 1e-6);
+            return match self.move_rate_within(start, end, to, most, w) {
+                Some(rate) => stacked(rate),
+                None => 0.0,
+            };
+        };
+        self.carried_by_points(carry, to, roots, need, w)
     }
 
-    /// The bound, per frame after `start`, on how far the rebuilds of
-    /// start..end and start..to move apart, stacked over every point (and so
-    /// for each point alone): the chain bound of the change g of each
-    /// channel's mean slope. A point moves by at most its parent's move,
-    /// plus the parent's turn times the bone's longest length, plus its own
-    /// translation's change; a joint turns by its parent's turn plus the sum
-    /// of its own angle changes.
-    #[cfg(test)]
-    pub(super) fn move_rate(
+    /// [`Self::carried`] point by point: the sum over points of (root of
+    /// the point's share - its deviation)^2 where positive, each point's
+    /// deviation from its own move rate. Summed along the chain, so it
+    /// stops as soon as the sum passes `need` (the partial sum is a bound)
+    /// or can no longer pass it (0).
+    fn carried_by_points(
         &self,
-        start: usize,
-        end: usize,
+        carry: &Carry,
         to: usize,
-        chain: &mut [(f64, f64)],
-        speeds: &mut [f64],
+        roots: &[f64],
+        need: f64,
+        w: &mut Workspace,
     ) -> f64 {
-        self.move_rate_within(start, end, to, f64::INFINITY, chain, speeds)
+        let (start, end) = (carry.start, carry.end);
+        let m = (end - start) as f64;
+        let scale = ((m - 1.0) * m * (2.0 * m - 1.0) / 6.0).sqrt() * (1.0 + 1e-9);
+        let floor = self.slack * (m - 1.0).sqrt();
+        // What the points not reached yet could still add: their whole
+        // shares. A negative need asks for the whole sum.
+        let mut left = carry.shares;
+        let whole = need < 0.0;
+        let want = if whole {
+            f64::INFINITY
+        } else {
+            need * (1.0 + 1e-6) / (1.0 - 1e-9)
+        };
+        self.turns.slope_changes(start, end, to, &mut w.speeds);
+        let (chain, speeds) = (&mut w.drift, &w.speeds);
+        let mut end_site = self.joints;
+        let mut total = 0.0;
+        let share = |root: f64, rate: f64| {
+            let gap = (root - (rate * scale + floor)).max(0.0);
+            gap * gap
+        };
+        for (k, joint) in self.skeleton.joints.iter().enumerate() {
+            let (moved, turned) = self.chain_step(k, (start, end, to), speeds[k], chain);
+            total += share(roots[k], moved);
+            left -= roots[k] * roots[k];
+            if joint.end_site.is_some() {
+                let moved = moved + turned * self.end_lengths[k];
+                total += share(roots[end_site], moved);
+                left -= roots[end_site] * roots[end_site];
+                end_site += 1;
+            }
+            if total > want {
+                return total * (1.0 - 1e-9);
+            }
+            if !whole && total + left * (1.0 + 1e-6) + 1e-9 * carry.shares <= want {
+                return 0.0;
+            }
+        }
+        total * (1.0 - 1e-9)
+    }
+
+    /// One joint's step of the move-rate chain: how fast its position
+    /// (`moved`) and rotation (`turned`) move apart between the rebuilds of
+    /// start..end and start..to, per frame after `start`, from its parent's
+    /// (already in `chain`), its slope change's turn `turn` and its own
+    /// translation's change; stored in `chain[k]`.
+    #[inline(always)]
+    fn chain_step(
+        &self,
+        k: usize,
+        (start, end, to): (usize, usize, usize),
+        turn: f64,
+        chain: &mut [(f64, f64)],
+    ) -> (f64, f64) {
+        let joints = self.joints;
+        // A joint without position channels keeps its offset.
+        let shift = if self.fixed_offsets[k].is_some() {
+            0.0
+        } else {
+            let (old, new) = (1.0 / (end - start) as f64, 1.0 / (to - start) as f64);
+            let (ta, te, tt) = (
+                self.translations[start * joints + k],
+                self.translations[end * joints + k],
+                self.translations[to * joints + k],
+            );
+            ((tt - ta) * new - (te - ta) * old).length()
+        };
+        let step = match self.skeleton.joints[k].parent {
+            None => (shift, turn),
+            Some(p) => {
+                let (pm, pt) = chain[p];
+                (pm + pt * self.levers[k] + shift, pt + turn)
+            }
+        };
+        chain[k] = step;
+        step
+    }
+
+    #[cfg(test)]
+    pub(super) fn move_rate(&self, start: usize, end: usize, to: usize, w: &mut Workspace) -> f64 {
+        self.move_rate_within(start, end, to, f64::INFINITY, w)
             .expect("no limit")
+    }
+
+    /// Each point's own move rate (its share of [`Self::move_rate`]), in
+    /// pose order: what [`Self::carried_by_points`] allows each point.
+    #[cfg(test)]
+    fn point_rates(&self, start: usize, end: usize, to: usize, w: &mut Workspace) -> Vec<f64> {
+        self.turns.slope_changes(start, end, to, &mut w.speeds);
+        let mut rates = vec![0.0; self.chord_width()];
+        let mut end_site = self.joints;
+        for (k, joint) in self.skeleton.joints.iter().enumerate() {
+            let (moved, turned) = self.chain_step(k, (start, end, to), w.speeds[k], &mut w.drift);
+            rates[k] = moved;
+            if joint.end_site.is_some() {
+                rates[end_site] = moved + turned * self.end_lengths[k];
+                end_site += 1;
+            }
+        }
+        rates
     }
 
     /// [`Self::move_rate`], or `None` as soon as the sum of its squares
@@ -141,34 +261,13 @@ impl Model {
         end: usize,
         to: usize,
         most: f64,
-        chain: &mut [(f64, f64)],
-        speeds: &mut [f64],
+        w: &mut Workspace,
     ) -> Option<f64> {
-        let joints = self.joints;
-        let (old, new) = (1.0 / (end - start) as f64, 1.0 / (to - start) as f64);
-        self.turns.slope_changes(start, end, to, speeds);
+        self.turns.slope_changes(start, end, to, &mut w.speeds);
+        let (chain, speeds) = (&mut w.drift, &w.speeds);
         let mut total = 0.0;
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
-            let turn = speeds[k];
-            // A joint without position channels keeps its offset.
-            let shift = if self.fixed_offsets[k].is_some() {
-                0.0
-            } else {
-                let (ta, te, tt) = (
-                    self.translations[start * joints + k],
-                    self.translations[end * joints + k],
-                    self.translations[to * joints + k],
-                );
-                ((tt - ta) * new - (te - ta) * old).length()
-            };
-            let (moved, turned) = match joint.parent {
-                None => (shift, turn),
-                Some(p) => {
-                    let (pm, pt) = chain[p];
-                    (pm + pt * self.levers[k] + shift, pt + turn)
-                }
-            };
-            chain[k] = (moved, turned);
+            let (moved, turned) = self.chain_step(k, (start, end, to), speeds[k], chain);
             total += moved * moved;
             if joint.end_site.is_some() {
                 let end = moved + turned * self.end_lengths[k];
@@ -189,7 +288,8 @@ mod tests {
     use crate::interpolate::Interpolation;
 
     /// The carried bound is checked against the cost evaluated frame by
-    /// frame, from the exact cost and from the bounds a refutation returns.
+    /// frame, from the exact cost, from the bounds a refutation returns and
+    /// from the chord bound (carried point by point).
     #[test]
     fn a_carried_bound_never_exceeds_the_longer_segments_cost() {
         for name in ["wave.bvh", "six_channels.bvh"] {
@@ -198,28 +298,53 @@ mod tests {
             let costs =
                 PositionCosts::new(&clip.motion, &clip.skeleton, Interpolation::Linear, None);
             let mut work = costs.workspace();
-            let (mut carried, mut useful) = (0, 0);
+            let (mut carried, mut useful, mut by_points, mut higher) = (0, 0, 0, 0);
             for a in (0..n).step_by(7) {
                 for e in (a + 2..n).step_by(5) {
                     let exact = costs.cost(a, e);
-                    let refuted = costs.bounded_or_low(a, e, exact * 0.25, false, &mut work);
-                    for low in [Some(exact), refuted.err()].into_iter().flatten() {
-                        assert!(low <= exact * (1.0 + 1e-12) + 1e-300, "{name} {a}..{e}");
-                        let Some(carry) = costs.carry(a, e, low) else {
-                            continue;
-                        };
+                    let mut carries = Vec::new();
+                    carries.extend(costs.carry(a, e, exact, None));
+                    if let Err(low) = costs.bounded_or_low(a, e, exact * 0.25, false, &mut work) {
+                        carries.extend(costs.carry(a, e, low, Some(&work)));
+                    }
+                    let (_, chord) = costs.estimate(a, e, None, &mut work);
+                    let point_wise = costs.carry(a, e, chord, Some(&work));
+                    // Tabulated segments' estimates are their costs.
+                    assert_eq!(
+                        point_wise.as_ref().is_some_and(|c| c.points.is_some()),
+                        e - a > costs.gap && chord > 0.0,
+                        "{name} {a}..{e}"
+                    );
+                    if let Some(carry) = point_wise.as_ref().filter(|c| c.points.is_some()) {
+                        // The same bound, not known point by point.
+                        let whole = costs.carry(a, e, chord, None).expect("carried");
                         for t in e + 1..n.min(e + 40) {
-                            let bound = costs.carried(&carry, t, 0.0, &mut work);
-                            // Given a need, the bound is the same where it
-                            // passes it, and 0 only where it would not.
-                            for need in [bound * 0.5, bound, bound * 2.0 + 1e-6] {
+                            let one = costs.carried(carry, t, f64::INFINITY, &mut work);
+                            let other = costs.carried(&whole, t, f64::INFINITY, &mut work);
+                            assert!(one >= other, "{name}: {a}..{e} to {t}");
+                            higher += usize::from(one > other * 1.5);
+                        }
+                    }
+                    carries.extend(point_wise);
+                    for carry in carries {
+                        let low = carry.low();
+                        assert!(low <= exact * (1.0 + 1e-12) + 1e-300, "{name} {a}..{e}");
+                        by_points += usize::from(carry.points.is_some());
+                        for t in e + 1..n.min(e + 40) {
+                            let bound = costs.carried(&carry, t, f64::INFINITY, &mut work);
+                            // Given a need, the bound is 0 only where the
+                            // whole would not pass it, and where it passes
+                            // it, part of the whole above the need.
+                            for need in [0.0, bound * 0.5, bound, bound * 2.0 + 1e-6] {
                                 let early = costs.carried(&carry, t, need, &mut work);
-                                if early != bound {
-                                    assert_eq!(early, 0.0, "{name}: {a}..{e} to {t}");
-                                    assert!(bound <= need * (1.0 + 1e-9), "{name}: {a}..{e}");
+                                assert!(early <= bound, "{name}: {a}..{e} to {t}");
+                                if early == 0.0 {
+                                    assert!(bound <= need * (1.0 + 1e-5), "{name}: {a}..{e}");
+                                } else if early < bound {
+                                    assert!(early > need, "{name}: {a}..{e} to {t}");
                                 }
                                 if bound > need * (1.0 + 1e-3) {
-                                    assert_eq!(early, bound, "{name}: {a}..{e} to {t}");
+                                    assert!(early > need, "{name}: {a}..{e} to {t}");
                                 }
                             }
                             let truth = costs.cost(a, t);
@@ -233,11 +358,14 @@ mod tests {
                     }
                 }
             }
-            // The check means something only if bounds do carry.
+            // The check means something only if bounds do carry, point by
+            // point too, and carrying point by point gains somewhere.
             assert!(
                 useful * 50 > carried,
                 "{name}: {useful} of {carried} carried"
             );
+            assert!(by_points > 10, "{name}: {by_points} carried point by point");
+            assert!(higher > 0, "{name}: point by point never gains");
         }
     }
 
@@ -254,24 +382,30 @@ mod tests {
                 PositionCosts::new(&clip.motion, &clip.skeleton, Interpolation::Linear, None);
             let model = &costs.model;
             let (mut one, mut two) = (model.workspace(), model.workspace());
-            let mut chain = vec![(0.0, 0.0); model.joints];
-            let mut speeds = vec![0.0; model.joints];
+            let mut w = model.workspace();
             let mut tightest: f64 = 0.0;
             for a in (0..n).step_by(11) {
                 for e in (a + 2..n).step_by(6) {
                     for t in (e + 1..n).step_by(5) {
-                        let rate = model.move_rate(a, e, t, &mut chain, &mut speeds);
+                        let rate = model.move_rate(a, e, t, &mut w);
+                        let rates = model.point_rates(a, e, t, &mut w);
                         for f in a + 1..e {
                             model.frame_errors(a, e, f, &mut one);
                             model.frame_errors(a, t, f, &mut two);
-                            let joints = one.pos.iter().zip(&two.pos);
-                            let mut apart: f64 = joints.map(|(p, q)| p.distance_squared(*q)).sum();
-                            for &(k, end) in &model.end_sites {
-                                let p = one.pos[k] + one.rot[k] * end;
-                                let q = two.pos[k] + two.rot[k] * end;
-                                apart += p.distance_squared(q);
+                            let ends = |x: &super::super::Workspace| {
+                                let sites = model.end_sites.iter();
+                                let ends = sites.map(|&(k, end)| x.pos[k] + x.rot[k] * end);
+                                x.pos.iter().copied().chain(ends).collect::<Vec<_>>()
+                            };
+                            let (p, q) = (ends(&one), ends(&two));
+                            let mut apart = 0.0;
+                            for (k, (p, q)) in p.iter().zip(&q).enumerate() {
+                                // Each point within its own rate.
+                                let most = (f - a) as f64 * rates[k] * (1.0 + 1e-9) + model.slack;
+                                assert!(p.distance(*q) <= most, "{name} {a}..{e} {t} point {k}");
+                                apart += p.distance_squared(*q);
                             }
-                            let apart = apart.sqrt();
+                            let apart: f64 = apart.sqrt();
                             let most = (f - a) as f64 * rate + model.slack;
                             assert!(apart <= most, "{name} {a}..{e} vs {a}..{t} at {f}");
                             tightest = tightest.max(apart / most);
@@ -287,6 +421,6 @@ mod tests {
     fn slerped_rebuilds_carry_nothing() {
         let clip = clip("wave.bvh");
         let costs = PositionCosts::new(&clip.motion, &clip.skeleton, Interpolation::Slerp, None);
-        assert_eq!(costs.carry(0, 50, 1.0), None);
+        assert_eq!(costs.carry(0, 50, 1.0, None), None);
     }
 }

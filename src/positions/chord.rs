@@ -89,11 +89,22 @@ impl Model {
     /// by point: an estimate of its cost (every point along its chord,
     /// summed point by point, so not [`Self::chord_estimate`] to the bit),
     /// the lower bound [`Self::chord_bound`], and the largest point's share.
+    /// Each point's root of its share of the bound is left in `w.roots`,
+    /// for a carried bound ([`Model::carry`]).
     pub(super) fn segment_chord(&self, i: usize, j: usize, w: &mut Workspace) -> LineBound {
         self.bends(i, j, w);
         let lines = &self.chord.lines;
         let stretch = self.stretch(i, 0, j - i, j - i);
-        lines.bound(stretch, lines.frame(i), lines.frame(j), &w.bends)
+        w.roots.resize(lines.width(), 0.0);
+        let chord = lines.bound_with_roots(
+            stretch,
+            lines.frame(i),
+            lines.frame(j),
+            &w.bends,
+            &mut w.roots,
+        );
+        w.roots_of = Some((i, j, chord.low.to_bits()));
+        chord
     }
 
     /// Whether some root's share of the cost of i..j is above `most`: a

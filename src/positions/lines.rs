@@ -141,12 +141,39 @@ impl Lines {
         to: &[f64],
         bends: &[f64],
     ) -> LineBound {
+        self.bound_keeping::<false>(stretch, from, to, bends, &mut [])
+    }
+
+    /// [`Self::bound`], also writing to `roots` (one per point, padded)
+    /// each point's root of its share of `low`, less its rounding: what a
+    /// carried bound needs point by point ([`super::carry`]).
+    pub(super) fn bound_with_roots(
+        &self,
+        stretch: Stretch,
+        from: &[f64],
+        to: &[f64],
+        bends: &[f64],
+        roots: &mut [f64],
+    ) -> LineBound {
+        assert!(roots.len() >= self.width);
+        self.bound_keeping::<true>(stretch, from, to, bends, roots)
+    }
+
+    #[inline(always)]
+    fn bound_keeping<const KEEP: bool>(
+        &self,
+        stretch: Stretch,
+        from: &[f64],
+        to: &[f64],
+        bends: &[f64],
+        roots: &mut [f64],
+    ) -> LineBound {
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
             // SAFETY: `avx2` is true only when the CPU was detected to support AVX2.
-            return unsafe { self.bound_avx2(stretch, from, to, bends) };
+            return unsafe { self.bound_avx2::<KEEP>(stretch, from, to, bends, roots) };
         }
-        self.bound_lanes(stretch, from, to, bends)
+        self.bound_lanes::<KEEP>(stretch, from, to, bends, roots)
     }
 
     /// [`Self::bound`] with AVX2 intrinsics, four points at a time: the
@@ -154,12 +181,13 @@ impl Lines {
     /// FMA), so the same bits.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn bound_avx2(
+    unsafe fn bound_avx2<const KEEP: bool>(
         &self,
         stretch: Stretch,
         from: &[f64],
         to: &[f64],
         bends: &[f64],
+        roots: &mut [f64],
     ) -> LineBound {
         use std::arch::x86_64::*;
         let c = self.constants(stretch);
@@ -221,6 +249,11 @@ impl Lines {
                 );
                 let gap = _mm256_max_pd(_mm256_sub_pd(_mm256_sqrt_pd(kept), reach), zero);
                 let share = _mm256_mul_pd(gap, gap);
+                if KEEP {
+                    // In bounds: `roots` is at least `width` long (checked by the caller).
+                    let kept = _mm256_mul_pd(gap, splat(1.0 - 1e-9));
+                    _mm256_storeu_pd(roots.as_mut_ptr().add(p), kept);
+                }
                 estimate = _mm256_add_pd(estimate, residual);
                 low = _mm256_add_pd(low, share);
                 largest = _mm256_max_pd(largest, share);
@@ -320,7 +353,14 @@ impl Lines {
     }
 
     /// [`Self::bound`] one point at a time, four running sums.
-    fn bound_lanes(&self, stretch: Stretch, from: &[f64], to: &[f64], bends: &[f64]) -> LineBound {
+    fn bound_lanes<const KEEP: bool>(
+        &self,
+        stretch: Stretch,
+        from: &[f64],
+        to: &[f64],
+        bends: &[f64],
+        roots: &mut [f64],
+    ) -> LineBound {
         let (c, rows) = (self.constants(stretch), self.ends(stretch));
         let mut estimate = [0.0; LANES];
         let mut low = [0.0; LANES];
@@ -333,6 +373,9 @@ impl Lines {
                 let reach = bends[p] * stretch.scale + stretch.floor;
                 let gap = (kept.sqrt() - reach).max(0.0);
                 let share = gap * gap;
+                if KEEP {
+                    roots[p] = gap * (1.0 - 1e-9);
+                }
                 estimate[l] += residual;
                 low[l] += share;
                 largest[l] = largest[l].max(share);
@@ -414,7 +457,8 @@ mod tests {
             };
             let chord = lines.bound(exact, &from, &to, &vec![0.0; width]);
             // The SIMD path (where the CPU has it) and the portable one agree to the bit.
-            let portable = lines.bound_lanes(exact, &from, &to, &vec![0.0; width]);
+            let portable =
+                lines.bound_lanes::<false>(exact, &from, &to, &vec![0.0; width], &mut []);
             assert_eq!(chord, portable, "{s}..{e}");
             let (estimate, low) = (chord.estimate, chord.low);
             for (p, &sum) in per_point.iter().enumerate() {
@@ -443,7 +487,23 @@ mod tests {
                 ..exact
             };
             let lower = lines.bound(loose, &from, &to, &bends).low;
-            assert_eq!(lower, lines.bound_lanes(loose, &from, &to, &bends).low);
+            let mut roots = vec![f64::NAN; width];
+            let kept = lines.bound_with_roots(loose, &from, &to, &bends, &mut roots);
+            assert_eq!(lower, kept.low);
+            let mut portable = vec![f64::NAN; width];
+            let lanes = lines.bound_lanes::<true>(loose, &from, &to, &bends, &mut portable);
+            assert_eq!(lower, lanes.low);
+            assert_eq!(roots, portable, "{s}..{e}");
+            // Each point's root squared is its share, a little less.
+            for (p, &sum) in per_point.iter().enumerate() {
+                let allowed = if p == 0 { 1.0 } else { 0.0 };
+                let share = (sum.sqrt() - allowed).max(0.0).powi(2);
+                let root = roots[p];
+                assert!(
+                    root * root <= share && root * root >= share * (1.0 - 1e-8) - 1e-6,
+                    "{s}..{e} point {p}: {root} vs {share}"
+                );
+            }
             let expected: f64 =
                 per_point[1..].iter().sum::<f64>() + (per_point[0].sqrt() - 1.0).max(0.0).powi(2);
             assert!(

@@ -202,8 +202,13 @@ impl PositionCosts {
     /// The lower bound `low` on the cost of `i..j`, in the form that carries
     /// it to the longer segments from `i` ([`Self::carried`]); `None` when it
     /// cannot be carried (slerped rebuilds, no bound).
-    pub fn carry(&self, i: usize, j: usize, low: f64) -> Option<Carry> {
-        self.model.carry(i, j, low)
+    /// When `low` is the chord bound on i..j that `work` computed last
+    /// ([`Self::estimate`]), it is carried point by point.
+    pub fn carry(&self, i: usize, j: usize, low: f64, work: Option<&Workspace>) -> Option<Carry> {
+        let roots = work
+            .filter(|w| w.roots_of == Some((i, j, low.to_bits())))
+            .map(|w| &w.roots[..]);
+        self.model.carry(i, j, low, roots)
     }
 
     /// A lower bound on the cost of `carry`'s start to `j`, from the carried
@@ -213,8 +218,7 @@ impl PositionCosts {
         if self.limit.is_some_and(|g| j - carry.start() > g) {
             return f64::INFINITY;
         }
-        self.model
-            .carried(carry, j, need, &mut work.drift, &mut work.speeds)
+        self.model.carried(carry, j, need, work)
     }
 
     /// A lower bound on [`Self::cost`] of i..j that rebuilds no frame.
@@ -400,6 +404,10 @@ pub struct Workspace {
     rebuilt: Vec<f64>,
     /// Per point, the bound on its rebuilt path's second derivative over the segment.
     bends: Vec<f64>,
+    /// Per point, the root of its share of the last chord bound, and that
+    /// bound's segment and value (bits), for a carry point by point.
+    roots: Vec<f64>,
+    roots_of: Option<(usize, usize, u64)>,
     /// Buffers for rebuilding four frames at once.
     batch: batch::Batch,
     /// Whether this CPU has AVX2.

@@ -174,6 +174,8 @@ impl Model {
             speeds: vec![0.0; self.joints],
             rebuilt: Vec::new(),
             bends: Vec::new(),
+            roots: Vec::new(),
+            roots_of: None,
             batch: Default::default(),
             avx2: crate::cpu::has_avx2(),
             half: Vec::new(),
