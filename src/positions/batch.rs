@@ -261,14 +261,21 @@ impl Model {
             b.ends.push(b.pos[k].add(&b.rot[k].rotate(&offset)));
         }
         // Summed in the order frame_errors sums: joints, then End Sites.
+        // With `keep`, each point's squared errors are also added to
+        // `w.point_errors` (for a bound known point by point).
+        if keep && w.point_errors.len() < self.points {
+            w.point_errors.resize(self.points, 0.0);
+        }
         for (l, error) in errors.iter_mut().enumerate().take(offsets.len()) {
             let original = &self.poses[(i + offsets[l]) * self.points..];
             let mut total = 0.0;
-            for (k, p) in b.pos.iter().enumerate() {
-                total += p.distance_squared(l, original[k]);
-            }
-            for (s, p) in b.ends.iter().enumerate() {
-                total += p.distance_squared(l, original[joints + s]);
+            let points = b.pos.iter().chain(&b.ends);
+            for (k, p) in points.enumerate() {
+                let d = p.distance_squared(l, original[k]);
+                total += d;
+                if keep {
+                    w.point_errors[k] += d;
+                }
             }
             *error = total;
         }

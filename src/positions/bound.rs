@@ -55,6 +55,9 @@ impl Model {
         }
         w.errors[0] = 0.0;
         w.errors[len] = 0.0;
+        // Each point's errors at the rebuilt frames, summed from here.
+        w.point_errors.clear();
+        w.point_errors.resize(self.points, 0.0);
         // Level l rebuilds the offsets len k / 2^l (rounded down) for odd k:
         // the middle first, then the quarters, and so on, until every frame
         // is rebuilt.
@@ -94,6 +97,7 @@ impl Model {
             let low = self.least(i, len, level, &mut drift, w);
             // Compared with a margin, so rounding cannot refute a segment that fits.
             if low > bound * (1.0 + 1e-9) {
+                self.keep_point_roots(i, len, low, w);
                 return Err(low);
             }
             level += 1;
@@ -123,6 +127,9 @@ impl Model {
         w: &mut Workspace,
     ) -> f64 {
         let mut total = 0.0;
+        // Each point's shares of the stretches' bounds, summed afresh.
+        w.stretch_shares.clear();
+        w.stretch_shares.resize(self.chord_width(), 0.0);
         for k in 0..1usize << level {
             let (left, right) = (at(len, k, level), at(len, k + 1, level));
             if right == left {

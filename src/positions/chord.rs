@@ -154,7 +154,7 @@ impl Model {
         len: usize,
         a: usize,
         b: usize,
-        w: &Workspace,
+        w: &mut Workspace,
     ) -> f64 {
         if b - a < 2 {
             return 0.0;
@@ -168,9 +168,32 @@ impl Model {
                 &w.rebuilt[offset * row..(offset + 1) * row]
             }
         };
+        let stretch = self.stretch(i, a, b, len);
+        let (from, to) = (pose(a), pose(b));
+        // Each point's share is added to `w.stretch_shares`.
+        if w.stretch_shares.len() < lines.width() {
+            w.stretch_shares.resize(lines.width(), 0.0);
+        }
         lines
-            .bound(self.stretch(i, a, b, len), pose(a), pose(b), &w.bends)
+            .bound_adding(stretch, from, to, &w.bends, &mut w.stretch_shares)
             .low
+    }
+
+    /// After segment i..i+len was refuted by the bound `low` from its
+    /// rebuilt frames and the chord bounds of the stretches between them
+    /// ([`Model::bounded_segment`]): each point's root of its share of a
+    /// lower bound on the cost (its squared errors at the rebuilt frames
+    /// plus its shares of the stretches' bounds; the continuity bound, not
+    /// known point by point, left out), written to `w.roots` so that `low`
+    /// can be carried point by point ([`Model::carry`]).
+    pub(super) fn keep_point_roots(&self, i: usize, len: usize, low: f64, w: &mut Workspace) {
+        let width = self.chord.lines.width();
+        w.roots.clear();
+        w.roots.resize(width, 0.0);
+        for (p, r) in w.roots.iter_mut().enumerate().take(self.points) {
+            *r = (w.point_errors[p] + w.stretch_shares[p]).sqrt() * (1.0 - 1e-9);
+        }
+        w.roots_of = Some((i, i + len, low.to_bits()));
     }
 
     /// Writes the workspace's last rebuilt pose ([`Model::frame_errors`]),
@@ -202,7 +225,6 @@ impl Model {
     }
 
     /// Points per row of the per-point sums (padded).
-    #[cfg(test)]
     pub(super) fn chord_width(&self) -> usize {
         self.chord.lines.width()
     }
@@ -300,6 +322,7 @@ mod tests {
                 let model = &costs.model;
                 let mut w = model.workspace();
                 let mut tightest: f64 = 0.0;
+                let mut by_levels = 0;
                 for i in (0..n).step_by(9) {
                     for j in (i + 3..n).step_by(7) {
                         let len = j - i;
@@ -328,6 +351,23 @@ mod tests {
                         );
                         let most = per_point.iter().fold(0.0f64, |m, v| m.max(*v));
                         assert!(chord.largest <= most * (1.0 + 1e-12), "{name} {i}..{j}");
+                        // Each point's root of its share: of the chord
+                        // bound, and of a bound found from rebuilt frames.
+                        let shares_within = |w: &super::Workspace, low: f64| {
+                            let squares: f64 = w.roots.iter().map(|r| r * r).sum();
+                            assert!(squares <= low * (1.0 + 1e-9), "{name} {i}..{j}");
+                            for (p, r) in w.roots.iter().enumerate().take(model.points) {
+                                let own = per_point[p];
+                                assert!(r * r <= own * (1.0 + 1e-12), "{name} {i}..{j} {p}");
+                            }
+                        };
+                        shares_within(&w, chord.low);
+                        if let Err(low) = model.bounded_segment(i, j, cost * 0.3, &mut w) {
+                            if w.roots_of == Some((i, j, low.to_bits())) {
+                                shares_within(&w, low);
+                                by_levels += 1;
+                            }
+                        }
                         assert!(model.roots_share(i, j) <= cost * (1.0 + 1e-12));
                         tightest = tightest.max(chord.low / cost.max(1e-300));
                         // Stretches between every fourth frame.
@@ -335,7 +375,7 @@ mod tests {
                         for pair in cuts.windows(2) {
                             let (a, b) = (pair[0], pair[1]);
                             let inside: f64 = errors[a + 1..b].iter().sum();
-                            let low = model.stretch_bound(i, len, a, b, &w);
+                            let low = model.stretch_bound(i, len, a, b, &mut w);
                             assert!(
                                 low <= inside * (1.0 + 1e-12) + 1e-300,
                                 "{name} {i}..{j} {a}..{b}"
@@ -346,6 +386,10 @@ mod tests {
                 assert!(
                     tightest > 0.5,
                     "{name} {interp:?}: at best {tightest} of the cost"
+                );
+                assert!(
+                    by_levels > 5,
+                    "{name} {interp:?}: {by_levels} refuted by levels"
                 );
             }
         }

@@ -26,6 +26,13 @@ const LANES: usize = 4;
 /// loses about 1e-16 of the stretch's energy per operation.
 const ENERGY_MARGIN: f64 = 1e-11;
 
+/// What [`Lines::bound`] also writes point by point: nothing, each
+/// point's root of its share, or its share added to a sum.
+#[cfg(test)]
+const NONE: u8 = 0;
+const ROOTS: u8 = 1;
+const SHARES: u8 = 2;
+
 /// Per-point prefix sums of the original points, each centred on its mean.
 #[derive(Debug)]
 pub(super) struct Lines {
@@ -134,6 +141,7 @@ impl Lines {
     /// margin) less the point's deviation bound (`bends` x scale + floor),
     /// squared where positive, summed (Minkowski's inequality for each
     /// point).
+    #[cfg(test)]
     pub(super) fn bound(
         &self,
         stretch: Stretch,
@@ -141,7 +149,7 @@ impl Lines {
         to: &[f64],
         bends: &[f64],
     ) -> LineBound {
-        self.bound_keeping::<false>(stretch, from, to, bends, &mut [])
+        self.bound_keeping::<NONE>(stretch, from, to, bends, &mut [])
     }
 
     /// [`Self::bound`], also writing to `roots` (one per point, padded)
@@ -156,11 +164,26 @@ impl Lines {
         roots: &mut [f64],
     ) -> LineBound {
         assert!(roots.len() >= self.width);
-        self.bound_keeping::<true>(stretch, from, to, bends, roots)
+        self.bound_keeping::<ROOTS>(stretch, from, to, bends, roots)
+    }
+
+    /// [`Self::bound`], also adding each point's share of `low` to
+    /// `shares` (one per point, padded): the stretches' part of a bound
+    /// known point by point.
+    pub(super) fn bound_adding(
+        &self,
+        stretch: Stretch,
+        from: &[f64],
+        to: &[f64],
+        bends: &[f64],
+        shares: &mut [f64],
+    ) -> LineBound {
+        assert!(shares.len() >= self.width);
+        self.bound_keeping::<SHARES>(stretch, from, to, bends, shares)
     }
 
     #[inline(always)]
-    fn bound_keeping<const KEEP: bool>(
+    fn bound_keeping<const KEEP: u8>(
         &self,
         stretch: Stretch,
         from: &[f64],
@@ -181,7 +204,7 @@ impl Lines {
     /// FMA), so the same bits.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn bound_avx2<const KEEP: bool>(
+    unsafe fn bound_avx2<const KEEP: u8>(
         &self,
         stretch: Stretch,
         from: &[f64],
@@ -249,10 +272,13 @@ impl Lines {
                 );
                 let gap = _mm256_max_pd(_mm256_sub_pd(_mm256_sqrt_pd(kept), reach), zero);
                 let share = _mm256_mul_pd(gap, gap);
-                if KEEP {
-                    // In bounds: `roots` is at least `width` long (checked by the caller).
+                // In bounds: `roots` is at least `width` long (checked by the caller).
+                if KEEP == ROOTS {
                     let kept = _mm256_mul_pd(gap, splat(1.0 - 1e-9));
                     _mm256_storeu_pd(roots.as_mut_ptr().add(p), kept);
+                } else if KEEP == SHARES {
+                    let sum = _mm256_add_pd(load(roots, p), share);
+                    _mm256_storeu_pd(roots.as_mut_ptr().add(p), sum);
                 }
                 estimate = _mm256_add_pd(estimate, residual);
                 low = _mm256_add_pd(low, share);
@@ -353,7 +379,7 @@ impl Lines {
     }
 
     /// [`Self::bound`] one point at a time, four running sums.
-    fn bound_lanes<const KEEP: bool>(
+    fn bound_lanes<const KEEP: u8>(
         &self,
         stretch: Stretch,
         from: &[f64],
@@ -373,8 +399,10 @@ impl Lines {
                 let reach = bends[p] * stretch.scale + stretch.floor;
                 let gap = (kept.sqrt() - reach).max(0.0);
                 let share = gap * gap;
-                if KEEP {
+                if KEEP == ROOTS {
                     roots[p] = gap * (1.0 - 1e-9);
+                } else if KEEP == SHARES {
+                    roots[p] += share;
                 }
                 estimate[l] += residual;
                 low[l] += share;
@@ -457,8 +485,7 @@ mod tests {
             };
             let chord = lines.bound(exact, &from, &to, &vec![0.0; width]);
             // The SIMD path (where the CPU has it) and the portable one agree to the bit.
-            let portable =
-                lines.bound_lanes::<false>(exact, &from, &to, &vec![0.0; width], &mut []);
+            let portable = lines.bound_lanes::<NONE>(exact, &from, &to, &vec![0.0; width], &mut []);
             assert_eq!(chord, portable, "{s}..{e}");
             let (estimate, low) = (chord.estimate, chord.low);
             for (p, &sum) in per_point.iter().enumerate() {
@@ -491,7 +518,7 @@ mod tests {
             let kept = lines.bound_with_roots(loose, &from, &to, &bends, &mut roots);
             assert_eq!(lower, kept.low);
             let mut portable = vec![f64::NAN; width];
-            let lanes = lines.bound_lanes::<true>(loose, &from, &to, &bends, &mut portable);
+            let lanes = lines.bound_lanes::<ROOTS>(loose, &from, &to, &bends, &mut portable);
             assert_eq!(lower, lanes.low);
             assert_eq!(roots, portable, "{s}..{e}");
             // Each point's root squared is its share, a little less.

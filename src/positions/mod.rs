@@ -408,6 +408,10 @@ pub struct Workspace {
     /// bound's segment and value (bits), for a carry point by point.
     roots: Vec<f64>,
     roots_of: Option<(usize, usize, u64)>,
+    /// Per point, its squared errors summed over the frames rebuilt so far,
+    /// and its shares of the stretches' chord bounds at the last level.
+    point_errors: Vec<f64>,
+    stretch_shares: Vec<f64>,
     /// Buffers for rebuilding four frames at once.
     batch: batch::Batch,
     /// Whether this CPU has AVX2.

@@ -176,6 +176,8 @@ impl Model {
             bends: Vec::new(),
             roots: Vec::new(),
             roots_of: None,
+            point_errors: Vec::new(),
+            stretch_shares: Vec::new(),
             batch: Default::default(),
             avx2: crate::cpu::has_avx2(),
             half: Vec::new(),
