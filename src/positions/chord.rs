@@ -362,11 +362,11 @@ mod tests {
                             }
                         };
                         shares_within(&w, chord.low);
-                        if let Err(low) = model.bounded_segment(i, j, cost * 0.3, &mut w) {
-                            if w.roots_of == Some((i, j, low.to_bits())) {
-                                shares_within(&w, low);
-                                by_levels += 1;
-                            }
+                        if let Err(low) = model.bounded_segment(i, j, cost * 0.3, &mut w)
+                            && w.roots_of == Some((i, j, low.to_bits()))
+                        {
+                            shares_within(&w, low);
+                            by_levels += 1;
                         }
                         assert!(model.roots_share(i, j) <= cost * (1.0 + 1e-12));
                         tightest = tightest.max(chord.low / cost.max(1e-300));
