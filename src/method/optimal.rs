@@ -200,29 +200,38 @@ fn pruned_over(
         // (both from prefix sums, no frame rebuilt), so the best value found
         // so far falls fast. Starts whose carried bound or lower bound cannot
         // beat it are refuted without rebuilding a frame, the rest after few
-        // frames.
-        let verdicts: Vec<Verdict> = (floor..b - 1)
-            .into_par_iter()
-            .filter(|&a| a != seed_from && best[a] <= seed)
+        // frames. Each start's carried bound is updated in place, and the
+        // starts still open are collected.
+        let floor = floor.min(b - 1);
+        let mut order: Vec<Open> = carried[floor..b - 1]
+            .par_iter_mut()
+            .enumerate()
             .map_init(
                 || costs.work(),
-                |work, a| {
-                    // A carried bound only falls as it is carried: one
-                    // that could not refute as it stands is not carried.
+                |work, (k, slot)| {
+                    let a = floor + k;
+                    if a == seed_from || best[a] > seed {
+                        return None;
+                    }
                     // The most i..j may cost and still beat the seed.
                     let most = (threshold - best[a]) / segment_weight;
-                    if let Some(carry) = &carried[a]
+                    // A carried bound only falls as it is carried: one
+                    // that could not refute as it stands is not carried.
+                    if let Some(carry) = slot.as_ref()
                         && best[a] + segment_weight * carry.low() > threshold
                         && best[a] + segment_weight * costs.carried(carry, j, most, work)
                             > threshold
                     {
-                        return Verdict::Carried;
+                        return None;
                     }
                     let (estimate, low) = costs.estimate(frames[a], j, Some(most), work);
                     if best[a] + segment_weight * low > threshold {
-                        return Verdict::Refuted(a, costs.carry(frames[a], j, low, work));
+                        if let Some(carry) = costs.carry(frames[a], j, low, work) {
+                            *slot = Some(carry);
+                        }
+                        return None;
                     }
-                    Verdict::Open(Open {
+                    Some(Open {
                         estimate: best[a] + segment_weight * estimate,
                         low: best[a] + segment_weight * low,
                         cost_low: low,
@@ -230,15 +239,8 @@ fn pruned_over(
                     })
                 },
             )
+            .flatten()
             .collect();
-        let mut order = Vec::new();
-        for verdict in verdicts {
-            match verdict {
-                Verdict::Open(open) => order.push(open),
-                Verdict::Refuted(a, Some(carry)) => carried[a] = Some(carry),
-                Verdict::Refuted(_, None) | Verdict::Carried => {}
-            }
-        }
         order.sort_unstable_by(|x, y| {
             x.estimate
                 .total_cmp(&y.estimate)
@@ -305,16 +307,6 @@ fn pruned_over(
         .into_iter()
         .map(|a| frames[a])
         .collect()
-}
-
-/// What the pruned solver's first pass makes of one start at one end.
-enum Verdict {
-    /// Refuted by the bound carried from an earlier end.
-    Carried,
-    /// Refuted by its lower bound, which may be carried on.
-    Refuted(usize, Option<Carry>),
-    /// Still open: to be evaluated against the best so far.
-    Open(Open),
 }
 
 /// A start still open at one end: the value of its estimate and of its
