@@ -6,9 +6,10 @@
 //! Between the rebuilds a..e and a..t (t > e), every lerped channel at
 //! frame n differs by exactly (n - a) g, with g the change of the channel's
 //! mean slope, (c(t) - c(a)) / (t - a) - (c(e) - c(a)) / (e - a). A channel
-//! change moves a point by at most its ancestors' turns (the sum of their
-//! angle changes along the chain) times their bones' longest lengths, plus
-//! the translations' changes ([`Model::move_rate`] of g), so at frame n
+//! change moves a point by at most its ancestors' turns (each joint's as
+//! [`super::turn`] bounds it for angle changes g, summed along the chain)
+//! times their bones' longest lengths, plus the translations' changes
+//! (the move rate of g), so at frame n
 //! every point, and all of them stacked, moves by at most (n - a) x that
 //! rate. Over the interior of a..e the stacked error vectors of the two
 //! rebuilds are then at most delta = rate x sqrt(sum of (n - a)^2) apart,

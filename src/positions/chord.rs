@@ -8,13 +8,17 @@
 //! - **Roots, exactly.** A root joint's rebuilt position is its lerped
 //!   translation, so R = Q (up to rounding) and its share of the cost is a
 //!   prefix-sum cost, as for channels.
-//! - **Every other point, bounded.** Forward kinematics bounds R'': with W
-//!   a joint's turn over the segment (the sum of its Euler angle changes, or
-//!   the slerp arc) and Omega the sum of W along the chain from the root, a
-//!   world rotation's second derivative is at most 1.5 Omega^2, so a point's
-//!   is at most the sum over its chain of 1.5 Omega^2 |offset| plus
-//!   2 Omega |offset change| (its bend, [`Model::bends`]). On a stretch of h
-//!   of the segment's L frames the bound shrinks by (h / L)^2.
+//! - **Every other point, bounded.** Forward kinematics bounds R'': each
+//!   joint's rotation turns at most at its speed W and accelerates at most
+//!   by its own A ([`super::turn`]: for three Euler axes, the length of the
+//!   angle changes rather than their sum, or the slerp arc). Along the
+//!   chain from the root the world rotation turns at Omega, the sum of the
+//!   W, and accelerates at most at C, the sum of the A and of each W times
+//!   its ancestors' Omega; it moves an offset v with second derivative at
+//!   most (Omega^2 + C) |v|. A point's R'' is then at most the sum over
+//!   its chain of (Omega^2 + C) |offset| plus 2 Omega |offset change| (its
+//!   bend, [`Model::bends`]). On a stretch of h of the segment's L frames
+//!   the bound shrinks by (h / L)^2.
 //!
 //! By Minkowski's inequality over the stretch's frames, point by point,
 //! |P - R| >= |P - Q| - |R - Q| ([`super::lines`]). Point by point rather
