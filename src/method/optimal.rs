@@ -117,9 +117,6 @@ fn fewest_allowed_keys(costs: &Costs) -> Vec<usize> {
     keys
 }
 
-/// Start frames scanned per parallel task of the pruned solver.
-const PRUNED_CHUNK: usize = 8;
-
 /// [`minimum_fitness_keys`] over segments of any length whose costs are
 /// evaluated frame by frame ([`Costs::evaluates_on_demand`]): see
 /// [`pruned_over`], with every frame a candidate.
@@ -143,14 +140,14 @@ pub fn minimum_fitness_keys_among(objective: &Objective, frames: &[usize]) -> Ve
 
 /// The shortest path over the candidate `frames`: the best key set ending at
 /// candidate j is found over the earlier candidates, and each segment i..j
-/// is evaluated only as far as it can still beat the best so far at j.
-/// Candidates are tried most promising first (by an estimate of their cost,
-/// from prefix sums), and a candidate whose lower bound (also from prefix
-/// sums) cannot beat the best so far is refuted without rebuilding a frame.
-/// Exact: a refuted candidate's partial sum already exceeds the best, and
-/// every partial sum is a lower bound of its cost. Ties go to the longer
-/// last segment, as in [`minimum_fitness_keys`]; the answer does not depend
-/// on how the candidates are split between threads.
+/// is evaluated only as far as it can still beat the best so far at j. The
+/// bound is seeded with the candidate that is usually best, and a candidate
+/// whose lower bound (from prefix sums, or carried from an earlier end)
+/// cannot beat it is refuted without rebuilding a frame. Exact: a refuted
+/// candidate's partial sum already exceeds the best, and every partial sum
+/// is a lower bound of its cost. Ties go to the longer last segment, as in
+/// [`minimum_fitness_keys`]; the answer does not depend on how the
+/// candidates are split between threads.
 fn pruned_over(
     costs: &Costs,
     key_weight: f64,
@@ -196,22 +193,28 @@ fn pruned_over(
             .map_or(0, |lock| frames.partition_point(|&f| f < lock));
         // Rounding room, so that a candidate that rounds to a tie is never refuted.
         let threshold = seed + 4.0 * f64::EPSILON * seed;
-        // Every other start, most promising first by an estimate of its cost
-        // (both from prefix sums, no frame rebuilt), so the best value found
-        // so far falls fast. Starts whose carried bound or lower bound cannot
-        // beat it are refuted without rebuilding a frame, the rest after few
-        // frames. Each start's carried bound is updated in place, and the
-        // starts still open are collected.
+        // Every other start in one parallel pass. A start is refuted
+        // without rebuilding a frame when its carried bound, or else its
+        // chord bound (both from prefix sums), cannot beat the seed; the
+        // rest are evaluated at once against the best value found so far by
+        // any thread, which the seed nearly always remains (an evaluation
+        // stops as soon as the segment cannot tie it). Each start's carried
+        // bound is updated in place with what was learnt about it here.
         let floor = floor.min(b - 1);
-        let mut order: Vec<Open> = carried[floor..b - 1]
+        // The best value found so far by any thread: only ever a true
+        // candidate's value, so never below the optimum, and a candidate
+        // that ties the optimum is never refuted by it.
+        let shared = AtomicU64::new(seed.to_bits());
+        let (value, from) = carried[floor..b - 1]
             .par_iter_mut()
             .enumerate()
             .map_init(
                 || costs.work(),
                 |work, (k, slot)| {
+                    let none = (f64::INFINITY, usize::MAX);
                     let a = floor + k;
                     if a == seed_from || best[a] > seed {
-                        return None;
+                        return none;
                     }
                     // The most i..j may cost and still beat the seed.
                     let most = (threshold - best[a]) / segment_weight;
@@ -222,84 +225,37 @@ fn pruned_over(
                         && best[a] + segment_weight * costs.carried(carry, j, most, work)
                             > threshold
                     {
-                        return None;
+                        return none;
                     }
-                    let (estimate, low) = costs.estimate(frames[a], j, Some(most), work);
-                    if best[a] + segment_weight * low > threshold {
-                        if let Some(carry) = costs.carry(frames[a], j, low, work) {
-                            *slot = Some(carry);
-                        }
-                        return None;
-                    }
-                    Some(Open {
-                        estimate: best[a] + segment_weight * estimate,
-                        low: best[a] + segment_weight * low,
-                        cost_low: low,
-                        start: a,
-                    })
-                },
-            )
-            .flatten()
-            .collect();
-        order.sort_unstable_by(|x, y| {
-            x.estimate
-                .total_cmp(&y.estimate)
-                .then(x.start.cmp(&y.start))
-        });
-        // The best value found so far by any thread: only ever a true
-        // candidate's value, so never below the optimum, and a candidate
-        // that ties the optimum is never refuted by it.
-        let shared = AtomicU64::new(seed.to_bits());
-        let (value, from, learnt) = order
-            .par_chunks(PRUNED_CHUNK)
-            .map_init(
-                || costs.work(),
-                |work, chunk| {
-                    let (mut value, mut from) = (f64::INFINITY, usize::MAX);
-                    let mut learnt = Vec::new();
-                    for open in chunk {
-                        let a = open.start;
-                        let known = f64::from_bits(shared.load(Relaxed)).min(value);
-                        // Rounding room, so that a candidate that rounds to a
-                        // tie is never refuted.
+                    let (_, mut low) = costs.estimate(frames[a], j, Some(most), work);
+                    let mut found = none;
+                    if best[a] + segment_weight * low <= threshold {
+                        let known = f64::from_bits(shared.load(Relaxed));
+                        // Rounding room, so that a candidate that rounds to
+                        // a tie is never refuted.
                         let slack = 4.0 * f64::EPSILON * known;
-                        let low = if open.low > known + slack {
-                            open.cost_low
-                        } else {
+                        if best[a] + segment_weight * low <= known + slack {
                             // The most cost i..j may have and still tie the best so far.
                             let room = (known - best[a]) + slack;
                             let bound = room / segment_weight * (1.0 + 1e-12);
-                            match costs.bounded_or_low(frames[a], j, bound, true, work) {
+                            low = match costs.bounded_or_low(frames[a], j, bound, true, work) {
                                 Ok(c) => {
                                     let candidate = best[a] + segment_weight * c;
-                                    if candidate < value || (candidate == value && a < from) {
-                                        (value, from) = (candidate, a);
-                                        shared.fetch_min_f64(candidate);
-                                    }
+                                    shared.fetch_min_f64(candidate);
+                                    found = (candidate, a);
                                     c
                                 }
                                 Err(low) => low,
-                            }
-                        };
-                        if let Some(carry) = costs.carry(frames[a], j, low, work) {
-                            learnt.push((a, carry));
+                            };
                         }
                     }
-                    (value, from, learnt)
+                    if let Some(carry) = costs.carry(frames[a], j, low, work) {
+                        *slot = Some(carry);
+                    }
+                    found
                 },
             )
-            .reduce(
-                || (seed, seed_from, Vec::new()),
-                |x, mut y| {
-                    let (value, from) = better((x.0, x.1), (y.0, y.1));
-                    let mut learnt = x.2;
-                    learnt.append(&mut y.2);
-                    (value, from, learnt)
-                },
-            );
-        for (a, carry) in learnt {
-            carried[a] = Some(carry);
-        }
+            .reduce(|| (seed, seed_from), better);
         best[b] = value + key_weight;
         parent[b] = from;
     }
@@ -307,15 +263,6 @@ fn pruned_over(
         .into_iter()
         .map(|a| frames[a])
         .collect()
-}
-
-/// A start still open at one end: the value of its estimate and of its
-/// lower bound, and that lower bound on the segment's cost.
-struct Open {
-    estimate: f64,
-    low: f64,
-    cost_low: f64,
-    start: usize,
 }
 
 /// The lower value, or the earlier frame between equals.
