@@ -235,7 +235,12 @@ impl Model {
 
     /// Per point, the bound on |R''| for segment i..j (t running from 0 to
     /// 1 over the segment), written to `w.bends` (0 for a root, which is lerped).
+    /// When `w.bends` already holds segment i..j's, they are kept.
     pub(super) fn bends(&self, i: usize, j: usize, w: &mut Workspace) {
+        if w.bends_of == Some((i, j)) {
+            return;
+        }
+        w.bends_of = Some((i, j));
         let joints = self.joints;
         w.bends.clear();
         w.bends.resize(self.chord.lines.width(), 0.0);

@@ -402,8 +402,10 @@ pub struct Workspace {
     /// Rebuilt points of the frames rebuilt so far (centred, by offset, in
     /// the layout of the chord's per-point sums), for the chord bound.
     rebuilt: Vec<f64>,
-    /// Per point, the bound on its rebuilt path's second derivative over the segment.
+    /// Per point, the bound on its rebuilt path's second derivative over
+    /// the segment, and that segment.
     bends: Vec<f64>,
+    bends_of: Option<(usize, usize)>,
     /// Per point, the root of its share of the last chord bound, and that
     /// bound's segment and value (bits), for a carry point by point.
     roots: Vec<f64>,

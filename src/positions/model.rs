@@ -174,6 +174,7 @@ impl Model {
             speeds: vec![0.0; self.joints],
             rebuilt: Vec::new(),
             bends: Vec::new(),
+            bends_of: None,
             roots: Vec::new(),
             roots_of: None,
             point_errors: Vec::new(),
