@@ -165,8 +165,7 @@ impl Model {
         } else {
             need * (1.0 + 1e-6) / (1.0 - 1e-9)
         };
-        self.turns.slope_changes(start, end, to, &mut w.speeds);
-        let (chain, speeds) = (&mut w.drift, &w.speeds);
+        let chain = &mut w.drift;
         let mut end_site = self.joints;
         let mut total = 0.0;
         let share = |root: f64, rate: f64| {
@@ -174,7 +173,8 @@ impl Model {
             gap * gap
         };
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
-            let (moved, turned) = self.chain_step(k, (start, end, to), speeds[k], chain);
+            let turn = self.turns.slope_change(k, start, end, to);
+            let (moved, turned) = self.chain_step(k, (start, end, to), turn, chain);
             total += share(roots[k], moved);
             left -= roots[k] * roots[k];
             if joint.end_site.is_some() {
@@ -240,11 +240,11 @@ impl Model {
     /// pose order: what [`Self::carried_by_points`] allows each point.
     #[cfg(test)]
     fn point_rates(&self, start: usize, end: usize, to: usize, w: &mut Workspace) -> Vec<f64> {
-        self.turns.slope_changes(start, end, to, &mut w.speeds);
         let mut rates = vec![0.0; self.chord_width()];
         let mut end_site = self.joints;
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
-            let (moved, turned) = self.chain_step(k, (start, end, to), w.speeds[k], &mut w.drift);
+            let turn = self.turns.slope_change(k, start, end, to);
+            let (moved, turned) = self.chain_step(k, (start, end, to), turn, &mut w.drift);
             rates[k] = moved;
             if joint.end_site.is_some() {
                 rates[end_site] = moved + turned * self.end_lengths[k];
@@ -264,11 +264,11 @@ impl Model {
         most: f64,
         w: &mut Workspace,
     ) -> Option<f64> {
-        self.turns.slope_changes(start, end, to, &mut w.speeds);
-        let (chain, speeds) = (&mut w.drift, &w.speeds);
+        let chain = &mut w.drift;
         let mut total = 0.0;
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
-            let (moved, turned) = self.chain_step(k, (start, end, to), speeds[k], chain);
+            let turn = self.turns.slope_change(k, start, end, to);
+            let (moved, turned) = self.chain_step(k, (start, end, to), turn, chain);
             total += moved * moved;
             if joint.end_site.is_some() {
                 let end = moved + turned * self.end_lengths[k];

@@ -165,32 +165,22 @@ impl Turns {
         finish(speeds, accels);
     }
 
-    /// Every joint's most angular speed (into `speeds`, one per joint) when
-    /// each of its angles c changes by the change of its mean slope from
-    /// segment start..end to start..to, (c(to) - c(start)) / (to - start)
-    /// less (c(end) - c(start)) / (end - start), from any angles.
-    pub(super) fn slope_changes(&self, start: usize, end: usize, to: usize, speeds: &mut [f64]) {
+    /// Joint k's most angular speed when each of its angles c changes by
+    /// the change of its mean slope from segment start..end to start..to,
+    /// (c(to) - c(start)) / (to - start) less (c(end) - c(start)) / (end -
+    /// start), from any angles. One joint at a time, so that a bound summed
+    /// along the chain can stop early.
+    #[inline(always)]
+    pub(super) fn slope_change(&self, k: usize, start: usize, end: usize, to: usize) -> f64 {
         let (old, new) = (1.0 / (end - start) as f64, 1.0 / (to - start) as f64);
-        let slope = |a: f64, e: f64, t: f64| (t - a) * new - (e - a) * old;
+        let (first, last) = self.ranges[k];
         let (ra, re, rt) = (self.row(start), self.row(end), self.row(to));
-        for (k, &kind) in self.kinds.iter().enumerate() {
-            let (first, last) = self.ranges[k];
-            let g = (first..last).map(|c| slope(ra[c], re[c], rt[c]));
-            speeds[k] = match kind {
-                Kind::Three => {
-                    let (a, b, c) = (
-                        slope(ra[first], re[first], rt[first]),
-                        slope(ra[first + 1], re[first + 1], rt[first + 1]),
-                        slope(ra[first + 2], re[first + 2], rt[first + 2]),
-                    );
-                    three(a, b, c, 1.0, 1.0).0
-                }
-                _ => other(kind, g).0,
-            };
-        }
-        for s in speeds.iter_mut().take(self.joints) {
-            *s = s.sqrt() * (1.0 + ROOM);
-        }
+        let slope = |c: usize| (rt[c] - ra[c]) * new - (re[c] - ra[c]) * old;
+        let squared = match self.kinds[k] {
+            Kind::Three => three(slope(first), slope(first + 1), slope(first + 2), 1.0, 1.0).0,
+            kind => other(kind, (first..last).map(slope)).0,
+        };
+        squared.sqrt() * (1.0 + ROOM)
     }
 
     fn row(&self, n: usize) -> &[f64] {
@@ -306,15 +296,11 @@ mod tests {
                 let bound = (speed[0], accel[0]);
                 // From segment 0..1 to 0..2 with frame 2 at 4 d, the slope
                 // changes by 4 d / 2 - d = d: its bound holds for any angles.
-                let mut change = [0.0];
                 let far = degrees.iter().zip(&later).map(|(x, y)| x + 4.0 * (y - x));
                 let rows = degrees.iter().chain(&later).copied().chain(far).collect();
                 let motion = Motion::from_rows(3, axes.len(), rows);
-                Turns::new(&skeleton, &motion).slope_changes(0, 1, 2, &mut change);
-                assert!(
-                    change[0] >= bound.0 - 1e-12,
-                    "{axes:?}: {change:?} vs {bound:?}"
-                );
+                let change = Turns::new(&skeleton, &motion).slope_change(0, 0, 1, 2);
+                assert!(change >= bound.0 - 1e-12, "{axes:?}: {change} vs {bound:?}");
                 let at = |t: f64| {
                     let angles: Vec<f64> = a.iter().zip(&d).map(|(x, dx)| x + t * dx).collect();
                     rotation(axes, &angles)
