@@ -34,7 +34,7 @@
 use glam::DVec3;
 
 use super::Workspace;
-use super::lines::{LineBound, Lines, Stretch};
+use super::lines::{Keep, LineBound, Lines, Stretch};
 use super::model::Model;
 use crate::interpolate::Interpolation;
 use crate::motion::Motion;
@@ -100,13 +100,8 @@ impl Model {
         let lines = &self.chord.lines;
         let stretch = self.stretch(i, 0, j - i, j - i);
         w.roots.resize(lines.width(), 0.0);
-        let chord = lines.bound_with_roots(
-            stretch,
-            lines.frame(i),
-            lines.frame(j),
-            &w.bends,
-            &mut w.roots,
-        );
+        let (from, to) = (lines.frame(i), lines.frame(j));
+        let chord = lines.bound(stretch, from, to, &w.bends, Keep::Roots(&mut w.roots));
         w.roots_of = Some((i, j, chord.low.to_bits()));
         chord
     }
@@ -179,7 +174,13 @@ impl Model {
             w.stretch_shares.resize(lines.width(), 0.0);
         }
         lines
-            .bound_adding(stretch, from, to, &w.bends, &mut w.stretch_shares)
+            .bound(
+                stretch,
+                from,
+                to,
+                &w.bends,
+                Keep::Shares(&mut w.stretch_shares),
+            )
             .low
     }
 

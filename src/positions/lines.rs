@@ -26,9 +26,19 @@ const LANES: usize = 4;
 /// loses about 1e-16 of the stretch's energy per operation.
 const ENERGY_MARGIN: f64 = 1e-11;
 
-/// What [`Lines::bound`] also writes point by point: nothing, each
-/// point's root of its share, or its share added to a sum.
-#[cfg(test)]
+/// What [`Lines::bound`] also writes point by point.
+pub(super) enum Keep<'a> {
+    #[cfg(test)]
+    Nothing,
+    /// Each point's root of its share of the bound, less its rounding:
+    /// what a carried bound needs point by point ([`super::carry`]).
+    Roots(&'a mut [f64]),
+    /// Each point's share added to a sum: a stretch's part of a bound
+    /// known point by point.
+    Shares(&'a mut [f64]),
+}
+
+/// [`Keep`] as the constant the arithmetic is compiled for.
 const NONE: u8 = 0;
 const ROOTS: u8 = 1;
 const SHARES: u8 = 2;
@@ -140,63 +150,39 @@ impl Lines {
     /// there: point by point, the root of that distance (less its rounding
     /// margin) less the point's deviation bound (`bends` x scale + floor),
     /// squared where positive, summed (Minkowski's inequality for each
-    /// point).
-    #[cfg(test)]
+    /// point). `keep` says what is also written point by point (each
+    /// padded row at least `width` long).
     pub(super) fn bound(
         &self,
         stretch: Stretch,
         from: &[f64],
         to: &[f64],
         bends: &[f64],
+        keep: Keep<'_>,
     ) -> LineBound {
-        self.bound_keeping::<NONE>(stretch, from, to, bends, &mut [])
-    }
-
-    /// [`Self::bound`], also writing to `roots` (one per point, padded)
-    /// each point's root of its share of `low`, less its rounding: what a
-    /// carried bound needs point by point ([`super::carry`]).
-    pub(super) fn bound_with_roots(
-        &self,
-        stretch: Stretch,
-        from: &[f64],
-        to: &[f64],
-        bends: &[f64],
-        roots: &mut [f64],
-    ) -> LineBound {
-        assert!(roots.len() >= self.width);
-        self.bound_keeping::<ROOTS>(stretch, from, to, bends, roots)
-    }
-
-    /// [`Self::bound`], also adding each point's share of `low` to
-    /// `shares` (one per point, padded): the stretches' part of a bound
-    /// known point by point.
-    pub(super) fn bound_adding(
-        &self,
-        stretch: Stretch,
-        from: &[f64],
-        to: &[f64],
-        bends: &[f64],
-        shares: &mut [f64],
-    ) -> LineBound {
-        assert!(shares.len() >= self.width);
-        self.bound_keeping::<SHARES>(stretch, from, to, bends, shares)
-    }
-
-    #[inline(always)]
-    fn bound_keeping<const KEEP: u8>(
-        &self,
-        stretch: Stretch,
-        from: &[f64],
-        to: &[f64],
-        bends: &[f64],
-        roots: &mut [f64],
-    ) -> LineBound {
+        let (mode, out) = match keep {
+            #[cfg(test)]
+            Keep::Nothing => (NONE, &mut [][..]),
+            Keep::Roots(out) => (ROOTS, out),
+            Keep::Shares(out) => (SHARES, out),
+        };
+        assert!(mode == NONE || out.len() >= self.width);
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
             // SAFETY: `avx2` is true only when the CPU was detected to support AVX2.
-            return unsafe { self.bound_avx2::<KEEP>(stretch, from, to, bends, roots) };
+            return unsafe {
+                match mode {
+                    ROOTS => self.bound_avx2::<ROOTS>(stretch, from, to, bends, out),
+                    SHARES => self.bound_avx2::<SHARES>(stretch, from, to, bends, out),
+                    _ => self.bound_avx2::<NONE>(stretch, from, to, bends, out),
+                }
+            };
         }
-        self.bound_lanes::<KEEP>(stretch, from, to, bends, roots)
+        match mode {
+            ROOTS => self.bound_lanes::<ROOTS>(stretch, from, to, bends, out),
+            SHARES => self.bound_lanes::<SHARES>(stretch, from, to, bends, out),
+            _ => self.bound_lanes::<NONE>(stretch, from, to, bends, out),
+        }
     }
 
     /// [`Self::bound`] with AVX2 intrinsics, four points at a time: the
@@ -483,7 +469,7 @@ mod tests {
                 scale: 0.0,
                 floor: 0.0,
             };
-            let chord = lines.bound(exact, &from, &to, &vec![0.0; width]);
+            let chord = lines.bound(exact, &from, &to, &vec![0.0; width], Keep::Nothing);
             // The SIMD path (where the CPU has it) and the portable one agree to the bit.
             let portable = lines.bound_lanes::<NONE>(exact, &from, &to, &vec![0.0; width], &mut []);
             assert_eq!(chord, portable, "{s}..{e}");
@@ -513,9 +499,9 @@ mod tests {
                 scale: 1.0,
                 ..exact
             };
-            let lower = lines.bound(loose, &from, &to, &bends).low;
+            let lower = lines.bound(loose, &from, &to, &bends, Keep::Nothing).low;
             let mut roots = vec![f64::NAN; width];
-            let kept = lines.bound_with_roots(loose, &from, &to, &bends, &mut roots);
+            let kept = lines.bound(loose, &from, &to, &bends, Keep::Roots(&mut roots));
             assert_eq!(lower, kept.low);
             let mut portable = vec![f64::NAN; width];
             let lanes = lines.bound_lanes::<ROOTS>(loose, &from, &to, &bends, &mut portable);
