@@ -104,7 +104,6 @@ impl Model {
         if to <= end {
             return 0.0;
         }
-        let need = if need.is_infinite() { -1.0 } else { need };
         // Sum of (n - start)^2 over the interior of start..end.
         let m = (end - start) as f64;
         let squares = (m - 1.0) * m * (2.0 * m - 1.0) / 6.0;
@@ -118,7 +117,7 @@ impl Model {
             }
         };
         let Some(roots) = &carry.points else {
-            if need < 0.0 {
+            if need.is_infinite() {
                 let rate = self.move_rate_within(start, end, to, f64::INFINITY, w);
                 return stacked(rate.expect("no limit"));
             }
@@ -157,40 +156,64 @@ impl Model {
         let scale = ((m - 1.0) * m * (2.0 * m - 1.0) / 6.0).sqrt() * (1.0 + 1e-9);
         let floor = self.slack * (m - 1.0).sqrt();
         // What the points not reached yet could still add: their whole
-        // shares. A negative need asks for the whole sum.
+        // shares. An infinite need asks for the whole sum.
         let mut left = carry.shares;
-        let whole = need < 0.0;
+        let whole = need.is_infinite();
         let want = if whole {
             f64::INFINITY
         } else {
             need * (1.0 + 1e-6) / (1.0 - 1e-9)
         };
-        let chain = &mut w.drift;
-        let mut end_site = self.joints;
         let mut total = 0.0;
         let share = |root: f64, rate: f64| {
             let gap = (root - (rate * scale + floor)).max(0.0);
             gap * gap
         };
+        // The sum once it passes `want`, or 0 once it no longer can.
+        let mut stopped = None;
+        self.walk_rates((start, end, to), &mut w.drift, |(k, rate), site| {
+            total += share(roots[k], rate);
+            left -= roots[k] * roots[k];
+            if let Some((p, rate)) = site {
+                total += share(roots[p], rate);
+                left -= roots[p] * roots[p];
+            }
+            if total > want {
+                stopped = Some(total);
+            } else if !whole && total + left * (1.0 + 1e-6) + 1e-9 * carry.shares <= want {
+                stopped = Some(0.0);
+            }
+            stopped.is_none()
+        });
+        stopped.unwrap_or(total) * (1.0 - 1e-9)
+    }
+
+    /// Joint by joint along the chain, the move rate of the joint's point
+    /// and of its End Site, if it has one, each with its index in pose
+    /// order (joints, then End Sites), given to `visit`, which says whether
+    /// to go on: how fast each point of the rebuilds of start..end and
+    /// start..to moves apart per frame after `start`.
+    #[inline(always)]
+    fn walk_rates(
+        &self,
+        (start, end, to): (usize, usize, usize),
+        chain: &mut [(f64, f64)],
+        mut visit: impl FnMut((usize, f64), Option<(usize, f64)>) -> bool,
+    ) {
+        let mut end_site = self.joints;
         for (k, joint) in self.skeleton.joints.iter().enumerate() {
             let turn = self.turns.slope_change(k, start, end, to);
             let (moved, turned) = self.chain_step(k, (start, end, to), turn, chain);
-            total += share(roots[k], moved);
-            left -= roots[k] * roots[k];
-            if joint.end_site.is_some() {
-                let moved = moved + turned * self.end_lengths[k];
-                total += share(roots[end_site], moved);
-                left -= roots[end_site] * roots[end_site];
+            let site = if joint.end_site.is_some() {
                 end_site += 1;
-            }
-            if total > want {
-                return total * (1.0 - 1e-9);
-            }
-            if !whole && total + left * (1.0 + 1e-6) + 1e-9 * carry.shares <= want {
-                return 0.0;
+                Some((end_site - 1, moved + turned * self.end_lengths[k]))
+            } else {
+                None
+            };
+            if !visit((k, moved), site) {
+                return;
             }
         }
-        total * (1.0 - 1e-9)
     }
 
     /// One joint's step of the move-rate chain: how fast its position
@@ -241,16 +264,13 @@ impl Model {
     #[cfg(test)]
     fn point_rates(&self, start: usize, end: usize, to: usize, w: &mut Workspace) -> Vec<f64> {
         let mut rates = vec![0.0; self.chord_width()];
-        let mut end_site = self.joints;
-        for (k, joint) in self.skeleton.joints.iter().enumerate() {
-            let turn = self.turns.slope_change(k, start, end, to);
-            let (moved, turned) = self.chain_step(k, (start, end, to), turn, &mut w.drift);
-            rates[k] = moved;
-            if joint.end_site.is_some() {
-                rates[end_site] = moved + turned * self.end_lengths[k];
-                end_site += 1;
+        self.walk_rates((start, end, to), &mut w.drift, |(k, rate), site| {
+            rates[k] = rate;
+            if let Some((p, rate)) = site {
+                rates[p] = rate;
             }
-        }
+            true
+        });
         rates
     }
 
@@ -264,19 +284,20 @@ impl Model {
         most: f64,
         w: &mut Workspace,
     ) -> Option<f64> {
-        let chain = &mut w.drift;
         let mut total = 0.0;
-        for (k, joint) in self.skeleton.joints.iter().enumerate() {
-            let turn = self.turns.slope_change(k, start, end, to);
-            let (moved, turned) = self.chain_step(k, (start, end, to), turn, chain);
-            total += moved * moved;
-            if joint.end_site.is_some() {
-                let end = moved + turned * self.end_lengths[k];
-                total += end * end;
+        let mut within = true;
+        self.walk_rates((start, end, to), &mut w.drift, |(_, rate), site| {
+            total += rate * rate;
+            if let Some((_, rate)) = site {
+                total += rate * rate;
             }
             if total > most {
-                return None;
+                within = false;
             }
+            within
+        });
+        if !within {
+            return None;
         }
         Some(total.sqrt() * (1.0 + 1e-9))
     }
