@@ -108,7 +108,7 @@ impl Costs {
     /// bound on it above `bound` (infinite for a forbidden segment): what
     /// [`Self::bounded_cost`] learns, kept so it can be carried on
     /// ([`Self::carry`]). With `low_checked`, the caller has already found
-    /// the lower bound of [`Self::estimate`] within `bound`.
+    /// the lower bound of [`Self::lower_bound`] within `bound`.
     pub fn bounded_or_low(
         &self,
         i: usize,
@@ -159,8 +159,9 @@ impl Costs {
 
     /// A lower bound on the cost of i..j that rebuilds no frame: the cost
     /// itself where it is a lookup (channels, tabulated segments), infinite
-    /// for a forbidden segment.
-    pub fn lower_bound(&self, i: usize, j: usize, work: &mut Work) -> f64 {
+    /// for a forbidden segment. Given `most`, the cost a caller can use, a
+    /// bound above it found cheaply may come back instead.
+    pub fn lower_bound(&self, i: usize, j: usize, most: Option<f64>, work: &mut Work) -> f64 {
         if self.forbids(i, j) {
             return f64::INFINITY;
         }
@@ -168,27 +169,7 @@ impl Costs {
             Measure::Channels(_) | Measure::Chord(_) => self.cost(i, j),
             Measure::Positions(p) => {
                 let w = work.positions.get_or_insert_with(|| p.workspace());
-                p.lower_bound(i, j, w)
-            }
-        }
-    }
-
-    /// An estimate of the cost of i..j and a lower bound on it, neither
-    /// rebuilding a frame (for channels both are the cost). Given `most`,
-    /// the cost a caller can use, a bound above it found cheaply may come
-    /// back as both.
-    pub fn estimate(&self, i: usize, j: usize, most: Option<f64>, work: &mut Work) -> (f64, f64) {
-        if self.forbids(i, j) {
-            return (f64::INFINITY, f64::INFINITY);
-        }
-        match &self.measure {
-            Measure::Channels(_) | Measure::Chord(_) => {
-                let cost = self.cost(i, j);
-                (cost, cost)
-            }
-            Measure::Positions(p) => {
-                let w = work.positions.get_or_insert_with(|| p.workspace());
-                p.estimate(i, j, most, w)
+                p.lower_bound(i, j, most, w)
             }
         }
     }

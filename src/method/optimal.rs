@@ -227,7 +227,7 @@ fn pruned_over(
                     {
                         return none;
                     }
-                    let (_, mut low) = costs.estimate(frames[a], j, Some(most), work);
+                    let mut low = costs.lower_bound(frames[a], j, Some(most), work);
                     let mut found = none;
                     if best[a] + segment_weight * low <= threshold {
                         let known = f64::from_bits(shared.load(Relaxed));

@@ -329,9 +329,9 @@ mod tests {
                     if let Err(low) = costs.bounded_or_low(a, e, exact * 0.25, false, &mut work) {
                         carries.extend(costs.carry(a, e, low, Some(&work)));
                     }
-                    let (_, chord) = costs.estimate(a, e, None, &mut work);
+                    let chord = costs.lower_bound(a, e, None, &mut work);
                     let point_wise = costs.carry(a, e, chord, Some(&work));
-                    // Tabulated segments' estimates are their costs.
+                    // Tabulated segments' bounds are their costs.
                     assert_eq!(
                         point_wise.as_ref().is_some_and(|c| c.points.is_some()),
                         e - a > costs.gap && chord > 0.0,

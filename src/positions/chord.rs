@@ -90,9 +90,8 @@ impl Model {
     }
 
     /// What the chord between the key poses shows of segment i..j, point
-    /// by point: an estimate of its cost (every point along its chord,
-    /// summed point by point, so not [`Self::chord_estimate`] to the bit),
-    /// the lower bound [`Self::chord_bound`], and the largest point's share.
+    /// by point: the lower bound [`Self::chord_bound`], and the largest
+    /// point's share.
     /// Each point's root of its share of the bound is left in `w.roots`,
     /// for a carried bound ([`Model::carry`]).
     pub(super) fn segment_chord(&self, i: usize, j: usize, w: &mut Workspace) -> LineBound {

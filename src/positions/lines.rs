@@ -61,8 +61,6 @@ pub(super) struct Lines {
 /// What [`Lines::bound`] finds over a stretch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct LineBound {
-    /// The points' summed squared distances from their lines.
-    pub(super) estimate: f64,
     /// The lower bound on the rebuild's cost over the stretch, summed over points.
     pub(super) low: f64,
     /// The largest one point's share of `low`.
@@ -144,13 +142,12 @@ impl Lines {
         }
     }
 
-    /// Over the interior of the stretch, every point's squared distance
-    /// from its line from `from` to `to` (centred, in the rows' layout),
-    /// summed: the estimate. And the lower bound on the rebuild's cost
-    /// there: point by point, the root of that distance (less its rounding
-    /// margin) less the point's deviation bound (`bends` x scale + floor),
-    /// squared where positive, summed (Minkowski's inequality for each
-    /// point). `keep` says what is also written point by point (each
+    /// Over the interior of the stretch, the lower bound on the rebuild's
+    /// cost: point by point, the root of the point's squared distance from
+    /// its line from `from` to `to` (centred, in the rows' layout, less its
+    /// rounding margin) less the point's deviation bound (`bends` x scale +
+    /// floor), squared where positive, summed (Minkowski's inequality for
+    /// each point). `keep` says what is also written point by point (each
     /// padded row at least `width` long).
     pub(super) fn bound(
         &self,
@@ -210,7 +207,7 @@ impl Lines {
             let diff = |at: usize| _mm256_sub_pd(load(hi, at), load(lo, at));
             let splat = _mm256_set1_pd;
             let zero = _mm256_setzero_pd();
-            let (mut estimate, mut low, mut largest) = (zero, zero, zero);
+            let (mut low, mut largest) = (zero, zero);
             for p in (0..width).step_by(LANES) {
                 let (x, y, z) = (p, width + p, 2 * width + p);
                 let (ux, uy, uz) = (diff(x), diff(y), diff(z));
@@ -266,7 +263,6 @@ impl Lines {
                     let sum = _mm256_add_pd(load(roots, p), share);
                     _mm256_storeu_pd(roots.as_mut_ptr().add(p), sum);
                 }
-                estimate = _mm256_add_pd(estimate, residual);
                 low = _mm256_add_pd(low, share);
                 largest = _mm256_max_pd(largest, share);
             }
@@ -276,7 +272,6 @@ impl Lines {
                 out
             };
             LineBound {
-                estimate: total(lanes(estimate)),
                 low: total(lanes(low)) * (1.0 - 1e-9),
                 largest: most(lanes(largest)) * (1.0 - 1e-9),
             }
@@ -374,7 +369,6 @@ impl Lines {
         roots: &mut [f64],
     ) -> LineBound {
         let (c, rows) = (self.constants(stretch), self.ends(stretch));
-        let mut estimate = [0.0; LANES];
         let mut low = [0.0; LANES];
         let mut largest = [0.0f64; LANES];
         for base in (0..self.width).step_by(LANES) {
@@ -390,13 +384,11 @@ impl Lines {
                 } else if KEEP == SHARES {
                     roots[p] += share;
                 }
-                estimate[l] += residual;
                 low[l] += share;
                 largest[l] = largest[l].max(share);
             }
         }
         LineBound {
-            estimate: total(estimate),
             low: total(low) * (1.0 - 1e-9),
             largest: most(largest) * (1.0 - 1e-9),
         }
@@ -473,7 +465,12 @@ mod tests {
             // The SIMD path (where the CPU has it) and the portable one agree to the bit.
             let portable = lines.bound_lanes::<NONE>(exact, &from, &to, &vec![0.0; width], &mut []);
             assert_eq!(chord, portable, "{s}..{e}");
-            let (estimate, low) = (chord.estimate, chord.low);
+            let low = chord.low;
+            // The expansion's residuals, summed: the frame-by-frame sum.
+            let (c, rows) = (lines.constants(exact), lines.ends(exact));
+            let residuals: f64 = (0..points)
+                .map(|p| lines.residual(p, &c, rows, &from, &to).0)
+                .sum();
             for (p, &sum) in per_point.iter().enumerate() {
                 let one = lines.point_residual(p, s, e, &from, &to);
                 assert!(
@@ -484,8 +481,8 @@ mod tests {
             let largest = per_point.iter().fold(0.0f64, |m, v| m.max(*v));
             assert!(chord.largest <= largest && chord.largest >= largest * (1.0 - 1e-8) - 1e-6);
             assert!(
-                (estimate - direct).abs() <= 1e-9 * direct,
-                "{s}..{e}: {estimate} vs {direct}"
+                (residuals - direct).abs() <= 1e-9 * direct,
+                "{s}..{e}: {residuals} vs {direct}"
             );
             // Less only by the rounding margin (1e-11 of the energy, about 1e4 here).
             assert!(

@@ -170,7 +170,7 @@ impl PositionCosts {
     /// [`Model::bounded_segment`]), so a segment far worse than the bound is
     /// refuted after a few frames.
     /// With `low_checked`, the caller has already found the lower bound of
-    /// [`Self::estimate`] within `bound`, and it is not computed again.
+    /// [`Self::lower_bound`] within `bound`, and it is not computed again.
     pub fn bounded_or_low(
         &self,
         i: usize,
@@ -203,7 +203,7 @@ impl PositionCosts {
     /// it to the longer segments from `i` ([`Self::carried`]); `None` when it
     /// cannot be carried (slerped rebuilds, no bound).
     /// When `low` is the chord bound on i..j that `work` computed last
-    /// ([`Self::estimate`]), it is carried point by point.
+    /// ([`Self::lower_bound`]), it is carried point by point.
     pub fn carry(&self, i: usize, j: usize, low: f64, work: Option<&Workspace>) -> Option<Carry> {
         let roots = work
             .filter(|w| w.roots_of == Some((i, j, low.to_bits())))
@@ -221,44 +221,26 @@ impl PositionCosts {
         self.model.carried(carry, j, need, work)
     }
 
-    /// A lower bound on [`Self::cost`] of i..j that rebuilds no frame.
-    pub fn lower_bound(&self, i: usize, j: usize, work: &mut Workspace) -> f64 {
+    /// A lower bound on [`Self::cost`] of i..j that rebuilds no frame: the
+    /// chord bound of the key poses, or the cost where it is tabulated.
+    /// When the roots alone already cost more than `most`, it is their
+    /// share, found without the other points' bends.
+    pub fn lower_bound(&self, i: usize, j: usize, most: Option<f64>, work: &mut Workspace) -> f64 {
         let len = j - i;
         if self.limit.is_some_and(|g| len > g) {
-            f64::INFINITY
+            return f64::INFINITY;
         } else if len < 2 {
-            0.0
+            return 0.0;
         } else if len <= self.gap {
-            self.table[i * self.width + len - 2]
-        } else {
-            self.model.chord_bound(i, j, work)
-        }
-    }
-
-    /// An estimate of [`Self::cost`] of i..j (the chord of the key poses)
-    /// and a lower bound on it ([`Self::lower_bound`]), neither rebuilding a
-    /// frame. When the roots alone already cost more than `most`, both are
-    /// their share, found without the other points' bends.
-    pub fn estimate(
-        &self,
-        i: usize,
-        j: usize,
-        most: Option<f64>,
-        work: &mut Workspace,
-    ) -> (f64, f64) {
-        let len = j - i;
-        if self.limit.is_some_and(|g| len > g) || len < 2 || len <= self.gap {
-            let c = self.lower_bound(i, j, work);
-            return (c, c);
+            return self.table[i * self.width + len - 2];
         }
         if let Some(most) = most {
             let roots = self.model.roots_share(i, j);
             if roots > most {
-                return (roots, roots);
+                return roots;
             }
         }
-        let chord = self.model.segment_chord(i, j, work);
-        (chord.estimate, chord.low)
+        self.model.chord_bound(i, j, work)
     }
 
     /// The summed squared error of `i..j` when no interior frame has a point
