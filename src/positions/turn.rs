@@ -146,17 +146,17 @@ impl Turns {
             (speeds[k], accels[k]) = match (kind, from, to) {
                 (Kind::Three, &[a1, a2, a3], &[b1, b2, b3]) => {
                     let (x, y) = (ma[k], mb[k]);
-                    // Between two peaks |sin| is largest at an end of the range.
-                    let sin = if x.sin_piece == y.sin_piece {
-                        (x.sin.max(y.sin) + ROOM).min(1.0)
-                    } else {
-                        1.0
+                    // Between two of its peaks, |sin| (or |cos|) is largest
+                    // at an end of the range; across one, it reaches 1.
+                    let largest = |same: bool, at_x: f64, at_y: f64| {
+                        if same {
+                            (at_x.max(at_y) + ROOM).min(1.0)
+                        } else {
+                            1.0
+                        }
                     };
-                    let cos = if x.cos_piece == y.cos_piece {
-                        (x.cos.max(y.cos) + ROOM).min(1.0)
-                    } else {
-                        1.0
-                    };
+                    let sin = largest(x.sin_piece == y.sin_piece, x.sin, y.sin);
+                    let cos = largest(x.cos_piece == y.cos_piece, x.cos, y.cos);
                     three(b1 - a1, b2 - a2, b3 - a3, sin, cos)
                 }
                 _ => other(kind, from.iter().zip(to).map(|(x, y)| y - x)),
