@@ -41,10 +41,16 @@ impl Interpolation {
 
     /// The interpolation a report or a page names (`linear` for anything unknown).
     pub fn from_name(name: &str) -> Interpolation {
+        Self::parse(name).unwrap_or(Interpolation::Linear)
+    }
+
+    /// The interpolation named `name`, if it is one.
+    pub fn parse(name: &str) -> Option<Interpolation> {
         match name {
-            "slerp" => Interpolation::Slerp,
-            "cubic" => Interpolation::Cubic,
-            _ => Interpolation::Linear,
+            "linear" => Some(Interpolation::Linear),
+            "slerp" => Some(Interpolation::Slerp),
+            "cubic" => Some(Interpolation::Cubic),
+            _ => None,
         }
     }
 }

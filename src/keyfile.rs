@@ -11,7 +11,9 @@
 
 use std::path::Path;
 
+use crate::bvh::Clip;
 use crate::error::{Error, Result};
+use crate::interpolate::Interpolation;
 use crate::per_channel::ChannelKeys;
 
 /// Keys read from a file.
@@ -25,13 +27,34 @@ pub struct StoredKeys {
     pub channels: Option<ChannelKeys>,
     /// The report's `interp`, when the file is a report.
     pub interp: Option<crate::interpolate::Interpolation>,
+    /// The report's `frames`: the frame count of the clip it was made from.
+    pub clip_frames: Option<usize>,
+    /// The report's `channels`: the channel count of that clip.
+    pub clip_channels: Option<usize>,
+    /// The report's `range`, first and last frame, when it was made over one.
+    pub range: Option<(usize, usize)>,
 }
 
 impl StoredKeys {
-    /// Reads keys from `path` for a clip of `frames` frames.
-    pub fn read(path: &Path, frames: usize) -> Result<StoredKeys> {
-        let text = std::fs::read(path).map_err(|e| Error::read(path, &e))?;
-        Self::parse(&text, path, frames)
+    /// Reads keys from `path` for `clip`: a regular file of at most
+    /// [`Self::max_bytes`], keys within the clip, and per-channel groups
+    /// that are the clip's own ([`Self::check`]).
+    pub fn read(path: &Path, clip: &Clip) -> Result<StoredKeys> {
+        let (frames, channels) = (clip.motion.frames(), clip.motion.channels());
+        let limit = Self::max_bytes(frames, channels);
+        let text = crate::input::read(path, crate::input::Kind::Keys, Some(limit))?;
+        let stored = Self::parse(&text, path, frames)?;
+        stored.check(path, clip)?;
+        Ok(stored)
+    }
+
+    /// The most bytes a keys file of a clip of `frames` frames and
+    /// `channels` channels can need: every frame a key of every channel's
+    /// group (at most eight characters a key), twice over for the report's
+    /// other per-frame lists, plus a megabyte for names and figures.
+    pub fn max_bytes(frames: usize, channels: usize) -> u64 {
+        let per_frame = 8 * (channels as u64 + 4);
+        (1 << 20) + 2 * per_frame * frames as u64
     }
 
     /// [`Self::read`] on bytes already read (`path` names them in errors).
@@ -72,37 +95,137 @@ impl StoredKeys {
                 Some(ck)
             }
         };
-        let interp = value
-            .get("interp")
-            .and_then(|v| v.as_str())
-            .map(crate::interpolate::Interpolation::from_name);
+        let interp = match value.get("interp") {
+            None | Some(serde_json::Value::Null) => None,
+            Some(v) => Some(
+                v.as_str()
+                    .and_then(crate::interpolate::Interpolation::parse)
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "interp: {v} is not an interpolation gwo-keys writes"
+                        ))
+                    })?,
+            ),
+        };
+        let count = |field: &str| value.get(field).and_then(serde_json::Value::as_u64);
+        let range = value
+            .get("range")
+            .and_then(|r| serde_json::from_value::<[usize; 2]>(r.clone()).ok())
+            .map(|[a, b]| (a, b));
         Ok(StoredKeys {
             keys,
             frames,
             channels,
             interp,
+            clip_frames: count("frames").map(|f| f as usize),
+            clip_channels: count("channels").map(|c| c as usize),
+            range,
         })
     }
 
-    /// Refuses per-channel keys that name a column a clip of `channels`
-    /// channels does not have (`path` names the key file).
-    pub fn check_columns(&self, path: &Path, channels: usize) -> Result<()> {
+    /// Refuses keys that are not `clip`'s: a report of a clip of another
+    /// frame or channel count, or per-channel groups that are not exactly the
+    /// clip's groups (each once, with joints, channels and columns the clip
+    /// has, grouped as the report's interpolation groups them).
+    pub fn check(&self, path: &Path, clip: &Clip) -> Result<()> {
+        let bad = |message: String| Err(Error::format(path, None, message));
+        let (frames, channels) = (clip.motion.frames(), clip.motion.channels());
+        if let Some(f) = self.clip_frames
+            && f != frames
+        {
+            return bad(format!(
+                "the keys are of a clip of {f} frames, but {} has {frames}",
+                clip.path.display()
+            ));
+        }
+        if let Some(c) = self.clip_channels
+            && c != channels
+        {
+            return bad(format!(
+                "the keys are of a clip of {c} channels, but {} has {channels}",
+                clip.path.display()
+            ));
+        }
         let Some(ck) = &self.channels else {
             return Ok(());
         };
-        match ck.group_past(channels) {
-            Some(g) => Err(Error::format(
+        let interp = self.interp.unwrap_or(Interpolation::Linear);
+        let expected = crate::per_channel::groups(&clip.skeleton, interp);
+        let name = |g: &crate::per_channel::Group| format!("{} {}", g.joint, g.channels.join(" "));
+        let mut seen = vec![false; expected.len()];
+        for g in &ck.groups {
+            let at = expected.iter().position(|e| {
+                e.joint == g.joint && e.channels == g.channels && e.columns == g.columns
+            });
+            match at {
+                None => {
+                    return bad(format!(
+                        "channel_keys: {} (columns {:?}) is not a {} group of {}",
+                        name(g),
+                        g.columns,
+                        interp.name(),
+                        clip.path.display()
+                    ));
+                }
+                Some(k) if seen[k] => {
+                    return bad(format!("channel_keys: {} is listed twice", name(g)));
+                }
+                Some(k) => seen[k] = true,
+            }
+        }
+        let missing: Vec<String> = expected
+            .iter()
+            .zip(&seen)
+            .filter(|(_, s)| !**s)
+            .map(|(g, _)| name(g))
+            .collect();
+        if !missing.is_empty() {
+            let more = if missing.len() > 3 {
+                format!(" and {} more", missing.len() - 3)
+            } else {
+                String::new()
+            };
+            return bad(format!(
+                "channel_keys: no keys for {}{more}; every group of the clip needs its keys",
+                missing[..missing.len().min(3)].join(", ")
+            ));
+        }
+        Ok(())
+    }
+
+    /// Refuses keys that do not cover frames `first..=last` (what a gate
+    /// must measure), and per-channel groups that do not each run from the
+    /// keys' first frame to their last (a group stopping short would leave
+    /// frames copied, not rebuilt, and so unmeasured).
+    pub fn check_span(&self, path: &Path, first: usize, last: usize) -> Result<()> {
+        let (a, b) = (self.keys[0], self.keys[self.keys.len() - 1]);
+        if a > first || b < last {
+            return Err(Error::format(
                 path,
                 None,
                 format!(
-                    "channel_keys: {} {} names column {:?}, but the clip has {channels} channels",
-                    g.joint,
-                    g.channels.join(" "),
-                    g.columns
+                    "the keys run from frame {a} to {b}, but must cover frames {first} to {last}; \
+                     a gate over part of the clip would pass what it never measured"
                 ),
-            )),
-            None => Ok(()),
+            ));
         }
+        if let Some(ck) = &self.channels
+            && let Some(g) = ck
+                .groups
+                .iter()
+                .find(|g| g.keys.first() != Some(&a) || g.keys.last() != Some(&b))
+        {
+            return Err(Error::format(
+                path,
+                None,
+                format!(
+                    "channel_keys: the keys of {} {} must run from frame {a} to {b}, as 'keyframes' do",
+                    g.joint,
+                    g.channels.join(" ")
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Whether the keys hold the clip's first and last frame.

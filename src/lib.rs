@@ -22,6 +22,7 @@ pub mod extract;
 pub mod figure;
 pub mod gait;
 pub mod gltf;
+pub mod input;
 pub mod interpolate;
 pub mod keyfile;
 pub mod kinematics;

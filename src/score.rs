@@ -72,6 +72,10 @@ pub fn score(clip: &Clip, keys: &StoredKeys, config: &ExtractConfig) -> Result<R
         )));
     }
     let mut config = config.clone();
+    // Keys are measured as they were made.
+    if let Some(interp) = keys.interp {
+        config.interp = interp;
+    }
     config.prepare.range = (Some(first), Some(last));
     // The keys' span is the range: nothing more is left out.
     config.prepare.keep_tpose = true;

@@ -300,7 +300,7 @@ fn single_file_mode_refuses_to_overwrite_its_input() {
             .assert()
             .code(2)
             .stderr(format!(
-                "error: {} is the input; refusing to overwrite it\n",
+                "error: {flag} {0}: the same file as the input clip {0}; refusing to overwrite an input\n",
                 clip.display()
             ));
     }
@@ -322,7 +322,7 @@ fn refuses_to_write_onto_an_input() {
         .assert()
         .code(2)
         .stderr(format!(
-            "error: -o {} is one of the inputs; refusing to overwrite it\n",
+            "error: -o {0}: the same file as the input clip {0}; refusing to overwrite an input\n",
             target.display()
         ));
 }

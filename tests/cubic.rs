@@ -95,6 +95,9 @@ fn polishing_for_the_cubic_never_loses_to_the_straight_line_keys() {
                 frames: clip.motion.frames(),
                 channels: None,
                 interp: None,
+                clip_frames: None,
+                clip_channels: None,
+                range: None,
             };
             let rescored =
                 gwo_keys::score::score(&clip, &stored, &config(MethodKind::Optimal, metric))

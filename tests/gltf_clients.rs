@@ -336,8 +336,7 @@ fn blender_imports_the_keys_at_the_clips_poses() {
         let file = gwo_keys::bvh::load(clip).unwrap();
         let angles = gwo_keys::euler::continuous_clip(&file);
         let original = fk(&angles.skeleton, &angles.motion, e.metres_per_unit);
-        let stored =
-            gwo_keys::keyfile::StoredKeys::read(&e.keys_json, file.motion.frames()).unwrap();
+        let stored = gwo_keys::keyfile::StoredKeys::read(&e.keys_json, &file).unwrap();
         let slerp = gwo_keys::interpolate::reconstruct_with(
             &angles.motion,
             &angles.skeleton,

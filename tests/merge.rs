@@ -206,7 +206,7 @@ fn bad_parts_are_one_line_errors() {
         .assert()
         .code(2)
         .stderr(format!(
-            "error: -o {} is one of the parts; refusing to overwrite it\n",
+            "error: -o {0}: the same file as the part {0}; refusing to overwrite an input\n",
             junk.display()
         ));
     let missing = work.path().join("nope.jsonl");

@@ -28,13 +28,19 @@ impl OutputLock {
     /// any clip is read.
     pub fn acquire(path: &Path, output: &Path) -> Result<OutputLock> {
         loop {
-            let mut file = std::fs::OpenOptions::new()
-                .read(true)
-                .write(true)
-                .create(true)
-                .truncate(false)
-                .open(path)
-                .map_err(|e| not_writable(path, &e))?;
+            // Never through a link planted under the lock's name: that
+            // would truncate whatever file it points at.
+            let mut file = {
+                use std::os::unix::fs::OpenOptionsExt;
+                std::fs::OpenOptions::new()
+                    .read(true)
+                    .write(true)
+                    .create(true)
+                    .truncate(false)
+                    .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+                    .open(path)
+                    .map_err(|e| not_writable(path, &e))?
+            };
             if !try_lock(&file).map_err(|e| Error::write(path, &e))? {
                 let mut holder = String::new();
                 let _ = file.read_to_string(&mut holder);
@@ -54,9 +60,14 @@ impl OutputLock {
             if !same_file(&file, path) {
                 continue;
             }
-            file.set_len(0)
+            if let Err(e) = file
+                .set_len(0)
                 .and_then(|()| writeln!(file, "{}", std::process::id()))
-                .map_err(|e| Error::write(path, &e))?;
+            {
+                // A full disk: no lock is left behind for the next run to find.
+                let _ = std::fs::remove_file(path);
+                return Err(Error::write(path, &e));
+            }
             return Ok(OutputLock {
                 _file: file,
                 path: path.to_path_buf(),
@@ -94,6 +105,13 @@ fn not_writable(path: &Path, err: &std::io::Error) -> Error {
         ErrorKind::PermissionDenied => "is not writable (permission denied)",
         ErrorKind::ReadOnlyFilesystem => "is not writable (read-only file system)",
         ErrorKind::NotFound => "does not exist",
+        _ if err.raw_os_error() == Some(libc::ELOOP) => {
+            return Error::Write {
+                path: path.to_path_buf(),
+                message: "is a symbolic link; a lock is never taken through one".into(),
+                closed: false,
+            };
+        }
         _ => return Error::write(path, err),
     };
     let folder = match path.parent() {

@@ -41,7 +41,7 @@ struct Line<'a> {
 pub fn merge(parts: &[PathBuf], inputs: Option<&[Input]>) -> Result<Merged> {
     let contents: Vec<Vec<u8>> = parts
         .iter()
-        .map(|p| std::fs::read(p).map_err(|e| Error::read(p, &e)))
+        .map(|p| crate::input::read(p, crate::input::Kind::Records, None))
         .collect::<Result<_>>()?;
     let mut lines: Vec<(PathBuf, Line)> = Vec::new();
     let mut seen: HashMap<PathBuf, usize> = HashMap::new();

@@ -41,8 +41,12 @@ use records::{identity, read_recorded};
 pub enum Destination {
     /// JSON Lines on stdout.
     Stdout,
-    /// JSON Lines in this file.
+    /// JSON Lines in this regular file (or new path), written as
+    /// `<file>.partial` and renamed over it when the batch completes.
     JsonLines(PathBuf),
+    /// JSON Lines written straight into this device or named pipe, which is
+    /// never replaced (and cannot be resumed from).
+    Stream(PathBuf),
     /// One `<name>.keys.json` per clip below this folder, mirroring the inputs.
     Folder(PathBuf),
 }
@@ -84,6 +88,8 @@ impl Progress for () {
 /// Where the writer puts lines.
 enum Sink {
     Stdout(std::io::Stdout),
+    /// A device or named pipe, written in place.
+    Stream(std::fs::File, PathBuf),
     File(std::fs::File, PathBuf),
     /// Folder outputs are written by the workers.
     Nowhere,
@@ -104,6 +110,7 @@ impl Sink {
                     .map_err(|e| Error::write(Path::new("<stdout>"), &e))
             }
             Sink::File(f, p) => f.write_all(&bytes).map_err(|e| kept_on_error(p, &e)),
+            Sink::Stream(f, p) => f.write_all(&bytes).map_err(|e| Error::write(p, &e)),
             Sink::Nowhere => Ok(()),
         }
     }
@@ -121,11 +128,38 @@ pub fn run(
     let start = Instant::now();
     config.validate()?;
     // Held until the function returns, the final rename included.
+    let made = Folders::default();
+    let result = run_locked(inputs, config, destination, resume, stop, progress, &made);
+    if result.is_err() {
+        // A run that failed leaves no empty folder it made.
+        made.remove_empty();
+    }
+    let mut summary = result?;
+    summary.seconds = start.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+/// [`run`] once its folders are known: takes the output's lock, then runs.
+fn run_locked(
+    inputs: &[Input],
+    config: &ExtractConfig,
+    destination: &Destination,
+    resume: bool,
+    stop: &AtomicBool,
+    progress: &dyn Progress,
+    made: &Folders,
+) -> Result<Summary> {
     let _lock = match destination {
-        Destination::Stdout => None,
+        Destination::Stdout | Destination::Stream(_) => None,
         Destination::JsonLines(out) => Some(OutputLock::acquire(&lock_path(out), out)?),
         Destination::Folder(root) => {
-            std::fs::create_dir_all(root).map_err(|e| Error::write(root, &e))?;
+            if root.exists() && !root.is_dir() {
+                return Err(Error::Config(format!(
+                    "--out-dir {}: is a file, not a folder",
+                    root.display()
+                )));
+            }
+            made.create(root).map_err(|e| Error::write(root, &e))?;
             Some(OutputLock::acquire(&folder_lock_path(root), root)?)
         }
     };
@@ -139,6 +173,20 @@ pub fn run(
                 ));
             }
             Sink::Stdout(std::io::stdout())
+        }
+        Destination::Stream(path) => {
+            if resume {
+                return Err(Error::Config(format!(
+                    "--resume: -o {} is a device or named pipe, which cannot be read back; \
+                     give a file",
+                    path.display()
+                )));
+            }
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(|e| Error::write(path, &e))?;
+            Sink::Stream(file, path.clone())
         }
         Destination::Folder(root) => {
             check_folder_collisions(root, inputs)?;
@@ -174,10 +222,14 @@ pub fn run(
                 None => Vec::new(),
             };
             write_atomic(&partial, &kept)?;
-            let file = std::fs::OpenOptions::new()
-                .append(true)
-                .open(&partial)
-                .map_err(|e| Error::write(&partial, &e))?;
+            let file = {
+                use std::os::unix::fs::OpenOptionsExt;
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .custom_flags(libc::O_NOFOLLOW | libc::O_CLOEXEC)
+                    .open(&partial)
+                    .map_err(|e| Error::write(&partial, &e))?
+            };
             finish = Some((partial.clone(), out.clone()));
             Sink::File(file, partial)
         }
@@ -238,7 +290,7 @@ pub fn run(
                 }
                 let mut rec = record(input, config);
                 if let Destination::Folder(root) = destination
-                    && let Err((path, e)) = write_folder_record(root, input, &rec)
+                    && let Err((path, e)) = write_folder_record(root, input, &rec, made)
                 {
                     if no_room(&e) {
                         // Every clip after this one would fail the same way.
@@ -283,8 +335,42 @@ pub fn run(
     }
     summary.skipped = skipped;
     summary.write_errors = write_errors.into_inner().expect("no panics while locked");
-    summary.seconds = start.elapsed().as_secs_f64();
     Ok(summary)
+}
+
+/// The folders a run created, so a failed run can take away those it left empty.
+#[derive(Debug, Default)]
+struct Folders(std::sync::Mutex<Vec<PathBuf>>);
+
+impl Folders {
+    /// Creates `dir` and any missing folder above it, noting each one made.
+    fn create(&self, dir: &Path) -> std::io::Result<()> {
+        let missing: Vec<&Path> = dir
+            .ancestors()
+            .take_while(|d| !d.as_os_str().is_empty() && !d.exists())
+            .collect();
+        for d in missing.iter().rev() {
+            match std::fs::create_dir(d) {
+                Ok(()) => self
+                    .0
+                    .lock()
+                    .expect("no panics while locked")
+                    .push(d.to_path_buf()),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && d.is_dir() => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
+    }
+
+    /// Removes every folder made that is empty now, deepest first.
+    fn remove_empty(&self) {
+        let mut made = self.0.lock().expect("no panics while locked").clone();
+        made.sort_by_key(|d| std::cmp::Reverse(d.components().count()));
+        for d in made {
+            let _ = std::fs::remove_dir(d);
+        }
+    }
 }
 
 /// The error that ends a batch whose output cannot take more records.
@@ -312,13 +398,14 @@ fn write_folder_record(
     root: &Path,
     input: &Input,
     rec: &Record,
+    made: &Folders,
 ) -> std::result::Result<(), (PathBuf, std::io::Error)> {
     let (path, stale) = match rec.frames {
         Some(_) => (folder_path(root, input), failure_path(root, input)),
         None => (failure_path(root, input), folder_path(root, input)),
     };
     path.parent()
-        .map_or(Ok(()), std::fs::create_dir_all)
+        .map_or(Ok(()), |dir| made.create(dir))
         .and_then(|()| write_atomic_io(&path, format!("{}\n", rec.line).as_bytes()))
         .map_err(|e| (path.clone(), e))?;
     match std::fs::remove_file(&stale) {

@@ -78,6 +78,14 @@ pub fn is_failure(record: &serde_json::Value) -> bool {
 }
 
 /// A path made comparable however it was spelled (`data/x.bvh`, `./data/x.bvh`, absolute).
+/// Whether a record is a clip's report: it names its file and holds keys.
+fn is_report(record: &serde_json::Value) -> bool {
+    record.get("file").is_some_and(serde_json::Value::is_string)
+        && record
+            .get("keyframes")
+            .is_some_and(serde_json::Value::is_array)
+}
+
 pub(super) fn identity(path: &Path) -> PathBuf {
     std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
 }
@@ -93,11 +101,10 @@ pub(super) struct Recorded {
 }
 
 pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(Error::read(path, &e)),
-    };
+    if std::fs::symlink_metadata(path).is_err() {
+        return Ok(None);
+    }
+    let bytes = crate::input::read(path, crate::input::Kind::Records, None)?;
     let complete = match bytes.iter().rposition(|&b| b == b'\n') {
         Some(end) => &bytes[..=end],
         None => &[][..],
@@ -119,7 +126,9 @@ pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
                 format!("not a gwo-keys JSON Lines record ({e})"),
             )
         })?;
-        if is_failure(&v) {
+        // Failures are retried; a line that is no record of a clip (no file
+        // name, or no keys) is dropped, so merge never meets it later.
+        if is_failure(&v) || !is_report(&v) {
             rec.dropped = true;
             continue;
         }
@@ -135,7 +144,7 @@ pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
 /// Rewrites the JSON Lines file at `path` with its records in the order of
 /// `inputs` (records of other files keep their order, after them).
 pub(super) fn reorder(path: &Path, inputs: &[Input]) -> Result<()> {
-    let text = std::fs::read(path).map_err(|e| Error::read(path, &e))?;
+    let text = crate::input::read(path, crate::input::Kind::Records, None)?;
     let rank: std::collections::HashMap<PathBuf, usize> = inputs
         .iter()
         .enumerate()

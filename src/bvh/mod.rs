@@ -25,7 +25,7 @@ pub use write::to_bvh_string;
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::motion::Motion;
 use crate::skeleton::Skeleton;
 
@@ -66,76 +66,10 @@ impl Clip {
     }
 }
 
-/// Reads and parses the BVH file at `path`.
+/// Reads and parses the BVH file at `path` (a regular file: see [`crate::input`]).
 pub fn load(path: &Path) -> Result<Clip> {
-    if path.is_dir() {
-        return Err(Error::Read {
-            path: path.to_path_buf(),
-            message: "is a directory, not a BVH file".into(),
-        });
-    }
-    let bytes = read_regular(path)?;
+    let bytes = crate::input::read(path, crate::input::Kind::Clip, None)?;
     parse(&bytes, path)
-}
-
-/// The bytes of the regular file at `path`. A named pipe, socket or device is
-/// refused instead of read: opening one must not wait for a writer that
-/// never comes (which would hang a batch), so the file is opened without
-/// blocking and its type checked on the open handle before any read.
-fn read_regular(path: &Path) -> Result<Vec<u8>> {
-    use std::io::Read;
-    // Checked first by name for the clearest message (a socket cannot even
-    // be opened), and again on the open handle in case the file changed.
-    if let Ok(meta) = std::fs::metadata(path)
-        && !meta.is_file()
-    {
-        return Err(not_regular(path, &meta.file_type()));
-    }
-    let mut options = std::fs::OpenOptions::new();
-    options.read(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt;
-        options.custom_flags(libc::O_NONBLOCK);
-    }
-    let mut file = options.open(path).map_err(|e| Error::read(path, &e))?;
-    let meta = file.metadata().map_err(|e| Error::read(path, &e))?;
-    if !meta.is_file() {
-        return Err(not_regular(path, &meta.file_type()));
-    }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    file.read_to_end(&mut bytes)
-        .map_err(|e| Error::read(path, &e))?;
-    Ok(bytes)
-}
-
-fn not_regular(path: &Path, kind: &std::fs::FileType) -> Error {
-    Error::Read {
-        path: path.to_path_buf(),
-        message: format!("is {}, not a BVH file", file_kind(kind)),
-    }
-}
-
-/// What a file that is not a regular file is, in words.
-fn file_kind(kind: &std::fs::FileType) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if kind.is_fifo() {
-            return "a named pipe";
-        }
-        if kind.is_socket() {
-            return "a socket";
-        }
-        if kind.is_block_device() || kind.is_char_device() {
-            return "a device";
-        }
-    }
-    if kind.is_dir() {
-        "a directory"
-    } else {
-        "something other than a regular file"
-    }
 }
 
 /// Parses BVH text already in memory; `path` is used in error messages only.

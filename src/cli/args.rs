@@ -129,9 +129,10 @@ pub(crate) struct ClipArgs {
     #[arg(long, value_parser = choice::<Metric>())]
     metric: Option<Metric>,
 
-    /// How frames between keys are rebuilt: for the position figures, and for --metric positions.
-    #[arg(long, value_parser = choice::<Interpolation>(), default_value = "linear")]
-    pub(crate) interp: Interpolation,
+    /// How frames between keys are rebuilt: for the position figures, and for --metric positions
+    /// [default: linear; score: the keys file's own].
+    #[arg(long, value_parser = choice::<Interpolation>())]
+    pub(crate) interp: Option<Interpolation>,
 
     /// The file's unit of length, for the figures in centimetres and lengths such as 1cm.
     #[arg(long, value_parser = choice::<UnitChoice>(), default_value = "auto")]
@@ -160,6 +161,11 @@ impl ClipArgs {
     /// The metric asked for, or `default`.
     pub(crate) fn metric_or(&self, default: Metric) -> Metric {
         self.metric.unwrap_or(default)
+    }
+
+    /// The interpolation asked for, or linear.
+    pub(crate) fn interp(&self) -> Interpolation {
+        self.interp.unwrap_or(Interpolation::Linear)
     }
 
     /// The preparation these flags ask for, over `range`.

@@ -8,8 +8,9 @@ use std::time::Instant;
 
 use super::extract::ExtractArgs;
 use super::{EXIT_INTERRUPTED, EXIT_SOME_FAILED};
+use gwo_keys::Result;
 use gwo_keys::batch::{self, Destination};
-use gwo_keys::{Error, Result};
+use gwo_keys::output::{Target, check_distinct};
 
 /// Failed clips named in the summary; the rest are counted.
 const NAMED_FAILURES: usize = 10;
@@ -87,18 +88,22 @@ pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
     }
     let destination = match (&args.output, &args.out_dir) {
         (Some(file), _) => {
-            let target = std::fs::canonicalize(file).ok();
-            let partial = std::fs::canonicalize(batch::partial_path(file)).ok();
-            for input in &inputs {
-                let canon = std::fs::canonicalize(&input.path).ok();
-                if canon.is_some() && (canon == target || canon == partial) {
-                    return Err(Error::Config(format!(
-                        "-o {} is one of the inputs; refusing to overwrite it",
-                        file.display()
-                    )));
+            let sources: Vec<(&str, &std::path::Path)> = inputs
+                .iter()
+                .map(|i| ("the input clip", i.path.as_path()))
+                .collect();
+            match Target::of(file)? {
+                Target::Stdout => Destination::Stdout,
+                Target::Stream(at) => Destination::Stream(at),
+                Target::File(at) => {
+                    let partial = batch::partial_path(&at);
+                    check_distinct(
+                        &sources,
+                        &[("-o", Some(file)), ("-o's .partial", Some(&partial))],
+                    )?;
+                    Destination::JsonLines(at)
                 }
             }
-            Destination::JsonLines(file.clone())
         }
         (None, Some(dir)) => Destination::Folder(dir.clone()),
         (None, None) => Destination::Stdout,

@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::args::{ClipArgs, SearchArgs};
-use super::{emit, svg_path};
+use super::{check_paths, svg_path};
 use gwo_keys::bvh::{self, Clip};
 use gwo_keys::compare::{self, CompareConfig};
 use gwo_keys::method::MethodKind;
 use gwo_keys::objective::Metric;
-use gwo_keys::output::write_atomic;
+use gwo_keys::output::Staged;
 use gwo_keys::{Error, Result, table};
 use gwo_keys::{consistency, speed};
 
@@ -96,7 +96,7 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
         weight: args.weight,
         settings: args.search.settings(args.plain)?,
         metric: args.clip.metric_or(Metric::Channels),
-        interp: args.clip.interp,
+        interp: args.clip.interp(),
         prepare: args.clip.preparation((None, None)),
         units: args.clip.units,
     };
@@ -114,6 +114,18 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
             "compare --consistency is shown in Markdown and JSON, not CSV".into(),
         ));
     }
+    let inputs: Vec<(&str, &std::path::Path)> = args
+        .inputs
+        .iter()
+        .map(|p| ("the input clip", p.as_path()))
+        .collect();
+    check_paths(
+        &inputs,
+        &[
+            ("-o", args.output.as_deref()),
+            ("--plot", args.plot.as_deref()),
+        ],
+    )?;
     let clips = args
         .inputs
         .iter()
@@ -126,6 +138,7 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
     if args.consistency {
         comparison.consistency = Some(consistency::measure(&clips, &comparison, &config.prepare)?);
     }
+    let mut plot = None;
     if let Some(path) = &args.plot {
         let fast = speed::fastest_third(&clips[0], &comparison.files[0], &config.prepare)?;
         let file = &comparison.files[0];
@@ -140,7 +153,7 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
         );
         let svg =
             gwo_keys::plot::methods_timeline(&title, fast.offset, file.frames, &rows, Some(&fast))?;
-        write_atomic(path, svg.as_bytes())?;
+        plot = Some((path, svg));
         comparison.fastest_third = Some(fast);
     }
     let text = match args.format {
@@ -148,5 +161,10 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
         Format::Csv => table::csv(&comparison),
         Format::Json => super::json_line(&comparison),
     };
-    emit(args.output.as_ref(), text.as_bytes())
+    let mut staged = Staged::new();
+    if let Some((path, svg)) = plot {
+        staged.add(Some(path), svg.into_bytes())?;
+    }
+    staged.add(args.output.as_deref(), text.into_bytes())?;
+    staged.commit()
 }

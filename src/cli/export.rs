@@ -8,7 +8,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::args::choice;
-use super::{json_line, refuse_overwrite};
+use super::{check_paths, json_line};
 use gwo_keys::bvh;
 use gwo_keys::gltf::{self, Format};
 use gwo_keys::interpolate::Interpolation;
@@ -81,7 +81,12 @@ struct Sizes {
 
 pub(crate) fn run(args: ExportArgs) -> Result<()> {
     let format = Format::of(&args.output, "-o")?;
-    refuse_overwrite(&args.input, &[&args.output])?;
+    let keys: Vec<(&str, &std::path::Path)> =
+        args.keys.iter().map(|k| ("--keys", k.as_path())).collect();
+    check_paths(
+        &[&[("the input clip", args.input.as_path())], &keys[..]].concat(),
+        &[("-o", Some(&args.output))],
+    )?;
     let file = bvh::load(&args.input)?;
     let clip = if args.raw_angles {
         std::borrow::Cow::Borrowed(&file)
@@ -97,8 +102,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
     let all: Vec<usize> = (0..n).collect();
     let stored = match &args.keys {
         Some(path) => {
-            let stored = StoredKeys::read(path, n)?;
-            stored.check_columns(path, clip.motion.channels())?;
+            let stored = StoredKeys::read(path, &clip)?;
             Some(stored)
         }
         None => None,

@@ -6,11 +6,11 @@ use clap::Args;
 
 use super::args::choice;
 use super::select::SelectArgs;
-use super::{emit, json_line, refuse_overwrite, svg_path};
+use super::{check_paths, json_line, svg_path};
 use gwo_keys::bvh;
 use gwo_keys::extract::{ExtractConfig, extract};
 use gwo_keys::motion::Motion;
-use gwo_keys::output::write_atomic;
+use gwo_keys::output::Staged;
 use gwo_keys::plot::View;
 use gwo_keys::{Error, Result};
 
@@ -80,7 +80,7 @@ impl ExtractArgs {
     }
 
     /// Whether these flags name one clip to extract (not a batch).
-    fn single(&self) -> bool {
+    pub(super) fn single(&self) -> bool {
         self.inputs.len() == 1
             && !self.inputs[0].is_dir()
             && !self.recursive
@@ -111,68 +111,66 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     }
     let config = args.config()?;
     let input = &args.inputs[0];
-    let outputs: Vec<&PathBuf> = args
-        .output
-        .iter()
-        .chain(&args.write_keys)
-        .chain(&args.gltf)
-        .collect();
-    refuse_overwrite(input, &outputs)?;
+    check_paths(
+        &[("the input clip", input)],
+        &[
+            ("-o", args.output.as_deref()),
+            ("--write-keys", args.write_keys.as_deref()),
+            ("--gltf", args.gltf.as_deref()),
+            ("--plot", args.plot.as_deref()),
+        ],
+    )?;
     let clip = bvh::load(input)?;
     let mut report = extract(&clip, &config)?;
     let keys = report.key_indices();
+    // Every output is staged and only renamed into place once all are ready.
+    let mut staged = Staged::new();
+    let angles = if config.prepare.raw_angles {
+        std::borrow::Cow::Borrowed(&clip)
+    } else {
+        gwo_keys::euler::continuous_clip(&clip)
+    };
     if let Some(path) = &args.plot {
-        let angles = if config.prepare.raw_angles {
-            std::borrow::Cow::Borrowed(&clip)
-        } else {
-            gwo_keys::euler::continuous_clip(&clip)
-        };
         let svg = super::plot::sheet(&angles, &keys, config.interp, args.view, config.units)?;
-        write_atomic(path, svg.as_bytes())?;
+        staged.add(Some(path), svg.into_bytes())?;
     }
     if let Some(path) = &args.write_keys {
         // The key poses with the angles the report measured.
-        let angles = if config.prepare.raw_angles {
-            std::borrow::Cow::Borrowed(&clip)
-        } else {
-            gwo_keys::euler::continuous_clip(&clip)
-        };
         let poses = key_poses(&angles.motion, &keys);
         let text = bvh::to_bvh_string(&clip.skeleton, &poses, clip.frame_time);
-        write_atomic(path, text.as_bytes())?;
+        staged.add(Some(path), text.into_bytes())?;
     }
     if let Some(path) = &args.gltf {
-        report.gltf = Some(write_gltf(&clip, &report, config.prepare.raw_angles, path)?);
+        let (written, bytes) = gltf_of(&angles, &report, path)?;
+        staged.add(Some(path), bytes)?;
+        report.gltf = Some(written);
     }
-    emit(args.output.as_ref(), json_line(&report).as_bytes()).map(|()| 0)
+    staged.add(args.output.as_deref(), json_line(&report).into_bytes())?;
+    staged.commit().map(|()| 0)
 }
 
-/// Writes the report's key poses to `path` as glTF, scaled as the report's unit says.
-fn write_gltf(
-    clip: &gwo_keys::bvh::Clip,
+/// The report's key poses as glTF for `path` (its extension gives the
+/// container), scaled as the report's unit says, and what the report says of it.
+fn gltf_of(
+    angles: &gwo_keys::bvh::Clip,
     report: &gwo_keys::report::Report,
-    raw_angles: bool,
     path: &std::path::Path,
-) -> Result<gwo_keys::gltf::Written> {
-    let angles = if raw_angles {
-        std::borrow::Cow::Borrowed(clip)
-    } else {
-        gwo_keys::euler::continuous_clip(clip)
-    };
+) -> Result<(gwo_keys::gltf::Written, Vec<u8>)> {
     let keys = report.key_indices();
     let interp = gwo_keys::interpolate::Interpolation::from_name(&report.interp);
     let (played, frames) =
-        gwo_keys::gltf::playback(&angles, &keys, report.channel_keys.as_ref(), interp);
+        gwo_keys::gltf::playback(angles, &keys, report.channel_keys.as_ref(), interp);
     let doc = gwo_keys::gltf::build(&played, &frames, report.metres_per_unit)?;
-    let bytes = gwo_keys::gltf::write(&doc, path, "--gltf")?;
-    Ok(gwo_keys::gltf::Written {
+    let bytes = gwo_keys::gltf::encode(&doc, gwo_keys::gltf::Format::of(path, "--gltf")?);
+    let written = gwo_keys::gltf::Written {
         path: path.display().to_string(),
-        bytes,
+        bytes: bytes.len() as u64,
         frames: frames.len(),
         units: report.units.clone(),
         metres_per_unit: report.metres_per_unit,
         resampled: frames != keys,
-    })
+    };
+    Ok((written, bytes))
 }
 
 /// The rows of `keys`, in order, as a motion of their own.

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::{EXIT_SOME_FAILED, emit};
+use super::{EXIT_SOME_FAILED, check_paths, emit};
 use gwo_keys::batch;
 use gwo_keys::{Error, Result};
 
@@ -34,20 +34,12 @@ pub(crate) struct MergeArgs {
 }
 
 pub(crate) fn run(args: MergeArgs) -> Result<u8> {
-    if let Some(out) = &args.output {
-        let target = std::fs::canonicalize(out).ok();
-        if target.is_some()
-            && args
-                .parts
-                .iter()
-                .any(|p| std::fs::canonicalize(p).ok() == target)
-        {
-            return Err(Error::Config(format!(
-                "-o {} is one of the parts; refusing to overwrite it",
-                out.display()
-            )));
-        }
-    }
+    let parts: Vec<(&str, &std::path::Path)> = args
+        .parts
+        .iter()
+        .map(|p| ("the part", p.as_path()))
+        .collect();
+    check_paths(&parts, &[("-o", args.output.as_deref())])?;
     if args.recursive && args.inputs.is_empty() {
         return Err(Error::Config("-r needs --inputs PATH".into()));
     }

@@ -19,12 +19,11 @@ mod score;
 mod select;
 mod view;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 
-use gwo_keys::output::write_atomic;
+use gwo_keys::output::{Staged, Target};
 use gwo_keys::{Error, Result};
 
 /// Exit status of a run that could not finish for reasons not the input's
@@ -36,7 +35,9 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 pub const EXIT_SOME_FAILED: u8 = 3;
 /// Exit status when `score` finds keys over a threshold.
 pub const EXIT_OVER_THRESHOLD: u8 = 4;
-/// Exit status when a batch was stopped by SIGINT or SIGTERM.
+/// Most threads per core a run starts, whatever `--threads` or `--jobs` ask.
+const MAX_THREADS_PER_CORE: usize = 4;
+/// Exit status when a run was stopped by SIGINT or SIGTERM.
 pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// Keyframe extraction for BVH motion capture (binary Grey Wolf Optimizer and the exact optimum).
@@ -82,6 +83,15 @@ pub fn run(cli: Cli) -> Result<u8> {
         Command::Gallery(args) if args.jobs > 0 => args.jobs,
         _ => cli.threads,
     };
+    let threads = capped_threads(threads);
+    let batch = match &cli.command {
+        Command::Extract(args) => !args.single(),
+        Command::Gallery(_) => true,
+        _ => false,
+    };
+    if !batch {
+        stop_cleanly_on_signal();
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -100,17 +110,71 @@ pub fn run(cli: Cli) -> Result<u8> {
     })
 }
 
-/// Writes to `path` atomically, or to stdout.
+/// Writes `bytes` to `path` (atomically for a file, in place for a device
+/// or pipe, standard output for `-` or no path).
 fn emit(path: Option<&PathBuf>, bytes: &[u8]) -> Result<()> {
-    match path {
-        Some(path) => write_atomic(path, bytes),
-        None => {
-            let mut out = std::io::stdout().lock();
-            out.write_all(bytes)
-                .and_then(|()| out.flush())
-                .map_err(|e| Error::write(Path::new("<stdout>"), &e))
+    let mut staged = Staged::new();
+    staged.add(path.map(PathBuf::as_path), bytes.to_vec())?;
+    staged.commit()
+}
+
+/// Checks a run's paths before any work: no output is one of the inputs
+/// or another output, and every output can be written where it leads
+/// (its folder exists). The first output is `-o`, and `None` there is
+/// standard output; any other `None` was not asked for.
+fn check_paths(inputs: &[(&str, &Path)], outputs: &[(&str, Option<&Path>)]) -> Result<()> {
+    let mut outputs = outputs.to_vec();
+    if let Some(first) = outputs.first_mut() {
+        first.1 = first.1.or(Some(Path::new("-")));
+    }
+    gwo_keys::output::check_distinct(inputs, &outputs)?;
+    for &(flag, path) in &outputs {
+        let Some(path) = path else { continue };
+        if let Target::File(at) = Target::of(path)? {
+            let dir = match at.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            if !dir.is_dir() {
+                return Err(Error::Write {
+                    path: path.to_path_buf(),
+                    message: format!(
+                        "{flag}: the folder {} does not exist; nothing was run",
+                        dir.display()
+                    ),
+                    closed: false,
+                });
+            }
         }
     }
+    Ok(())
+}
+
+/// Makes Ctrl-C and SIGTERM end a single-clip command cleanly: temporary
+/// files are removed, nothing is half written, and the exit status is
+/// [`EXIT_INTERRUPTED`], as for a batch.
+fn stop_cleanly_on_signal() {
+    // A second handler cannot be installed in one process; the first one stays.
+    let _ = ctrlc::set_handler(|| {
+        gwo_keys::output::remove_live_temporaries();
+        eprintln!("gwo-keys: interrupted; no output was written");
+        std::process::exit(i32::from(EXIT_INTERRUPTED));
+    });
+}
+
+/// Threads or jobs asked for, at most [`MAX_THREADS_PER_CORE`] per core
+/// (more only slows the work: the results never depend on the count), with
+/// a warning when the request was cut.
+fn capped_threads(asked: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cap = cores * MAX_THREADS_PER_CORE;
+    if asked > cap {
+        eprintln!(
+            "warning: --threads/--jobs {asked}: this machine has {cores} cores; using {cap} threads"
+        );
+        return cap;
+    }
+    asked
 }
 
 /// A one-line JSON document.
@@ -118,20 +182,6 @@ fn json_line(value: &impl serde::Serialize) -> String {
     let mut s = serde_json::to_string(value).expect("reports serialise");
     s.push('\n');
     s
-}
-
-/// Refuses an output that is one of the inputs.
-fn refuse_overwrite(input: &Path, outputs: &[&PathBuf]) -> Result<()> {
-    let canon = std::fs::canonicalize(input).ok();
-    for out in outputs {
-        if canon.is_some() && std::fs::canonicalize(out).ok() == canon {
-            return Err(Error::Config(format!(
-                "{} is the input; refusing to overwrite it",
-                out.display()
-            )));
-        }
-    }
-    Ok(())
 }
 
 /// Refuses a picture file whose name says it is not SVG.

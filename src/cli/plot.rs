@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::args::choice;
-use super::{emit, svg_path};
+use super::{check_paths, emit, svg_path};
 use gwo_keys::Result;
 use gwo_keys::bvh::{self, Clip};
 use gwo_keys::interpolate::Interpolation;
@@ -43,10 +43,14 @@ pub(crate) fn run(args: PlotArgs) -> Result<()> {
     if let Some(path) = &args.output {
         svg_path("-o", path)?;
     }
+    check_paths(
+        &[("the input clip", &args.input), ("--keys", &args.keys)],
+        &[("-o", args.output.as_deref())],
+    )?;
     let file = bvh::load(&args.input)?;
     // The error curve is of the rebuild from continuous angles, as extract measures it.
     let clip = gwo_keys::euler::continuous_clip(&file);
-    let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
+    let stored = StoredKeys::read(&args.keys, &clip)?;
     let svg = sheet(&clip, &stored.keys, args.interp, args.view, args.units)?;
     emit(args.output.as_ref(), svg.as_bytes())
 }

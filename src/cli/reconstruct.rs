@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::args::choice;
-use super::{emit, refuse_overwrite};
+use super::{check_paths, emit};
 use gwo_keys::Result;
 use gwo_keys::bvh;
 use gwo_keys::interpolate::{Interpolation, rebuild_stored};
@@ -36,15 +36,17 @@ pub(crate) struct ReconstructArgs {
 }
 
 pub(crate) fn run(args: ReconstructArgs) -> Result<()> {
-    refuse_overwrite(&args.input, &args.output.iter().collect::<Vec<_>>())?;
+    check_paths(
+        &[("the input clip", &args.input), ("--keys", &args.keys)],
+        &[("-o", args.output.as_deref())],
+    )?;
     let file = bvh::load(&args.input)?;
     let clip = if args.raw_angles {
         std::borrow::Cow::Borrowed(&file)
     } else {
         gwo_keys::euler::continuous_clip(&file)
     };
-    let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
-    stored.check_columns(&args.keys, clip.motion.channels())?;
+    let stored = StoredKeys::read(&args.keys, &clip)?;
     warn_outside(&stored, &args.keys.display().to_string());
     // Per-channel keys are rebuilt group by group; frames outside the keys' span are kept.
     let rebuilt = rebuild_stored(

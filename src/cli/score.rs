@@ -6,15 +6,16 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::args::ClipArgs;
-use super::{EXIT_OVER_THRESHOLD, emit, json_line};
-use gwo_keys::Result;
+use super::{EXIT_OVER_THRESHOLD, check_paths, emit, json_line};
 use gwo_keys::bvh;
 use gwo_keys::extract::ExtractConfig;
+use gwo_keys::interpolate::Interpolation;
 use gwo_keys::keyfile::StoredKeys;
 use gwo_keys::method::MethodKind;
 use gwo_keys::objective::Metric;
 use gwo_keys::score::{Thresholds, score};
 use gwo_keys::units::Length;
+use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
 pub(crate) struct ScoreArgs {
@@ -46,6 +47,11 @@ pub(crate) struct ScoreArgs {
     #[arg(long, value_name = "D", allow_negative_numbers = true)]
     max_rmse: Option<String>,
 
+    /// Frames START:END the keys must cover (either end may be left out, as in 120: or :300);
+    /// by default a report's own range, else the whole clip but a T-pose lead-in.
+    #[arg(long, value_name = "START:END")]
+    range: Option<String>,
+
     /// Accepted as extract takes it; score reports never carry timings.
     #[arg(long)]
     stable: bool,
@@ -62,12 +68,41 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
         rmse: length(&args.max_rmse, "--max-rmse")?,
         max_error: length(&args.max_error, "--max-error")?,
     };
+    check_paths(
+        &[("the input clip", &args.input), ("--keys", &args.keys)],
+        &[("-o", args.output.as_deref())],
+    )?;
     let clip = bvh::load(&args.input)?;
-    let stored = StoredKeys::read(&args.keys, clip.motion.frames())?;
-    stored.check_columns(&args.keys, clip.motion.channels())?;
+    let stored = StoredKeys::read(&args.keys, &clip)?;
+    let interp = match (args.clip.interp, stored.interp) {
+        (Some(asked), Some(made)) if asked != made => {
+            return Err(Error::Config(format!(
+                "--interp {}: {} was made with --interp {}, and score measures keys as they were made",
+                asked.name(),
+                args.keys.display(),
+                made.name()
+            )));
+        }
+        (asked, made) => asked.or(made).unwrap_or(Interpolation::Linear),
+    };
+    // What the gate must measure: --range, else the report's own range,
+    // else the clip as extract takes it (a T-pose lead-in left out).
+    let range = match &args.range {
+        Some(text) => gwo_keys::prepare::parse_range(text)?,
+        None => stored
+            .range
+            .map_or((None, None), |(a, b)| (Some(a), Some(b))),
+    };
+    let how = gwo_keys::prepare::Preparation {
+        range,
+        raw_angles: true,
+        ..args.clip.preparation(range)
+    };
+    let span = gwo_keys::prepare::Prepared::new(&clip, &how)?.span;
+    stored.check_span(&args.keys, span.start.0, span.end.0)?;
     let config = ExtractConfig {
         metric: args.clip.metric_or(Metric::Positions),
-        interp: args.clip.interp,
+        interp,
         units: args.clip.units,
         prepare: args.clip.preparation((None, None)),
         weight: args.weight,

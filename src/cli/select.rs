@@ -115,7 +115,7 @@ impl SelectArgs {
             settings: self.search.settings(false)?,
             weight: self.weight,
             gap: self.gap,
-            interp: self.clip.interp,
+            interp: self.clip.interp(),
             metric: self.clip.metric_or(Metric::Positions),
             max_gap: self.max_gap,
             prepare: self.clip.preparation(match &self.range {

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::select::SelectArgs;
-use super::{emit, refuse_overwrite};
+use super::{check_paths, emit};
 use gwo_keys::bvh;
 use gwo_keys::extract::extract;
 use gwo_keys::keyfile::StoredKeys;
@@ -44,13 +44,17 @@ pub(crate) fn run(args: ViewArgs) -> Result<()> {
             path.display()
         )));
     }
-    refuse_overwrite(&args.input, &args.output.iter().collect::<Vec<_>>())?;
+    let keys: Vec<(&str, &std::path::Path)> =
+        args.keys.iter().map(|k| ("--keys", k.as_path())).collect();
+    check_paths(
+        &[&[("the input clip", args.input.as_path())], &keys[..]].concat(),
+        &[("-o", args.output.as_deref())],
+    )?;
     let config = args.select.config()?;
     let clip = bvh::load(&args.input)?;
     let report = match &args.keys {
         Some(path) => {
-            let stored = StoredKeys::read(path, clip.motion.frames())?;
-            stored.check_columns(path, clip.motion.channels())?;
+            let stored = StoredKeys::read(path, &clip)?;
             score(&clip, &stored, &config)?
         }
         None => extract(&clip, &config)?,

@@ -198,6 +198,11 @@ pub fn build(clip: &Clip, frames: &[usize], metres_per_unit: f64) -> Result<Docu
     Ok(doc)
 }
 
+/// The bytes of `doc` in `format`.
+pub fn encode(doc: &Document, format: Format) -> Vec<u8> {
+    format.bytes(doc)
+}
+
 /// Writes `doc` to `path` (atomically) in the format its extension names;
 /// returns the bytes written.
 pub fn write(doc: &Document, path: &Path, flag: &str) -> Result<u64> {

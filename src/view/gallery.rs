@@ -68,6 +68,12 @@ pub fn build(
     progress: &dyn Progress,
 ) -> Result<Built> {
     refuse_collisions(inputs)?;
+    if site.exists() && !site.is_dir() {
+        return Err(Error::Config(format!(
+            "-o {}: is a file, not a folder for the site",
+            site.display()
+        )));
+    }
     std::fs::create_dir_all(site).map_err(|e| Error::write(site, &e))?;
     let records = site.join("records.jsonl");
     let batch = batch::run(
@@ -86,7 +92,8 @@ pub fn build(
         });
     }
     write_in_place(&site.join("assets/gwo-viewer.js"), bundle().as_bytes())?;
-    let text = std::fs::read_to_string(&records).map_err(|e| Error::read(&records, &e))?;
+    let bytes = crate::input::read(&records, crate::input::Kind::Records, None)?;
+    let text = String::from_utf8_lossy(&bytes);
     // A record names its clip as the input was given; inputs recorded by
     // an earlier run (--resume) may have been spelled otherwise. Not by
     // canonical path first: links to one file are distinct clips here.
@@ -104,6 +111,7 @@ pub fn build(
         match outcome? {
             Either::Card(c) => cards.push(c),
             Either::Failed(f) => failures.push(f),
+            Either::Gone => {}
         }
     }
     let index = site.join("index.html");
@@ -126,6 +134,8 @@ pub fn build(
 enum Either {
     Card(Card),
     Failed(Failure),
+    /// A record of a clip this run was not given.
+    Gone,
 }
 
 /// The page and thumbnail of one record, or its failure.
@@ -158,11 +168,12 @@ fn one(site: &Path, line: &str, inputs: &Lookup) -> Result<Either> {
         .and_then(|f| f.as_str())
         .unwrap_or("")
         .to_string();
-    let input = inputs.get(&file);
-    let relative = match input {
-        Some(i) => relative(i),
-        None => PathBuf::from(Path::new(&file).file_name().unwrap_or_default()),
+    // A clip an earlier run recorded but this run was not given (removed
+    // since, with --resume) has no place in the site.
+    let Some(input) = inputs.get(&file) else {
+        return Ok(Either::Gone);
     };
+    let relative = relative(input);
     let name = relative.display().to_string();
     if batch::is_failure(&value) {
         let failure = value
