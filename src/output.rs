@@ -357,13 +357,16 @@ fn input_identity(path: &Path) -> Option<Identity> {
     Some(Identity::Inode(meta.dev(), meta.ino()))
 }
 
+/// An output's flag, path and identity (with whether it is a character device).
+type Named<'a> = (&'a str, &'a Path, Option<(Identity, bool)>);
+
 /// Refuses, before any work, an output that is one of the inputs or another
 /// output of the same run. Each entry is the flag that named it (`-o`,
 /// `--keys`, `the clip`, ...) and its path; an output of `None` was not
 /// asked for, and `-` is standard output. Outputs to one character device (`/dev/null` twice) are allowed:
 /// nothing there can be overwritten.
 pub fn check_distinct(inputs: &[(&str, &Path)], outputs: &[(&str, Option<&Path>)]) -> Result<()> {
-    let outs: Vec<(&str, &Path, Option<(Identity, bool)>)> = outputs
+    let outs: Vec<Named> = outputs
         .iter()
         .filter_map(|&(flag, path)| path.map(|p| (flag, p, output_identity(p))))
         .collect();

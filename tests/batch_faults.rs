@@ -364,6 +364,10 @@ fn a_full_disk_is_a_clear_error_and_resume_completes_the_records() {
         )
     );
     assert!(!out.exists());
+    assert!(
+        !mount.path().join("keys.jsonl.lock").exists(),
+        "a lock file was left"
+    );
     // Every complete line is a whole record of a clip, in input order.
     let text = std::fs::read_to_string(&partial).unwrap();
     let whole_lines = &text[..text.rfind('\n').map_or(0, |k| k + 1)];
@@ -420,6 +424,42 @@ fn a_full_disk_under_out_dir_stops_the_batch_and_resume_completes_it() {
         assert_eq!(&read_records(&written(k))[0], record, "clip {k}");
     }
     assert!(!keys.join(".gwo-keys.lock").exists());
+}
+
+#[test]
+fn a_disk_too_full_for_the_lock_leaves_no_lock_and_no_empty_folder() {
+    let test = "a_disk_too_full_for_the_lock_leaves_no_lock_and_no_empty_folder";
+    let Some(mount) = Mount::tmpfs("size=4k", test) else {
+        return;
+    };
+    // Fill the file system, so not even the lock's pid fits.
+    let filler = mount.path().join("filler");
+    let mut f = std::fs::File::create(&filler).unwrap();
+    while f.write_all(&[0u8; 1024]).is_ok() {}
+    drop(f);
+    let dir = clips(2);
+    for (flag, out) in [
+        ("-o", mount.path().join("keys.jsonl")),
+        ("--out-dir", mount.path().join("a").join("b")),
+    ] {
+        let run = gwo_keys()
+            .args(["extract", "-r", dir.path().to_str().unwrap(), flag])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(run.status.code(), Some(1), "{flag}");
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(
+            stderr.contains("No space left on device"),
+            "{flag}: {stderr}"
+        );
+        let mut left: Vec<String> = std::fs::read_dir(mount.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["filler"], "{flag} left files or folders behind");
+    }
 }
 
 /// `frames` frames of the wave fixture, repeated: a clip that takes long.

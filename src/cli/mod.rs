@@ -186,9 +186,10 @@ fn json_line(value: &impl serde::Serialize) -> String {
 
 /// Refuses a picture file whose name says it is not SVG.
 fn svg_path(flag: &str, path: &Path) -> Result<()> {
-    let svg = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    let svg = path.as_os_str() == "-"
+        || path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
     if !svg {
         return Err(Error::Config(format!(
             "{flag} {}: the picture is SVG; give the file a .svg name",
