@@ -35,6 +35,7 @@ pub(crate) struct ViewArgs {
 
 pub(crate) fn run(args: ViewArgs) -> Result<()> {
     if let Some(path) = &args.output
+        && path.as_os_str() != "-"
         && !path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("html") || e.eq_ignore_ascii_case("htm"))
