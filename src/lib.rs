@@ -17,6 +17,7 @@ pub mod costs;
 pub mod cpu;
 pub mod cubic;
 pub mod error;
+pub mod escape;
 pub mod euler;
 pub mod extract;
 pub mod figure;
