@@ -30,7 +30,7 @@ fn main() -> ExitCode {
                 .take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:"))
                 .map(str::trim)
                 .collect();
-            eprintln!("{} (see --help)", message.join(" "));
+            cli::say(&format!("{} (see --help)", message.join(" ")));
             return ExitCode::from(cli::EXIT_BAD_INPUT);
         }
     };
@@ -39,7 +39,7 @@ fn main() -> ExitCode {
         // The reader of stdout went away (`| head`): stop quietly.
         Err(err) if err.is_closed_pipe() => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {err}");
+            cli::say(&format!("error: {err}"));
             ExitCode::from(if err.is_bad_input() {
                 cli::EXIT_BAD_INPUT
             } else {

@@ -109,7 +109,7 @@ pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
     let summary = batch::run(&inputs, &config, &destination, args.resume, stop, &bar)?;
     bar.finish();
     for e in &summary.write_errors {
-        eprintln!("error: {e}");
+        super::say(&format!("error: {e}"));
     }
     if summary.interrupted {
         eprintln!(
@@ -132,9 +132,9 @@ pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
     if !args.quiet {
         for (file, why) in summary.failures.iter().take(NAMED_FAILURES) {
             if why.starts_with(file.as_str()) {
-                eprintln!("failed: {why}");
+                super::say(&format!("failed: {why}"));
             } else {
-                eprintln!("failed: {file}: {why}");
+                super::say(&format!("failed: {file}: {why}"));
             }
         }
         if summary.failures.len() > NAMED_FAILURES {

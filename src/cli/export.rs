@@ -91,7 +91,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
     let n = clip.motion.frames();
     let units = Units::resolve(args.units, &clip.skeleton);
     if let Some(doubt) = &units.doubt {
-        eprintln!("warning: {}: {doubt}", args.input.display());
+        super::say(&format!("warning: {}: {doubt}", args.input.display()));
     }
     let scale = units.metres_per_unit();
     let all: Vec<usize> = (0..n).collect();

@@ -56,14 +56,14 @@ pub(crate) fn run(args: GalleryArgs) -> Result<u8> {
         return Ok(EXIT_INTERRUPTED);
     }
     if !args.quiet {
-        eprintln!(
+        super::say(&format!(
             "gwo-keys: {} clips ok, {} failed, {} skipped; {} pages, index {}",
             s.ok,
             s.failed,
             s.skipped,
             built.pages,
             built.index.display()
-        );
+        ));
     }
     Ok(if s.failed > 0 { EXIT_SOME_FAILED } else { 0 })
 }

@@ -7,6 +7,7 @@ use clap::Args;
 use super::args::choice;
 use super::emit;
 use gwo_keys::bvh::{self, Clip};
+use gwo_keys::escape::{path_text, terminal};
 use gwo_keys::prepare::{Preparation, Prepared};
 use gwo_keys::units::{UnitChoice, Units};
 use gwo_keys::{Error, Result, kinematics};
@@ -78,8 +79,11 @@ pub(crate) fn run(args: InfoArgs) -> Result<()> {
             text.push_str(&format!("positions at frame {frame} (file units):\n"));
             for (name, p) in points {
                 text.push_str(&format!(
-                    "  {name:<24} {:>12.4} {:>12.4} {:>12.4}\n",
-                    p.x, p.y, p.z
+                    "  {:<24} {:>12.4} {:>12.4} {:>12.4}\n",
+                    terminal(&name),
+                    p.x,
+                    p.y,
+                    p.z
                 ));
             }
         }
@@ -119,8 +123,9 @@ fn info_json(clip: &Clip, warnings: &[String]) -> serde_json::Value {
         .into_iter()
         .map(|(o, n)| (o, serde_json::json!(n)))
         .collect();
-    serde_json::json!({
-        "file": clip.path.display().to_string(),
+    let (file, file_escaped) = path_text(clip.path.as_os_str());
+    let mut info = serde_json::json!({
+        "file": file,
         "joints": clip.skeleton.joints.len(),
         "end_sites": clip.skeleton.end_site_count(),
         "channels": clip.motion.channels(),
@@ -132,19 +137,28 @@ fn info_json(clip: &Clip, warnings: &[String]) -> serde_json::Value {
         "joint_list": joints,
         "warnings": warnings,
         "version": gwo_keys::VERSION,
-    })
+    });
+    if file_escaped {
+        info["file_escaped"] = serde_json::json!(true);
+    }
+    info
 }
 
+/// What `info` prints: every name and warning as [`terminal`] shows it, so
+/// none reaches the terminal raw.
 fn info_text(clip: &Clip, warnings: &[String]) -> String {
     let s = &clip.skeleton;
-    let roots: Vec<&str> = s.roots().map(|j| j.name.as_str()).collect();
+    let roots: Vec<_> = s.roots().map(|j| terminal(&j.name)).collect();
     let orders: Vec<String> = rotation_orders(clip)
         .into_iter()
         .map(|(o, n)| format!("{o} x{n}"))
         .collect();
     let mut out = String::new();
     let frames = clip.motion.frames();
-    out.push_str(&format!("file:        {}\n", clip.path.display()));
+    out.push_str(&format!(
+        "file:        {}\n",
+        terminal(&path_text(clip.path.as_os_str()).0)
+    ));
     out.push_str(&format!(
         "joints:      {} ({} with End Site), root {}\n",
         s.joints.len(),
@@ -168,7 +182,7 @@ fn info_text(clip: &Clip, warnings: &[String]) -> String {
         out.push_str("warnings:    none\n");
     } else {
         for w in warnings {
-            out.push_str(&format!("warning:     {w}\n"));
+            out.push_str(&format!("warning:     {}\n", terminal(w)));
         }
     }
     out

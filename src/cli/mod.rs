@@ -113,6 +113,13 @@ fn emit(path: Option<&PathBuf>, bytes: &[u8]) -> Result<()> {
     }
 }
 
+/// Prints `line` on stderr with its control characters shown escaped
+/// ([`gwo_keys::escape::terminal`]): messages quote file and joint names,
+/// which must not reach a terminal raw.
+pub(crate) fn say(line: &str) {
+    eprintln!("{}", gwo_keys::escape::terminal(line));
+}
+
 /// A one-line JSON document.
 fn json_line(value: &impl serde::Serialize) -> String {
     let mut s = serde_json::to_string(value).expect("reports serialise");

@@ -72,12 +72,12 @@ pub(super) fn warn_outside(stored: &StoredKeys, name: &str) {
         })
         .collect();
     if !parts.is_empty() {
-        eprintln!(
+        super::say(&format!(
             "warning: {name}: the keys cover frames {}..={} of {}; frames {} are copied unchanged",
             stored.keys[0],
             stored.keys[stored.keys.len() - 1],
             stored.frames,
             parts.join(" and ")
-        );
+        ));
     }
 }

@@ -79,7 +79,7 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
     let units = gwo_keys::units::Units::resolve(config.units, &clip.skeleton);
     Ok(match limits.broken(&report, &units) {
         Some(why) => {
-            eprintln!("gwo-keys: over threshold: {why}");
+            super::say(&format!("gwo-keys: over threshold: {why}"));
             EXIT_OVER_THRESHOLD
         }
         None => 0,
