@@ -322,7 +322,8 @@ pub fn methods_timeline(
         let root = SVGBackend::with_string(&mut svg, (1020, height)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 15))
+            // The title names the clip: no control character may reach the XML.
+            .caption(crate::escape::svg_label(title), ("sans-serif", 15))
             .margin(12)
             .x_label_area_size(30)
             .y_label_area_size(110)

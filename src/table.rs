@@ -1,9 +1,11 @@
 //! Rendering a [`Comparison`] as Markdown tables or CSV (JSON is the
 //! serialised struct itself).
 
+use std::borrow::Cow;
 use std::fmt::Write;
 
 use crate::compare::{Comparison, MethodResult, Stat};
+use crate::escape::{csv_field, markdown_cell};
 use crate::method::MethodKind;
 
 /// Four significant digits, plain notation where it reads well.
@@ -274,14 +276,19 @@ fn consistency(out: &mut String, c: &Comparison) {
     for g in &cons.clips {
         match &g.no_gait {
             Some(why) => {
-                let _ = writeln!(out, "| {} | - | - | 0 | {why} |", short(&g.file));
+                let _ = writeln!(
+                    out,
+                    "| {} | - | - | 0 | {} |",
+                    short(&g.file),
+                    markdown_cell(why)
+                );
             }
             None => {
                 let _ = writeln!(
                     out,
                     "| {} | {} | {} | {} | {:.1} |",
                     short(&g.file),
-                    g.foot.as_deref().unwrap_or("-"),
+                    markdown_cell(g.foot.as_deref().unwrap_or("-")),
                     g.strikes,
                     g.cycles,
                     g.mean_cycle_frames
@@ -382,7 +389,7 @@ pub fn csv(c: &Comparison) -> String {
             let _ = writeln!(
                 out,
                 "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                quote(&f.file),
+                csv_field(&f.file),
                 f.frames,
                 f.channels,
                 f.count,
@@ -411,17 +418,10 @@ pub fn csv(c: &Comparison) -> String {
     out
 }
 
-fn quote(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-/// The file name without its folders, for narrow tables.
-fn short(path: &str) -> &str {
-    path.rsplit(['/', '\\']).next().unwrap_or(path)
+/// The file name without its folders, for narrow tables, escaped as a
+/// Markdown cell.
+fn short(path: &str) -> Cow<'_, str> {
+    markdown_cell(path.rsplit(['/', '\\']).next().unwrap_or(path))
 }
 
 #[cfg(test)]
@@ -437,7 +437,6 @@ mod tests {
         assert_eq!(pct(-0.0001), "+0.0%");
         assert_eq!(count(9.0), "9");
         assert_eq!(count(13.666), "13.7");
-        assert_eq!(quote("a,b"), "\"a,b\"");
         assert_eq!(short("../shared/mocap/x.bvh"), "x.bvh");
     }
 }
