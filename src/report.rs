@@ -20,8 +20,13 @@ use crate::prepare::FileFrame;
 /// One file's keyframes and their quality.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Report {
-    /// Input path as given.
+    /// Input path as given; a path that is not UTF-8 percent-escaped, with
+    /// `file_escaped` set (see [`crate::escape::path_text`]).
     pub file: String,
+    /// True when `file` is the percent-escaped form of a path that is not
+    /// UTF-8; omitted (false) for every other path.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub file_escaped: bool,
     /// Frames in the file (data rows).
     pub frames: usize,
     /// Frames extracted from: `range`'s length, or `frames` for the whole clip.
@@ -333,8 +338,10 @@ impl Report {
         } else {
             plan.method.build(&plan.settings, plan.count()).params()
         };
+        let (file, file_escaped) = crate::escape::path_text(plan.clip.path.as_os_str());
         Report {
-            file: plan.clip.path.display().to_string(),
+            file: file.into_owned(),
+            file_escaped,
             frames: plan.clip.motion.frames(),
             range_frames,
             channels: work.motion.channels(),

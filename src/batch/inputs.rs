@@ -1,6 +1,7 @@
 //! Which clips a batch runs: discovery below folders, shards of the sorted
 //! list, and where each clip's record goes with `--out-dir`.
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
@@ -108,11 +109,11 @@ pub fn failure_path(root: &Path, input: &Input) -> PathBuf {
 fn folder_file(root: &Path, input: &Input, kind: &str) -> PathBuf {
     let relative = input.path.strip_prefix(&input.base).unwrap_or(&input.path);
     let mut out = root.join(relative);
-    let stem = out
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    out.set_file_name(format!("{stem}.{kind}.json"));
+    // The stem as it is, bytes and all: a name that is not UTF-8 keeps
+    // them, so two such clips never share a record.
+    let mut name = out.file_stem().map(OsStr::to_os_string).unwrap_or_default();
+    name.push(format!(".{kind}.json"));
+    out.set_file_name(name);
     out
 }
 
@@ -121,7 +122,11 @@ pub fn check_folder_collisions(root: &Path, inputs: &[Input]) -> Result<()> {
     let mut seen: std::collections::HashMap<String, &Path> = std::collections::HashMap::new();
     for input in inputs {
         let target = folder_path(root, input);
-        let key = target.to_string_lossy().to_lowercase();
+        // Case folded, as a case-insensitive file system would; by the
+        // escaped form, where the lossy one would fold distinct names into one.
+        let key = crate::escape::path_text(target.as_os_str())
+            .0
+            .to_lowercase();
         if let Some(other) = seen.insert(key, &input.path) {
             return Err(Error::Config(format!(
                 "--out-dir: {} and {} would both write {}",

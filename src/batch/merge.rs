@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use super::inputs::Input;
-use super::records::{identity, is_failure};
+use super::records::{identity, is_failure, recorded_file};
 use crate::error::{Error, Result};
 
 /// Clips named when some are missing; the rest are counted.
@@ -28,7 +28,10 @@ pub struct Merged {
 
 /// One record and where it was found.
 struct Line<'a> {
+    /// The clip, as the record names it (escaped, when `path` is not UTF-8).
     file: String,
+    /// The clip's path.
+    path: PathBuf,
     part: &'a Path,
     number: usize,
     bytes: &'a [u8],
@@ -47,7 +50,7 @@ pub fn merge(parts: &[PathBuf], inputs: Option<&[Input]>) -> Result<Merged> {
     let mut seen: HashMap<PathBuf, usize> = HashMap::new();
     for (part, bytes) in parts.iter().zip(&contents) {
         for line in parse_part(part, bytes)? {
-            let key = identity(Path::new(&line.file));
+            let key = identity(&line.path);
             if let Some(&k) = seen.get(&key) {
                 let first = &lines[k].1;
                 return Err(Error::format(
@@ -67,7 +70,7 @@ pub fn merge(parts: &[PathBuf], inputs: Option<&[Input]>) -> Result<Merged> {
     }
     match inputs {
         Some(inputs) => order_by_inputs(&mut lines, inputs)?,
-        None => lines.sort_by(|a, b| Path::new(&a.1.file).cmp(Path::new(&b.1.file))),
+        None => lines.sort_by(|a, b| a.1.path.cmp(&b.1.path)),
     }
     let mut text = Vec::with_capacity(contents.iter().map(Vec::len).sum());
     let mut failed = 0;
@@ -115,8 +118,16 @@ fn parse_part<'a>(part: &'a Path, bytes: &'a [u8]) -> Result<Vec<Line<'a>>> {
                 "not a gwo-keys record (it names no \"file\")",
             ));
         };
+        let Some(path) = recorded_file(&value) else {
+            return Err(Error::format(
+                part,
+                Some(number),
+                format!("\"file_escaped\" says {file} is escaped, but it does not decode"),
+            ));
+        };
         out.push(Line {
             file: file.to_string(),
+            path,
             part,
             number,
             bytes: line,
@@ -150,7 +161,7 @@ fn order_by_inputs(lines: &mut Vec<(PathBuf, Line)>, inputs: &[Input]) -> Result
         let missing: Vec<String> = inputs
             .iter()
             .filter(|i| !recorded.contains(&identity(&i.path)))
-            .map(|i| i.path.display().to_string())
+            .map(|i| crate::escape::path_text(i.path.as_os_str()).0.into_owned())
             .collect();
         let named = missing[..missing.len().min(NAMED_MISSING)].join(", ");
         let more = if missing.len() > NAMED_MISSING {

@@ -33,7 +33,7 @@ pub use inputs::{
 };
 pub use lock::{OutputLock, folder_lock_path, lock_path};
 pub use merge::{Merged, merge};
-pub use records::{Record, failure_line, is_failure, record};
+pub use records::{Record, failure_line, is_failure, record, recorded_file};
 use records::{identity, read_recorded};
 
 /// Where records go.
@@ -219,7 +219,9 @@ pub fn run(
                         (None, failure) => {
                             s.failed += 1;
                             s.failures.push((
-                                input.path.display().to_string(),
+                                crate::escape::path_text(input.path.as_os_str())
+                                    .0
+                                    .into_owned(),
                                 failure.unwrap_or_default(),
                             ));
                         }

@@ -24,7 +24,7 @@ impl Record {
     /// The record of `file` failing with `message`.
     pub fn failed(file: &Path, message: String) -> Record {
         Record {
-            line: failure_line(&file.display().to_string(), &message),
+            line: failure_line(file, &message),
             frames: None,
             failure: Some(message),
         }
@@ -58,14 +58,34 @@ pub fn record(input: &Input, config: &ExtractConfig) -> Record {
     }
 }
 
-/// The record of a clip that failed.
-pub fn failure_line(file: &str, failure: &str) -> String {
+/// The record of a clip that failed: `file` named as a report names it.
+pub fn failure_line(file: &Path, failure: &str) -> String {
     #[derive(serde::Serialize)]
     struct Failure<'a> {
         file: &'a str,
+        #[serde(skip_serializing_if = "std::ops::Not::not")]
+        file_escaped: bool,
         failure: &'a str,
     }
-    serde_json::to_string(&Failure { file, failure }).expect("failures serialise")
+    let (file, file_escaped) = crate::escape::path_text(file.as_os_str());
+    serde_json::to_string(&Failure {
+        file: &file,
+        file_escaped,
+        failure,
+    })
+    .expect("failures serialise")
+}
+
+/// The clip a record names: its `file`, read back through the escape
+/// `file_escaped` says it is in. `None` when the record names no file, or an
+/// escaped one that does not decode.
+pub fn recorded_file(record: &serde_json::Value) -> Option<PathBuf> {
+    let file = record.get("file")?.as_str()?;
+    let escaped = record
+        .get("file_escaped")
+        .and_then(serde_json::Value::as_bool)
+        .unwrap_or(false);
+    crate::escape::unescape_path(file, escaped)
 }
 
 /// Whether a record says its clip failed: it has `failure` (or, as written
@@ -123,8 +143,8 @@ pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
             rec.dropped = true;
             continue;
         }
-        if let Some(f) = v.get("file").and_then(|f| f.as_str()) {
-            rec.done.insert(identity(Path::new(f)));
+        if let Some(f) = recorded_file(&v) {
+            rec.done.insert(identity(&f));
         }
         rec.kept.extend_from_slice(line);
         rec.kept.push(b'\n');
@@ -147,7 +167,7 @@ pub(super) fn reorder(path: &Path, inputs: &[Input]) -> Result<()> {
         .map(|line| {
             let file = serde_json::from_slice::<serde_json::Value>(line)
                 .ok()
-                .and_then(|v| v.get("file").and_then(|f| f.as_str()).map(PathBuf::from));
+                .and_then(|v| recorded_file(&v));
             let at = file
                 .and_then(|f| rank.get(&identity(&f)).copied())
                 .unwrap_or(usize::MAX);
