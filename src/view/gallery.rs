@@ -14,10 +14,11 @@ use std::sync::atomic::AtomicBool;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{Assets, bundle, html, page, thumbnail};
+use super::{Assets, bundle, page, thumbnail};
 use crate::batch::{self, Destination, Input, Progress, Summary};
 use crate::bvh;
 use crate::error::{Error, Result};
+use crate::escape::{html, path_text, script_json, url_segment};
 use crate::extract::ExtractConfig;
 use crate::output::write_atomic;
 use crate::report::Report;
@@ -136,8 +137,7 @@ struct Lookup<'a> {
 }
 
 impl Lookup<'_> {
-    fn get(&self, file: &str) -> Option<&Input> {
-        let path = Path::new(file);
+    fn get(&self, path: &Path) -> Option<&Input> {
         self.by_path
             .get(path)
             .or_else(|| self.by_identity.get(&identity(path)))
@@ -153,17 +153,14 @@ fn one(site: &Path, line: &str, inputs: &Lookup) -> Result<Either> {
             format!("not a record ({e})"),
         )
     })?;
-    let file = value
-        .get("file")
-        .and_then(|f| f.as_str())
-        .unwrap_or("")
-        .to_string();
+    let file = batch::recorded_file(&value).unwrap_or_default();
     let input = inputs.get(&file);
     let relative = match input {
         Some(i) => relative(i),
-        None => PathBuf::from(Path::new(&file).file_name().unwrap_or_default()),
+        None => PathBuf::from(file.file_name().unwrap_or_default()),
     };
-    let name = relative.display().to_string();
+    let name = path_text(relative.as_os_str()).0.into_owned();
+    let relative = safe_relative(&relative);
     if batch::is_failure(&value) {
         let failure = value
             .get("failure")
@@ -180,7 +177,7 @@ fn one(site: &Path, line: &str, inputs: &Lookup) -> Result<Either> {
             format!("not a report ({e})"),
         )
     })?;
-    let clip = bvh::load(Path::new(&file))?;
+    let clip = bvh::load(&file)?;
     let page_path = site.join("clips").join(&relative).with_extension("html");
     let thumb_path = site.join("thumbs").join(&relative).with_extension("svg");
     // From clips/a/b.html the shared script is ../../assets/gwo-viewer.js.
@@ -205,7 +202,7 @@ fn one(site: &Path, line: &str, inputs: &Lookup) -> Result<Either> {
         p.strip_prefix(site)
             .unwrap_or(p)
             .components()
-            .map(|c| percent_encode(&c.as_os_str().to_string_lossy()))
+            .map(|c| url_segment(&c.as_os_str().to_string_lossy()))
             .collect::<Vec<_>>()
             .join("/")
     };
@@ -233,19 +230,30 @@ fn relative(input: &Input) -> PathBuf {
         .to_path_buf()
 }
 
+/// `relative` with every component that is not UTF-8 in its escaped form
+/// ([`path_text`]), for the names of a clip's page and thumbnail: a name
+/// that is not UTF-8 would otherwise reach a URL only lossily, so two such
+/// clips would share a link that leads to neither.
+fn safe_relative(relative: &Path) -> PathBuf {
+    relative
+        .components()
+        .map(|c| path_text(c.as_os_str()).0.into_owned())
+        .collect()
+}
+
 /// Refuses inputs whose pages would be one file (the same path below two
 /// folders given, or names that differ only in case).
 fn refuse_collisions(inputs: &[Input]) -> Result<()> {
     let mut seen: std::collections::HashMap<String, &Path> = std::collections::HashMap::new();
     for input in inputs {
         let page = Path::new("clips")
-            .join(relative(input))
+            .join(safe_relative(&relative(input)))
             .with_extension("html");
         if let Some(other) = seen.insert(page.to_string_lossy().to_lowercase(), &input.path) {
             return Err(Error::Config(format!(
                 "gallery: {} and {} would both be {}; give one folder, or rename one",
-                other.display(),
-                input.path.display(),
+                path_text(other.as_os_str()).0,
+                path_text(input.path.as_os_str()).0,
                 page.display()
             )));
         }
@@ -253,25 +261,9 @@ fn refuse_collisions(inputs: &[Input]) -> Result<()> {
     Ok(())
 }
 
-/// One path component as a URL path segment: bytes other than letters,
-/// digits and `-._~` as `%XX`.
-fn percent_encode(segment: &str) -> String {
-    segment
-        .bytes()
-        .map(|b| match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' => {
-                (b as char).to_string()
-            }
-            _ => format!("%{b:02X}"),
-        })
-        .collect()
-}
-
 /// JSON that is safe inside an inline `<script>`.
 fn json_for_script(value: &impl Serialize) -> String {
-    serde_json::to_string(value)
-        .expect("cards serialise")
-        .replace("</", "<\\/")
+    script_json(&serde_json::to_string(value).expect("cards serialise"))
 }
 
 /// A path made comparable however it was spelled.
@@ -290,13 +282,6 @@ fn write_in_place(path: &Path, bytes: &[u8]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn segments_are_percent_encoded() {
-        assert_eq!(percent_encode("walk_01.html"), "walk_01.html");
-        assert_eq!(percent_encode("a b#c%.html"), "a%20b%23c%25.html");
-        assert_eq!(percent_encode("é"), "%C3%A9");
-    }
 
     #[test]
     fn colliding_pages_are_refused() {

@@ -20,6 +20,7 @@ use serde_json::json;
 
 use crate::bvh::Clip;
 use crate::error::Result;
+use crate::escape::html;
 use crate::interpolate::{Interpolation, rebuild_stored, spanning};
 use crate::kinematics;
 use crate::report::Report;
@@ -56,8 +57,8 @@ pub fn bundle() -> &'static str {
             packed(THREE_CORE),
             packed(THREE_MODULE),
             packed(THREE_ORBIT),
-            // Safe inside an inline <script>: no "</" can close it.
-            app.replace("</", "<\\/"),
+            // Safe inside an inline <script>: no "<" can close or derail it.
+            crate::escape::script_json(&app),
             BOOT
         )
     })
@@ -123,10 +124,9 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
     let rows =
         (interp != Interpolation::Linear || report.channel_keys.is_some()).then_some(&rebuilt);
     let data = payload::encode(clip, rows, &Figures { error_cm }, header);
-    let name = clip.path.file_name().map_or_else(
-        || clip.path.display().to_string(),
-        |f| f.to_string_lossy().into_owned(),
-    );
+    let name = crate::escape::path_text(clip.path.file_name().unwrap_or(clip.path.as_os_str()))
+        .0
+        .into_owned();
     let duration = n as f64 * clip.frame_time;
     let keyed = match report.channel_keys {
         Some(_) => format!(
@@ -185,12 +185,4 @@ fn report_units(clip: &Clip, report: &Report) -> Units {
     let mut units = Units::resolve(choice, &clip.skeleton);
     units.guessed = report.units_guessed;
     units
-}
-
-/// `text` safe inside HTML text and attribute values.
-pub fn html(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }
