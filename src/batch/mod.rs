@@ -54,7 +54,7 @@ pub struct Summary {
     pub ok: usize,
     /// Clips that failed (their records carry the error).
     pub failed: usize,
-    /// The files that failed and why, in input order.
+    /// The files that failed (named as their records name them) and why, in input order.
     pub failures: Vec<(String, String)>,
     /// Clips skipped because an earlier run recorded them.
     pub skipped: usize,
