@@ -33,7 +33,7 @@ pub use inputs::{
 };
 pub use lock::{OutputLock, folder_lock_path, lock_path};
 pub use merge::{Merged, merge};
-pub use records::{Record, failure_line, is_failure, record};
+pub use records::{Record, failure_line, is_failure, record, recorded_file};
 use records::{identity, read_recorded};
 
 /// Where records go.
@@ -58,7 +58,7 @@ pub struct Summary {
     pub ok: usize,
     /// Clips that failed (their records carry the error).
     pub failed: usize,
-    /// The files that failed and why, in input order.
+    /// The files that failed (named as their records name them) and why, in input order.
     pub failures: Vec<(String, String)>,
     /// Clips skipped because an earlier run recorded them.
     pub skipped: usize,
@@ -271,7 +271,9 @@ fn run_locked(
                         (None, failure) => {
                             s.failed += 1;
                             s.failures.push((
-                                input.path.display().to_string(),
+                                crate::escape::path_text(input.path.as_os_str())
+                                    .0
+                                    .into_owned(),
                                 failure.unwrap_or_default(),
                             ));
                         }
