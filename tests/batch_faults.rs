@@ -462,25 +462,12 @@ fn a_disk_too_full_for_the_lock_leaves_no_lock_and_no_empty_folder() {
     }
 }
 
-/// `frames` frames of the wave fixture, repeated: a clip that takes long.
-fn long_clip(path: &Path, frames: usize) {
-    let text = std::fs::read_to_string(fixture("wave.bvh")).unwrap();
-    let (head, motion) = text.split_once("MOTION").unwrap();
-    let rows: Vec<&str> = motion.lines().skip(3).filter(|l| !l.is_empty()).collect();
-    let mut out = format!("{head}MOTION\nFrames: {frames}\nFrame Time: 0.03333333333333333\n");
-    for k in 0..frames {
-        out.push_str(rows[k % rows.len()]);
-        out.push('\n');
-    }
-    std::fs::write(path, out).unwrap();
-}
-
 #[cfg(unix)]
 #[test]
 fn a_second_sigterm_ends_the_run_at_once_keeping_finished_records() {
     let dir = clips(3);
     // Sorted last, and many seconds long at these settings.
-    long_clip(&dir.path().join("zz_long.bvh"), 60_000);
+    common::long_clip(&dir.path().join("zz_long.bvh"), 60_000);
     let out = dir.path().join("keys.jsonl");
     let partial = dir.path().join("keys.jsonl.partial");
     let mut child = spawn(&batch_args(dir.path(), &out));

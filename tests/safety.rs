@@ -423,7 +423,7 @@ fn score_refuses_keys_that_do_not_cover_the_clip() {
         err.contains("the keys run from frame 0 to 1, but must cover frames 0 to 299"),
         "{err}"
     );
-    // Over a range the user names, the same keys are a fair gate (and fail it).
+    // Over a range the user names, the same keys are a fair gate (and hold it: no frame lies between).
     let (code, err) = score_with(dir.path(), &clip, "[0, 1]", &["--range", "0:1"]);
     assert_eq!(code, Some(0), "{err}");
     let (code, err) = score_with(dir.path(), &clip, "[0, 150, 299]", &[]);
@@ -586,16 +586,7 @@ fn thread_counts_are_capped_per_core() {
 fn a_single_extract_stopped_by_sigterm_exits_130_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let clip = dir.path().join("long.bvh");
-    let text = std::fs::read_to_string(fixture("wave.bvh")).unwrap();
-    let (head, motion) = text.split_once("MOTION").unwrap();
-    let rows: Vec<&str> = motion.lines().skip(3).filter(|l| !l.is_empty()).collect();
-    let frames = 6000;
-    let mut out = format!("{head}MOTION\nFrames: {frames}\nFrame Time: 0.0333333\n");
-    for k in 0..frames {
-        out.push_str(rows[k % rows.len()]);
-        out.push('\n');
-    }
-    std::fs::write(&clip, out).unwrap();
+    common::long_clip(&clip, 6000);
     let json = dir.path().join("k.json");
     let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("gwo-keys"))
         .args([

@@ -174,3 +174,16 @@ pub fn records(text: &str) -> Vec<serde_json::Value> {
         })
         .collect()
 }
+
+/// `frames` frames of the wave fixture, repeated: a clip that takes long.
+pub fn long_clip(path: &Path, frames: usize) {
+    let text = std::fs::read_to_string(fixture("wave.bvh")).unwrap();
+    let (head, motion) = text.split_once("MOTION").unwrap();
+    let rows: Vec<&str> = motion.lines().skip(3).filter(|l| !l.is_empty()).collect();
+    let mut out = format!("{head}MOTION\nFrames: {frames}\nFrame Time: 0.03333333333333333\n");
+    for k in 0..frames {
+        out.push_str(rows[k % rows.len()]);
+        out.push('\n');
+    }
+    std::fs::write(path, out).unwrap();
+}
