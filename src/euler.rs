@@ -10,8 +10,10 @@
 //! gimbal lock; linear interpolation across such a jump sweeps the long way
 //! round. Here each frame takes, among its triples, the one nearest (least
 //! squared difference) the previous frame's; frame 0 is kept as written.
-//! Joints with fewer rotation channels, or a repeated axis, only move by
-//! multiples of 360.
+//! Joints with fewer rotation channels, or a repeated axis (any number of
+//! rotation channels: `ZXZ`, or a fixed pre-rotation written as three more),
+//! only move by multiples of 360, which leaves each factor of their
+//! rotation, and so the pose, as it was.
 
 use crate::motion::Motion;
 use crate::skeleton::Skeleton;
@@ -43,8 +45,9 @@ pub fn continuous(motion: &Motion, skeleton: &Skeleton) -> (Option<Motion>, Vec<
         let flips =
             cols.len() == 3 && axes[0] != axes[1] && axes[1] != axes[2] && axes[0] != axes[2];
         // What was added to the written angles at the frame before: the
-        // triple's form (flipped or not) and each angle's shift.
-        let mut before: (bool, [f64; 3]) = (false, [0.0; 3]);
+        // triple's form (flipped or not) and each angle's shift, one per
+        // rotation channel (a joint may have any number, see the module docs).
+        let mut before: (bool, Vec<f64>) = (false, vec![0.0; cols.len()]);
         for n in 1..motion.frames() {
             let prev: Vec<f64> = cols
                 .iter()
@@ -62,7 +65,7 @@ pub fn continuous(motion: &Motion, skeleton: &Skeleton) -> (Option<Motion>, Vec<
                 }
             }
             let (_, chosen, flipped) = best;
-            let mut shift = [0.0; 3];
+            let mut shift = vec![0.0; cols.len()];
             for (k, (&c, &v)) in cols.iter().zip(&chosen).enumerate() {
                 values[n * channels + c] = v;
                 let base = match (flipped, k) {
@@ -72,7 +75,7 @@ pub fn continuous(motion: &Motion, skeleton: &Skeleton) -> (Option<Motion>, Vec<
                 };
                 shift[k] = v - base;
             }
-            if (flipped, shift) != before {
+            if flipped != before.0 || shift != before.1 {
                 changed[n] = true;
             }
             before = (flipped, shift);
@@ -189,5 +192,27 @@ mod tests {
         // Angles already continuous are left as they are.
         let smooth = Motion::from_rows(2, 3, vec![10.0, 0.0, 0.0, 12.0, 0.0, 0.0]);
         assert_eq!(continuous(&smooth, &s).0, None);
+    }
+
+    /// Regression: a joint with more than three rotation channels indexed
+    /// a fixed array of three shifts and panicked.
+    #[test]
+    fn more_than_three_rotation_channels_unwrap_every_channel() {
+        use Channel::*;
+        let s = one_joint(vec![
+            Zrotation, Yrotation, Xrotation, Zrotation, Xrotation, Yrotation,
+        ]);
+        let rows = vec![
+            10.0, 20.0, 30.0, 170.0, 5.0, -175.0, //
+            10.0, 20.0, 30.0, -170.0, 6.0, 178.0, //
+            10.0, 20.0, 30.0, -160.0, 7.0, 176.0,
+        ];
+        let m = Motion::from_rows(3, 6, rows);
+        let (c, changed) = continuous(&m, &s);
+        let c = c.unwrap();
+        assert_eq!(c.frame(1), &[10.0, 20.0, 30.0, 190.0, 6.0, -182.0]);
+        assert_eq!(c.frame(2), &[10.0, 20.0, 30.0, 200.0, 7.0, -184.0]);
+        // Frame 1 repaired two wraps; frame 2 kept the same shifts.
+        assert_eq!(changed, vec![false, true, false]);
     }
 }
