@@ -147,6 +147,80 @@ fn six_channels() -> String {
     to_bvh_string(&sk, &m, 1.0 / 60.0)
 }
 
+/// Angles as an exporter writes them, folded into [-180, 180).
+fn folded(degrees: f64) -> f64 {
+    degrees - 360.0 * ((degrees + 180.0) / 360.0).floor()
+}
+
+/// Joints that name a rotation axis more than once, as the loader accepts:
+/// the root with a constant pre-rotation written as three more channels
+/// (as the Blender add-on writes bones' rest orientations), proper Euler
+/// angles `ZXZ`, two channels about one axis, and four rotation channels.
+/// Some angles turn past 180 and are written folded, so that continuous
+/// angles have wraps to undo on every kind of joint.
+fn repeated_axes() -> String {
+    let hips = [
+        Xposition, Yposition, Zposition, Zrotation, Yrotation, Xrotation, Zrotation, Yrotation,
+        Xrotation,
+    ];
+    let sk = Skeleton {
+        joints: vec![
+            joint("Hips", None, [0.0, 0.0, 0.0], &hips, None, 0),
+            joint(
+                "Chest",
+                Some(0),
+                [0.0, 10.0, 0.0],
+                &[Zrotation, Xrotation, Zrotation],
+                None,
+                9,
+            ),
+            joint(
+                "Neck",
+                Some(1),
+                [0.0, 12.0, 1.0],
+                &[Xrotation, Xrotation],
+                Some([0.0, 6.0, 0.0]),
+                12,
+            ),
+            joint(
+                "Arm",
+                Some(1),
+                [5.0, 10.0, 0.0],
+                &[Yrotation, Xrotation, Yrotation, Zrotation],
+                Some([12.0, 0.0, 0.0]),
+                14,
+            ),
+            joint(
+                "Leg",
+                Some(0),
+                [-4.0, -2.0, 0.0],
+                &[Zrotation, Xrotation, Yrotation],
+                Some([0.0, -18.0, 0.0]),
+                18,
+            ),
+        ],
+    };
+    let m = motion(90, sk.channel_count(), |n, ch| {
+        let t = n as f64 / 30.0;
+        let swing = |amplitude: f64, speed: f64| amplitude * (speed * t + ch as f64 * 0.9).sin();
+        match ch {
+            0 => 2.0 * (0.8 * t).sin(),
+            1 => 36.0 + swing(1.0, 4.0),
+            2 => 30.0 * t,
+            // The root's rest rotation: constant.
+            3 => 90.0,
+            4 => -30.0,
+            5 => 15.0,
+            // Turns through 180: the root's own Z and the Chest's first and last Z.
+            6 | 9 | 11 => folded(140.0 + 100.0 * t + swing(10.0, 3.0)),
+            // One of Neck's two X channels runs past 180 the other way.
+            13 => folded(-150.0 - 60.0 * t),
+            _ => swing(25.0, 2.0 + ch as f64 * 0.1),
+        }
+    });
+    to_bvh_string(&sk, &m, 1.0 / 30.0)
+}
+
 fn constant(frames: usize) -> String {
     let sk = small_skeleton();
     let m = motion(frames, sk.channel_count(), |_, ch| ch as f64 * 1.5 - 4.0);
@@ -187,6 +261,7 @@ pub fn generated() -> Vec<(&'static str, String)> {
         ("two_frames.bvh", ramp(2)),
         ("crlf_tabs.bvh", crlf_tabs()),
         ("extra_row.bvh", extra_row()),
+        ("repeated_axes.bvh", repeated_axes()),
     ]
 }
 

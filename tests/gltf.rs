@@ -269,6 +269,7 @@ fn keys_export_rebuilds_the_clips_poses_at_every_key() {
         "six_channels.bvh",
         "piecewise_linear.bvh",
         "crlf_tabs.bvh",
+        "repeated_axes.bvh",
     ] {
         let clip = fixture(name);
         let keys = dir.path().join("keys.json");

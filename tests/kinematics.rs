@@ -4,75 +4,11 @@
 
 mod common;
 
-use common::{VALID_FIXTURES, fixture, shared_mocap};
+use common::{VALID_FIXTURES, fixture, naive_pose, shared_mocap};
 use gwo_keys::bvh::{self, Clip};
 use gwo_keys::interpolate::{Interpolation, position_error, reconstruct_with};
 use gwo_keys::kinematics::{bones, pose};
 use gwo_keys::skeleton::Channel;
-
-type M3 = [[f64; 3]; 3];
-
-fn mul(a: &M3, b: &M3) -> M3 {
-    let mut c = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    c
-}
-
-fn apply(a: &M3, v: [f64; 3]) -> [f64; 3] {
-    [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
-}
-
-fn axis(channel: Channel, degrees: f64) -> M3 {
-    let (s, c) = degrees.to_radians().sin_cos();
-    match channel {
-        Channel::Xrotation => [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]],
-        Channel::Yrotation => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
-        _ => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
-    }
-}
-
-/// World positions by rotation matrices, written without the library's quaternions.
-fn naive_pose(clip: &Clip, frame: usize) -> Vec<[f64; 3]> {
-    let row = clip.motion.frame(frame);
-    let id: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    let mut world: Vec<(M3, [f64; 3])> = Vec::new();
-    for joint in &clip.skeleton.joints {
-        let mut t = joint.offset;
-        let mut r = id;
-        for (k, &c) in joint.channels.iter().enumerate() {
-            let v = row[joint.first_column + k];
-            match c {
-                Channel::Xposition => t[0] = v,
-                Channel::Yposition => t[1] = v,
-                Channel::Zposition => t[2] = v,
-                rot => r = mul(&r, &axis(rot, v)),
-            }
-        }
-        world.push(match joint.parent {
-            None => (r, t),
-            Some(p) => {
-                let (pr, pt) = world[p];
-                let moved = apply(&pr, t);
-                (
-                    mul(&pr, &r),
-                    [pt[0] + moved[0], pt[1] + moved[1], pt[2] + moved[2]],
-                )
-            }
-        });
-    }
-    let mut points: Vec<[f64; 3]> = world.iter().map(|w| w.1).collect();
-    for (joint, (r, t)) in clip.skeleton.joints.iter().zip(&world) {
-        if let Some(e) = joint.end_site {
-            let m = apply(r, e);
-            points.push([t[0] + m[0], t[1] + m[1], t[2] + m[2]]);
-        }
-    }
-    points
-}
 
 fn assert_fk_matches_naive(clip: &Clip, frames: impl Iterator<Item = usize>) {
     for f in frames {
@@ -245,7 +181,13 @@ mod positions_metric {
 
     #[test]
     fn table_costs_match_the_naive_rebuild() {
-        let clip = bvh::load(&fixture("six_channels.bvh")).unwrap();
+        for name in ["six_channels.bvh", "repeated_axes.bvh"] {
+            table_costs_match_the_naive_rebuild_on(name);
+        }
+    }
+
+    fn table_costs_match_the_naive_rebuild_on(name: &str) {
+        let clip = short(name, 60);
         for interp in [Interpolation::Linear, Interpolation::Slerp] {
             let obj = Objective::build(
                 &clip.motion,
@@ -264,7 +206,7 @@ mod positions_metric {
                 let fast = obj.error(&keys);
                 assert!(
                     (fast - naive).abs() <= 1e-9 * naive.max(1e-12),
-                    "{interp:?} {keys:?}: {fast} vs {naive}"
+                    "{name} {interp:?} {keys:?}: {fast} vs {naive}"
                 );
             }
             // Gaps beyond the limit are not allowed.
@@ -279,7 +221,11 @@ mod positions_metric {
 
     #[test]
     fn exact_positions_solver_equals_brute_force_and_gwo_never_beats_it() {
-        for (name, frames) in [("six_channels.bvh", 12), ("wave.bvh", 13)] {
+        for (name, frames) in [
+            ("six_channels.bvh", 12),
+            ("wave.bvh", 13),
+            ("repeated_axes.bvh", 12),
+        ] {
             let clip = short(name, frames);
             let forms = [Interpolation::Linear, Interpolation::Slerp]
                 .into_iter()

@@ -262,7 +262,9 @@ mod tests {
             &[X],
             &[Y, X],
         ];
-        let repeated: &[Channel] = &[Z, X, Z];
+        // Repeated axes: proper Euler angles, two channels about one axis,
+        // four channels, and a pre-rotation written as three more channels.
+        let repeated: [&[Channel]; 4] = [&[Z, X, Z], &[X, X], &[Y, X, Y, Z], &[Z, Y, X, Z, Y, X]];
         let mut seed = 7u64;
         let mut next = || {
             seed = seed
@@ -271,7 +273,7 @@ mod tests {
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
         let (mut tightest_speed, mut tightest_accel) = (0.0f64, 0.0f64);
-        for axes in orders.iter().copied().chain([repeated]) {
+        for axes in orders.iter().copied().chain(repeated) {
             let joint = crate::skeleton::Joint {
                 name: "j".into(),
                 parent: None,

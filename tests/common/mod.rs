@@ -1,13 +1,17 @@
 //! Helpers shared by the integration tests: fixture paths, the shared mocap
-//! folder, and a naive evaluator written independently of the library's
-//! prefix sums (it interpolates every frame, channel by channel).
+//! folder, a naive evaluator written independently of the library's
+//! prefix sums (it interpolates every frame, channel by channel), and naive
+//! forward kinematics by rotation matrices.
 
 #![allow(dead_code)] // each test binary uses a different subset
 
 use std::path::{Path, PathBuf};
 
+use gwo_keys::bvh::Clip;
+use gwo_keys::skeleton::Channel;
+
 /// Every fixture that loads (the malformed ones live in `fixtures/bad`).
-pub const VALID_FIXTURES: [&str; 9] = [
+pub const VALID_FIXTURES: [&str; 10] = [
     "piecewise_linear.bvh",
     "wave.bvh",
     "six_channels.bvh",
@@ -17,6 +21,7 @@ pub const VALID_FIXTURES: [&str; 9] = [
     "crlf_tabs.bvh",
     "extra_row.bvh",
     "root_only.bvh",
+    "repeated_axes.bvh",
 ];
 
 /// `fixtures/NAME`.
@@ -173,4 +178,71 @@ pub fn records(text: &str) -> Vec<serde_json::Value> {
             v
         })
         .collect()
+}
+
+/// A 3x3 rotation matrix, row by row.
+type M3 = [[f64; 3]; 3];
+
+fn mul(a: &M3, b: &M3) -> M3 {
+    let mut c = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    c
+}
+
+fn apply(a: &M3, v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+}
+
+fn axis(channel: Channel, degrees: f64) -> M3 {
+    let (s, c) = degrees.to_radians().sin_cos();
+    match channel {
+        Channel::Xrotation => [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]],
+        Channel::Yrotation => [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]],
+        _ => [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]],
+    }
+}
+
+/// World positions of the joints, then the End Sites, of one frame by
+/// rotation matrices, written without the library's quaternions: each
+/// rotation channel in the order written, however many a joint has.
+pub fn naive_pose(clip: &Clip, frame: usize) -> Vec<[f64; 3]> {
+    let row = clip.motion.frame(frame);
+    let id: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut world: Vec<(M3, [f64; 3])> = Vec::new();
+    for joint in &clip.skeleton.joints {
+        let mut t = joint.offset;
+        let mut r = id;
+        for (k, &c) in joint.channels.iter().enumerate() {
+            let v = row[joint.first_column + k];
+            match c {
+                Channel::Xposition => t[0] = v,
+                Channel::Yposition => t[1] = v,
+                Channel::Zposition => t[2] = v,
+                rot => r = mul(&r, &axis(rot, v)),
+            }
+        }
+        world.push(match joint.parent {
+            None => (r, t),
+            Some(p) => {
+                let (pr, pt) = world[p];
+                let moved = apply(&pr, t);
+                (
+                    mul(&pr, &r),
+                    [pt[0] + moved[0], pt[1] + moved[1], pt[2] + moved[2]],
+                )
+            }
+        });
+    }
+    let mut points: Vec<[f64; 3]> = world.iter().map(|w| w.1).collect();
+    for (joint, (r, t)) in clip.skeleton.joints.iter().zip(&world) {
+        if let Some(e) = joint.end_site {
+            let m = apply(r, e);
+            points.push([t[0] + m[0], t[1] + m[1], t[2] + m[2]]);
+        }
+    }
+    points
 }
