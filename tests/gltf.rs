@@ -599,6 +599,53 @@ fn bad_input_is_one_line_naming_the_file_and_writes_nothing() {
     assert!(!glb.exists());
 }
 
+/// A root with `children` one-channel children (all in one place), each with an
+/// End Site (a figure 170 units tall, so centimetres), two frames.
+fn wide_clip(children: usize) -> String {
+    let mut text = String::from(
+        "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n",
+    );
+    for k in 0..children {
+        text += &format!(
+            "JOINT j{k}\n{{\nOFFSET 0 85 0\nCHANNELS 1 Zrotation\nEnd Site\n{{\nOFFSET 0 85 0\n}}\n}}\n"
+        );
+    }
+    text += "}\nMOTION\nFrames: 2\nFrame Time: 0.1\n";
+    for f in 0..2 {
+        text += "0 0 0";
+        text += &format!(" {f}").repeat(children);
+        text += "\n";
+    }
+    text
+}
+
+/// Regression: a skeleton of more joints than JOINTS_0's 16 bits can number
+/// panicked in the stick mesh (exit 101); it is one error line naming the
+/// limit, from `export` and `extract --gltf`, with nothing written.
+#[test]
+fn a_skin_past_65536_joints_is_one_error_line_naming_the_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip = dir.path().join("wide.bvh");
+    std::fs::write(&clip, wide_clip(65_536)).unwrap();
+    let (glb, report) = (dir.path().join("w.glb"), dir.path().join("r.json"));
+    for args in [
+        vec!["export", s(&clip), "--all-frames", "-o", s(&glb)],
+        vec!["extract", s(&clip), "--gltf", s(&glb), "-o", s(&report)],
+    ] {
+        let out = gwo_keys().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            err.trim_end(),
+            format!(
+                "error: {}: 65537 joints and 65536 End Sites: a glTF skin binds a mesh to at most 65536 joints (JOINTS_0 is unsigned 16-bit)",
+                clip.display()
+            )
+        );
+        assert!(!glb.exists() && !report.exists());
+    }
+}
+
 #[test]
 fn every_shared_clip_exports_its_keys_with_the_clips_poses() {
     let Some(dir) = shared_mocap("every_shared_clip_exports_its_keys_with_the_clips_poses") else {

@@ -194,12 +194,15 @@ pub(crate) fn assemble(parts: &Parts<'_>) -> Document {
         bin: Vec::new(),
     };
 
-    // Nodes: joints and End Sites, in the rest pose.
-    for i in 0..skinned {
-        let children: Vec<json::Index<json::Node>> = (0..skinned)
-            .filter(|&c| parts.parents[c] == Some(i))
-            .map(|c| json::Index::new(c as u32))
-            .collect();
+    // Nodes: joints and End Sites, in the rest pose. Children in one pass
+    // over the parents (a scan per node would be quadratic in the skeleton).
+    let mut children: Vec<Vec<json::Index<json::Node>>> = vec![Vec::new(); skinned];
+    for (c, parent) in parts.parents.iter().enumerate() {
+        if let Some(p) = parent {
+            children[*p].push(json::Index::new(c as u32));
+        }
+    }
+    for (i, children) in children.into_iter().enumerate() {
         let t = parts.rest_local[i].as_vec3().to_array();
         w.root.push(json::Node {
             name: Some(parts.names[i].clone()),

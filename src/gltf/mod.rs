@@ -170,7 +170,15 @@ pub fn build(clip: &Clip, frames: &[usize], metres_per_unit: f64) -> Result<Docu
     } else {
         0.01
     };
-    let sticks = sticks::sticks(&rest_world, &kinematics::bones(skeleton), half);
+    let sticks = sticks::sticks(&rest_world, &kinematics::bones(skeleton), half).ok_or_else(|| {
+        Error::Config(format!(
+            "{}: {} joints and {} End Sites: a glTF skin binds a mesh to at most {} joints (JOINTS_0 is unsigned 16-bit)",
+            clip.path.display(),
+            joints.len(),
+            skeleton.end_site_count(),
+            sticks::MOST_JOINTS
+        ))
+    })?;
     let samples = sample::sample(clip, frames, metres_per_unit);
     let animation = clip
         .path

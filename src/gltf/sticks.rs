@@ -20,9 +20,14 @@ pub(crate) struct Sticks {
     pub indices: Vec<u32>,
 }
 
+/// The most skin joints a vertex can follow: glTF stores a vertex's joint
+/// numbers (`JOINTS_0`) as unsigned bytes or shorts, so 0 to 65,535.
+pub(crate) const MOST_JOINTS: usize = 1 << 16;
+
 /// Boxes of half-width `half` (m) over `bones` (pairs of points of `rest`,
-/// the rest-pose positions of the skin's joints).
-pub(crate) fn sticks(rest: &[DVec3], bones: &[(usize, usize)], half: f64) -> Sticks {
+/// the rest-pose positions of the skin's joints); `None` when a box would
+/// follow a joint numbered [`MOST_JOINTS`] or more.
+pub(crate) fn sticks(rest: &[DVec3], bones: &[(usize, usize)], half: f64) -> Option<Sticks> {
     let mut mesh = Sticks {
         positions: Vec::new(),
         joints: Vec::new(),
@@ -31,19 +36,21 @@ pub(crate) fn sticks(rest: &[DVec3], bones: &[(usize, usize)], half: f64) -> Sti
     let long = |&&(a, b): &&(usize, usize)| (rest[b] - rest[a]).length() > half * 1e-6;
     let mut any = false;
     for &(a, b) in bones.iter().filter(long) {
-        add_box(&mut mesh, rest[a], rest[b], half, a);
+        add_box(&mut mesh, rest[a], rest[b], half, a)?;
         any = true;
     }
     if !any {
         for (j, &p) in rest.iter().enumerate() {
-            add_box(&mut mesh, p - DVec3::Y * half, p + DVec3::Y * half, half, j);
+            add_box(&mut mesh, p - DVec3::Y * half, p + DVec3::Y * half, half, j)?;
         }
     }
-    mesh
+    Some(mesh)
 }
 
-/// A box around the segment `a`-`b`, bound to `joint`.
-fn add_box(mesh: &mut Sticks, a: DVec3, b: DVec3, half: f64, joint: usize) {
+/// A box around the segment `a`-`b`, bound to `joint` (`None` when its
+/// number does not fit `JOINTS_0`).
+fn add_box(mesh: &mut Sticks, a: DVec3, b: DVec3, half: f64, joint: usize) -> Option<()> {
+    let joint = u16::try_from(joint).ok()?;
     let along = (b - a).normalize();
     let u = along.any_orthonormal_vector();
     // (u, v, along) is right-handed, so the corners below run
@@ -54,8 +61,7 @@ fn add_box(mesh: &mut Sticks, a: DVec3, b: DVec3, half: f64, joint: usize) {
         for (s, t) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
             let p = end + (u * s + v * t) * half;
             mesh.positions.push(p.as_vec3().to_array());
-            mesh.joints
-                .push(u16::try_from(joint).expect("skins hold fewer than 65536 joints"));
+            mesh.joints.push(joint);
         }
     }
     // The cap at `a` faces -along, the one at `b` faces +along.
@@ -67,6 +73,7 @@ fn add_box(mesh: &mut Sticks, a: DVec3, b: DVec3, half: f64, joint: usize) {
     }
     mesh.indices
         .extend(faces.iter().flatten().map(|&i| base + i as u32));
+    Some(())
 }
 
 #[cfg(test)]
@@ -84,7 +91,7 @@ mod tests {
             DVec3::new(0.0, 1.0, 0.0),
             DVec3::new(1.0, 1.0, 0.0),
         ];
-        let m = sticks(&rest, &[(0, 1), (1, 2)], 0.05);
+        let m = sticks(&rest, &[(0, 1), (1, 2)], 0.05).unwrap();
         assert_eq!(m.positions.len(), 16);
         assert_eq!(m.indices.len(), 72);
         assert_eq!(&m.joints[..8], &[0; 8]);
@@ -104,8 +111,22 @@ mod tests {
 
     #[test]
     fn a_lone_root_gets_a_cube() {
-        let m = sticks(&[DVec3::new(1.0, 2.0, 3.0)], &[], 0.1);
+        let m = sticks(&[DVec3::new(1.0, 2.0, 3.0)], &[], 0.1).unwrap();
         assert_eq!(m.positions.len(), 8);
         assert!(m.positions.iter().all(|p| (p[1] - 2.0).abs() < 0.1 + 1e-6));
+    }
+
+    #[test]
+    fn joints_past_what_joints_0_holds_are_refused() {
+        let rest: Vec<DVec3> = (0..MOST_JOINTS + 2)
+            .map(|k| DVec3::new(0.0, k as f64, 0.0))
+            .collect();
+        // One bone, from joint j to the next point: its box follows joint j.
+        let bound_to = |j: usize| sticks(&rest, &[(j, j + 1)], 0.1);
+        assert_eq!(bound_to(MOST_JOINTS - 1).unwrap().joints, [u16::MAX; 8]);
+        assert_eq!(bound_to(MOST_JOINTS), None);
+        // A lone root's cubes follow every point, End Sites too.
+        assert!(sticks(&vec![DVec3::ZERO; MOST_JOINTS], &[], 0.1).is_some());
+        assert!(sticks(&vec![DVec3::ZERO; MOST_JOINTS + 1], &[], 0.1).is_none());
     }
 }
