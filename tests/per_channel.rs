@@ -379,3 +379,36 @@ fn per_channel_refuses_what_it_cannot_do_and_is_the_same_on_any_thread_count() {
         report.max_error_cm
     );
 }
+
+/// Regression (found by the `keys` fuzz target): a group keyed on part of
+/// the clip, as a key file of a shorter clip gives, panicked in the slerp
+/// rebuild, which rebuilt only the group's span. Every interpolation keeps
+/// the frames outside a group's keys, and its key frames, as they are.
+#[test]
+fn groups_that_do_not_span_the_clip_keep_the_frames_outside_them() {
+    let clip = bvh::load(&common::fixture("six_channels.bvh")).unwrap();
+    let keys = vec![10, 20, 30];
+    for interp in [
+        Interpolation::Linear,
+        Interpolation::Slerp,
+        Interpolation::Cubic,
+    ] {
+        let mut ck = gwo_keys::per_channel::ChannelKeys {
+            groups: gwo_keys::per_channel::groups(&clip.skeleton, interp),
+        };
+        for g in &mut ck.groups {
+            g.keys = keys.clone();
+        }
+        let rebuilt = ck.rebuild(&clip.motion, &clip.skeleton, interp);
+        assert_eq!(rebuilt.frames(), clip.motion.frames());
+        for n in (0..10).chain(keys.iter().copied()).chain(31..60) {
+            assert_eq!(
+                rebuilt.frame(n),
+                clip.motion.frame(n),
+                "{interp:?} frame {n}"
+            );
+        }
+        // Between the keys the frames are rebuilt (the motion is no straight line).
+        assert!((11..30).any(|n| rebuilt.frame(n) != clip.motion.frame(n)));
+    }
+}

@@ -148,7 +148,9 @@ impl ChannelKeys {
                     }
                 }
                 Interpolation::Slerp => {
-                    let joint = reconstruct_with(motion, skeleton, &g.keys, interp);
+                    // Frames outside the group's keys are kept, as above.
+                    let keys = crate::interpolate::spanning(&g.keys, motion.frames());
+                    let joint = reconstruct_with(motion, skeleton, &keys, interp);
                     for n in 0..motion.frames() {
                         for &col in &g.columns {
                             values[n * c + col] = joint.frame(n)[col];
