@@ -43,9 +43,19 @@ pub fn merge(parts: &[PathBuf], inputs: Option<&[Input]>) -> Result<Merged> {
         .iter()
         .map(|p| std::fs::read(p).map_err(|e| Error::read(p, &e)))
         .collect::<Result<_>>()?;
+    merge_contents(parts, &contents, inputs)
+}
+
+/// [`merge`] of parts already read: `contents[k]` is the text of `parts[k]`
+/// (which names it in errors).
+pub fn merge_contents(
+    parts: &[PathBuf],
+    contents: &[Vec<u8>],
+    inputs: Option<&[Input]>,
+) -> Result<Merged> {
     let mut lines: Vec<(PathBuf, Line)> = Vec::new();
     let mut seen: HashMap<PathBuf, usize> = HashMap::new();
-    for (part, bytes) in parts.iter().zip(&contents) {
+    for (part, bytes) in parts.iter().zip(contents) {
         for line in parse_part(part, bytes)? {
             let key = identity(Path::new(&line.file));
             if let Some(&k) = seen.get(&key) {

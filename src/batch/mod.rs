@@ -32,8 +32,8 @@ pub use inputs::{
     Input, check_folder_collisions, discover, failure_path, folder_path, parse_shard, shard,
 };
 pub use lock::{OutputLock, folder_lock_path, lock_path};
-pub use merge::{Merged, merge};
-pub use records::{Record, failure_line, is_failure, record};
+pub use merge::{Merged, merge, merge_contents};
+pub use records::{Record, Recorded, failure_line, is_failure, parse_recorded, record};
 use records::{identity, read_recorded};
 
 /// Where records go.

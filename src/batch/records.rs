@@ -82,14 +82,15 @@ pub(super) fn identity(path: &Path) -> PathBuf {
     std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
-/// What complete records of a JSON Lines file say: the clips recorded as
-/// done (by identity), the complete lines of those clips (failures are left
-/// out, to be retried), and whether anything else was there (a failure, or a
-/// trailing partial line).
-pub(super) struct Recorded {
-    pub(super) done: HashSet<PathBuf>,
-    pub(super) kept: Vec<u8>,
-    pub(super) dropped: bool,
+/// What complete records of a JSON Lines file say (for `--resume`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recorded {
+    /// The clips recorded as done, by identity.
+    pub done: HashSet<PathBuf>,
+    /// The complete lines of those clips (failures are left out, to be retried).
+    pub kept: Vec<u8>,
+    /// Whether anything else was there (a failure, or a trailing partial line).
+    pub dropped: bool,
 }
 
 pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
@@ -98,6 +99,13 @@ pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(Error::read(path, &e)),
     };
+    parse_recorded(&bytes, path).map(Some)
+}
+
+/// What the JSON Lines `bytes` of an earlier run record (`path` names them
+/// in errors): a complete line that is not JSON is an error, a partial last
+/// line is dropped.
+pub fn parse_recorded(bytes: &[u8], path: &Path) -> Result<Recorded> {
     let complete = match bytes.iter().rposition(|&b| b == b'\n') {
         Some(end) => &bytes[..=end],
         None => &[][..],
@@ -107,10 +115,11 @@ pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
         kept: Vec::with_capacity(complete.len()),
         dropped: complete.len() != bytes.len(),
     };
+    // Numbered before blank lines are skipped, so errors name the file's own line.
     for (k, line) in complete
         .split(|&b| b == b'\n')
-        .filter(|l| !l.is_empty())
         .enumerate()
+        .filter(|(_, l)| !l.is_empty())
     {
         let v: serde_json::Value = serde_json::from_slice(line).map_err(|e| {
             Error::format(
@@ -129,7 +138,7 @@ pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
         rec.kept.extend_from_slice(line);
         rec.kept.push(b'\n');
     }
-    Ok(Some(rec))
+    Ok(rec)
 }
 
 /// Rewrites the JSON Lines file at `path` with its records in the order of
@@ -161,4 +170,26 @@ pub(super) fn reorder(path: &Path, inputs: &[Input]) -> Result<()> {
         out.push(b'\n');
     }
     crate::output::write_atomic(path, &out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resumed_records_name_the_file_s_own_line_past_blank_lines() {
+        let p = Path::new("out.jsonl");
+        let text = b"{\"file\":\"a.bvh\",\"count\":3}\n\n{\"file\":\"b.bvh\",\"failure\":\"x\"}\n{oops\n{\"file\":";
+        let err = parse_recorded(text, p).unwrap_err().to_string();
+        assert!(
+            err.starts_with("out.jsonl:4: not a gwo-keys JSON Lines record"),
+            "{err}"
+        );
+        let good = &text[..text.len() - 14];
+        let rec = parse_recorded(good, p).unwrap();
+        assert_eq!(rec.kept, b"{\"file\":\"a.bvh\",\"count\":3}\n");
+        assert_eq!(rec.done.len(), 1);
+        // The failure is dropped, to be retried.
+        assert!(rec.dropped);
+    }
 }
