@@ -6,29 +6,40 @@
 
 use gwo_keys::extract::{ExtractConfig, Target, extract};
 use gwo_keys::interpolate::Interpolation;
-use gwo_keys::method::{MethodKind, MethodSettings};
 use gwo_keys::method::search::SearchSettings;
+use gwo_keys::method::{MethodKind, MethodSettings};
 use gwo_keys::objective::Metric;
 use gwo_keys::prepare::Preparation;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(clip) = gwo_keys::bvh::parse(data, std::path::Path::new("fuzz.bvh")) else { return };
-    if clip.motion.frames() > 400 || clip.motion.channels() > 64 || clip.skeleton.joints.len() > 64 {
+    let Ok(clip) = gwo_keys::bvh::parse(data, std::path::Path::new("fuzz.bvh")) else {
+        return;
+    };
+    if clip.motion.frames() > 400 || clip.motion.channels() > 64 || clip.skeleton.joints.len() > 64
+    {
         return;
     }
     let n = clip.motion.frames();
     let b = *data.last().unwrap_or(&0);
-    let range = if b & 4 != 0 { (Some(n / 4), Some(n - 1 - n / 4)) } else { (None, None) };
+    let range = if b & 4 != 0 {
+        (Some(n / 4), Some(n - 1 - n / 4))
+    } else {
+        (None, None)
+    };
     let locks = if b & 8 != 0 { vec![n / 2] } else { Vec::new() };
     let target = match (b >> 4) & 3 {
         0 => Target::Fitness,
         1 => Target::Count(3),
         2 => Target::Ratio(0.3),
-        _ => Target::Tolerance(1.0),
+        _ => Target::Tolerance(gwo_keys::units::Length::File(1.0)),
     };
     let settings = MethodSettings {
-        search: SearchSettings { population: 5, iterations: 5, ..SearchSettings::default() },
+        search: SearchSettings {
+            population: 5,
+            iterations: 5,
+            ..SearchSettings::default()
+        },
         ..MethodSettings::default()
     };
     for method in [MethodKind::Gwo, MethodKind::Optimal] {
@@ -37,7 +48,11 @@ fuzz_target!(|data: &[u8]| {
             settings: settings.clone(),
             interp: Interpolation::Slerp,
             metric: Metric::Channels,
-            prepare: Preparation { range, keep_tpose: b & 2 != 0, raw_angles: b & 1 != 0 },
+            prepare: Preparation {
+                range,
+                keep_tpose: b & 2 != 0,
+                raw_angles: b & 1 != 0,
+            },
             locks: locks.clone(),
             target,
             levels: (b & 64 != 0).then_some(5),
