@@ -46,9 +46,19 @@ pub fn merge(parts: &[PathBuf], inputs: Option<&[Input]>) -> Result<Merged> {
         .iter()
         .map(|p| crate::input::read(p, crate::input::Kind::Records, None))
         .collect::<Result<_>>()?;
+    merge_contents(parts, &contents, inputs)
+}
+
+/// [`merge`] of parts already read: `contents[k]` is the text of `parts[k]`
+/// (which names it in errors).
+pub fn merge_contents(
+    parts: &[PathBuf],
+    contents: &[Vec<u8>],
+    inputs: Option<&[Input]>,
+) -> Result<Merged> {
     let mut lines: Vec<(PathBuf, Line)> = Vec::new();
     let mut seen: HashMap<PathBuf, usize> = HashMap::new();
-    for (part, bytes) in parts.iter().zip(&contents) {
+    for (part, bytes) in parts.iter().zip(contents) {
         for line in parse_part(part, bytes)? {
             let key = identity(&line.path);
             if let Some(&k) = seen.get(&key) {
