@@ -208,17 +208,17 @@ mod tests {
     #[test]
     fn resumed_records_name_the_file_s_own_line_past_blank_lines() {
         let p = Path::new("out.jsonl");
-        let text = b"{\"file\":\"a.bvh\",\"count\":3}\n\n{\"file\":\"b.bvh\",\"failure\":\"x\"}\n{oops\n{\"file\":";
+        let text = b"{\"file\":\"a.bvh\",\"keyframes\":[0,2]}\n\n{\"file\":\"b.bvh\",\"failure\":\"x\"}\n{\"frames\":3}\n{oops\n{\"file\":";
         let err = parse_recorded(text, p).unwrap_err().to_string();
         assert!(
-            err.starts_with("out.jsonl:4: not a gwo-keys JSON Lines record"),
+            err.starts_with("out.jsonl:5: not a gwo-keys JSON Lines record"),
             "{err}"
         );
         let good = &text[..text.len() - 14];
         let rec = parse_recorded(good, p).unwrap();
-        assert_eq!(rec.kept, b"{\"file\":\"a.bvh\",\"count\":3}\n");
+        assert_eq!(rec.kept, b"{\"file\":\"a.bvh\",\"keyframes\":[0,2]}\n");
         assert_eq!(rec.done.len(), 1);
-        // The failure is dropped, to be retried.
+        // The failure is dropped, to be retried, and the line that is no record too.
         assert!(rec.dropped);
     }
 }
