@@ -58,7 +58,7 @@ fn summary(text: &str, path: &Path) -> String {
 
 fn table(root: &Path) -> String {
     let mut out = String::from("| file | what it holds |\n|---|---|\n");
-    for dir in ["src", "benches", "fuzz/fuzz_targets"] {
+    for dir in ["crates/gwo-keys/src", "src", "benches", "fuzz/fuzz_targets"] {
         for path in sources(root, dir) {
             let text = std::fs::read_to_string(root.join(&path)).unwrap();
             out.push_str(&format!(
@@ -137,4 +137,41 @@ fn the_job_script_in_the_batch_docs_is_the_one_the_slurm_test_submits() {
     );
     let runner = std::fs::read_to_string(root.join("tests/slurm/run.sh")).unwrap();
     assert!(runner.contains("docs/slurm/extract.sbatch"));
+}
+
+/// The library crate builds without the command line's crates (clap,
+/// indicatif, ctrlc), so bindings can depend on it alone, and its output
+/// formats are features (`.ci/run` builds it with none of them).
+#[test]
+fn the_library_crate_has_no_command_line_dependencies() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let manifest = std::fs::read_to_string(root.join("crates/gwo-keys/Cargo.toml")).unwrap();
+    let deps = manifest
+        .split("[dependencies]")
+        .nth(1)
+        .and_then(|rest| rest.split("\n[").next())
+        .unwrap();
+    for name in ["clap", "indicatif", "ctrlc"] {
+        assert!(
+            !deps.lines().any(|l| l.starts_with(&format!("{name} "))),
+            "crates/gwo-keys depends on {name}"
+        );
+    }
+    for (feature, dep) in [
+        ("svg", "plotters"),
+        ("gltf", "gltf-json"),
+        ("pages", "flate2"),
+    ] {
+        let line = deps
+            .lines()
+            .find(|l| l.starts_with(&format!("{dep} ")))
+            .unwrap();
+        assert!(line.contains("optional = true"), "{dep} is not optional");
+        assert!(
+            manifest.contains(&format!("{feature} = [\"dep:{dep}\"")),
+            "no {feature} feature for {dep}"
+        );
+    }
+    let ci = std::fs::read_to_string(root.join(".ci/run")).unwrap();
+    assert!(ci.contains("cargo clippy --release -p gwo-keys --no-default-features"));
 }

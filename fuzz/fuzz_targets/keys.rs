@@ -7,7 +7,8 @@
 use std::path::Path;
 
 use gwo_keys::extract::ExtractConfig;
-use gwo_keys::interpolate::{Interpolation, rebuild_stored};
+use gwo_keys::interpolate::Interpolation;
+use gwo_keys::per_channel::rebuild_stored;
 use gwo_keys::keyfile::StoredKeys;
 use gwo_keys::method::MethodKind;
 use gwo_keys::objective::Metric;

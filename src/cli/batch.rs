@@ -80,6 +80,7 @@ pub(super) fn stop_on_signal() -> &'static AtomicBool {
 }
 
 pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
+    args.refuse_single_clip_outputs()?;
     let config = args.config()?;
     let mut inputs = batch::discover(&args.inputs, args.recursive)?;
     if let Some(text) = &args.shard {

@@ -1,4 +1,4 @@
-//! `gwo-keys extract`: one clip to a JSON report, or many (see [`super::batch`]).
+//! `gwo-keys extract`: one clip to a JSON report (many clips are `batch.rs`'s).
 
 use std::path::PathBuf;
 
@@ -90,24 +90,29 @@ impl ExtractArgs {
     }
 }
 
+impl ExtractArgs {
+    /// Refuses, for a batch, the outputs only a single clip has.
+    pub(super) fn refuse_single_clip_outputs(&self) -> Result<()> {
+        for (flag, given) in [
+            ("--write-keys", self.write_keys.is_some()),
+            ("--plot", self.plot.is_some()),
+            ("--gltf", self.gltf.is_some()),
+        ] {
+            if given {
+                return Err(Error::Config(format!("{flag} takes a single input file")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One clip's extract (a batch is [`ExtractArgs::single`]'s other case).
 pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     if let Some(path) = &args.plot {
         svg_path("--plot", path)?;
     }
     if let Some(path) = &args.gltf {
         gwo_keys::gltf::Format::of(path, "--gltf")?;
-    }
-    if !args.single() {
-        for (flag, given) in [
-            ("--write-keys", args.write_keys.is_some()),
-            ("--plot", args.plot.is_some()),
-            ("--gltf", args.gltf.is_some()),
-        ] {
-            if given {
-                return Err(Error::Config(format!("{flag} takes a single input file")));
-            }
-        }
-        return super::batch::run(&args);
     }
     let config = args.config()?;
     let input = &args.inputs[0];

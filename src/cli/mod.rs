@@ -97,7 +97,8 @@ pub fn run(cli: Cli) -> Result<u8> {
         .build()
         .map_err(|e| Error::Config(format!("--threads/--jobs: {e}")))?;
     pool.install(|| match cli.command {
-        Command::Extract(args) => extract::run(args),
+        Command::Extract(args) if args.single() => extract::run(args),
+        Command::Extract(args) => batch::run(&args),
         Command::Merge(args) => merge::run(args),
         Command::Score(args) => score::run(args),
         Command::Info(args) => info::run(args).map(|()| 0),

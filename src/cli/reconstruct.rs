@@ -8,8 +8,9 @@ use super::args::choice;
 use super::{check_paths, emit};
 use gwo_keys::Result;
 use gwo_keys::bvh;
-use gwo_keys::interpolate::{Interpolation, rebuild_stored};
+use gwo_keys::interpolate::Interpolation;
 use gwo_keys::keyfile::StoredKeys;
+use gwo_keys::per_channel::rebuild_stored;
 
 #[derive(Debug, Args)]
 pub(crate) struct ReconstructArgs {
