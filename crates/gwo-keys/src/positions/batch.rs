@@ -145,6 +145,23 @@ pub(super) struct Batch {
 }
 
 impl Model {
+    /// Sum over the interior frames of i..j of the squared point distances, in frame order.
+    pub(super) fn segment(&self, i: usize, j: usize, work: &mut Workspace) -> f64 {
+        let len = j - i;
+        if len < 2 {
+            return 0.0;
+        }
+        if work.errors.len() < len + 1 {
+            work.errors.resize(len + 1, 0.0);
+        }
+        for first in (1..len).step_by(LANES) {
+            let group: [usize; LANES] = std::array::from_fn(|l| first + l);
+            let count = (len - first).min(LANES);
+            self.rebuild_batch(i, j, &group[..count], false, work);
+        }
+        work.errors[1..len].iter().sum()
+    }
+
     /// Rebuilds the frames at `offsets` (one to four) of segment i..j
     /// together, writing each one's summed squared error to
     /// `w.errors[offset]` and, with `keep`, keeping its rebuilt points for

@@ -25,8 +25,6 @@
 //! the chord bound itself, a hand's large move then no longer swallows
 //! what the spine's share shows.
 
-use glam::DVec3;
-
 use super::Workspace;
 use super::model::Model;
 use crate::vocabulary::Interpolation;
@@ -55,18 +53,6 @@ impl Carry {
     pub fn low(&self) -> f64 {
         self.root * self.root
     }
-}
-
-/// Per joint, the longest local translation over every frame: the bone
-/// length a rebuilt pose can have.
-pub(super) fn levers(translations: &[DVec3], joints: usize) -> Vec<f64> {
-    let mut lever = vec![0.0f64; joints];
-    for frame in translations.chunks(joints.max(1)) {
-        for (l, t) in lever.iter_mut().zip(frame) {
-            *l = l.max(t.length());
-        }
-    }
-    lever
 }
 
 impl Model {

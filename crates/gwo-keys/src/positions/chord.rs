@@ -34,47 +34,9 @@
 use glam::DVec3;
 
 use super::Workspace;
-use super::lines::{Keep, LineBound, Lines, Stretch};
+use super::lines::{Keep, LineBound, Stretch};
 use super::model::Model;
-use crate::motion::Motion;
-use crate::segment::SegmentCosts;
 use crate::vocabulary::Interpolation;
-
-/// Prefix sums of the original world points: all of them stacked, for the
-/// estimate, and point by point, for the bounds.
-#[derive(Debug)]
-pub(super) struct Chord {
-    /// The roots' and the other points' stacked sums (the surrogate's estimate).
-    roots: SegmentCosts,
-    limbs: SegmentCosts,
-    /// Every point's own sums.
-    lines: Lines,
-    /// The roots' indices in a pose.
-    root_points: Vec<usize>,
-}
-
-impl Chord {
-    /// The chord tables of `poses` (`points` per frame); `roots` are the root joints' indices.
-    pub(super) fn new(poses: &[DVec3], points: usize, frames: usize, roots: &[usize]) -> Self {
-        let limb_points: Vec<usize> = (0..points).filter(|p| !roots.contains(p)).collect();
-        let table = |which: &[usize]| {
-            let values: Vec<f64> = (0..frames)
-                .flat_map(|n| {
-                    which
-                        .iter()
-                        .flat_map(move |&p| poses[n * points + p].to_array())
-                })
-                .collect();
-            SegmentCosts::new(&Motion::from_rows(frames, 3 * which.len(), values))
-        };
-        Chord {
-            roots: table(roots),
-            limbs: table(&limb_points),
-            lines: Lines::new(poses, points, frames),
-            root_points: roots.to_vec(),
-        }
-    }
-}
 
 impl Model {
     /// A lower bound on the cost of segment i..j before any frame is

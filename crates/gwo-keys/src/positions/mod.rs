@@ -22,6 +22,7 @@ mod carry;
 mod chord;
 mod lines;
 mod model;
+mod prefix;
 mod trig;
 mod turn;
 

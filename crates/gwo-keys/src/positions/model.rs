@@ -35,7 +35,7 @@ pub(super) struct Model {
     /// Absolute margin on a step's bound: 1e-12 of the largest coordinate.
     pub(super) slack: f64,
     /// Prefix sums of the original points, for the chord bound.
-    pub(super) chord: super::chord::Chord,
+    pub(super) chord: super::prefix::Chord,
     /// Per End Site (in pose order): its joint and offset.
     pub(super) end_sites: Vec<(usize, DVec3)>,
     /// The rotation channels rebuilt as lerped Euler angles (column, axis),
@@ -128,7 +128,7 @@ impl Model {
         }
         Model {
             turns: Turns::new(skeleton, motion),
-            levers: super::carry::levers(&translations, joints),
+            levers: levers(&translations, joints),
             end_lengths: skeleton
                 .joints
                 .iter()
@@ -144,7 +144,7 @@ impl Model {
                 .collect(),
             euler,
             euler_joint,
-            chord: super::chord::Chord::new(&poses, points, n, &roots),
+            chord: super::prefix::Chord::new(&poses, points, n, &roots),
             end_sites,
             relative_steps,
             root_steps,
@@ -209,24 +209,6 @@ impl Model {
             })
             .sum::<f64>()
             / n as f64
-    }
-
-    /// Sum over the interior frames of i..j of the squared point distances, in frame order.
-    pub(super) fn segment(&self, i: usize, j: usize, work: &mut Workspace) -> f64 {
-        let len = j - i;
-        if len < 2 {
-            return 0.0;
-        }
-        if work.errors.len() < len + 1 {
-            work.errors.resize(len + 1, 0.0);
-        }
-        const LANES: usize = super::batch::LANES;
-        for first in (1..len).step_by(LANES) {
-            let group: [usize; LANES] = std::array::from_fn(|l| first + l);
-            let count = (len - first).min(LANES);
-            self.rebuild_batch(i, j, &group[..count], false, work);
-        }
-        work.errors[1..len].iter().sum()
     }
 
     /// Summed squared distance of frame n's points from the pose rebuilt between keys i and j.
@@ -317,6 +299,19 @@ impl Model {
 /// `q` times the rotation by `angle` about the channel's axis (unchanged
 /// for a position channel): the product with a one-axis quaternion, written
 /// out so it takes 8 multiplications instead of 16.
+
+/// Per joint, the longest local translation over every frame: the bone
+/// length a rebuilt pose can have.
+fn levers(translations: &[DVec3], joints: usize) -> Vec<f64> {
+    let mut lever = vec![0.0f64; joints];
+    for frame in translations.chunks(joints.max(1)) {
+        for (l, t) in lever.iter_mut().zip(frame) {
+            *l = l.max(t.length());
+        }
+    }
+    lever
+}
+
 #[cfg(test)]
 pub(super) fn turn(q: DQuat, channel: Channel, angle: f64) -> DQuat {
     let (s, c) = super::trig::sin_cos(0.5 * angle);
