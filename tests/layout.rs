@@ -175,3 +175,115 @@ fn the_library_crate_has_no_command_line_dependencies() {
     let ci = std::fs::read_to_string(root.join(".ci/run")).unwrap();
     assert!(ci.contains("cargo clippy --release -p gwo-keys --no-default-features"));
 }
+
+/// The library's files as nodes and their `crate::` and `super::` paths as
+/// edges (test modules left out): a path names the deepest file it reaches.
+fn import_graph(
+    src: &Path,
+) -> std::collections::BTreeMap<PathBuf, std::collections::BTreeSet<PathBuf>> {
+    let files = sources(src, ".");
+    let module_file = |parts: &[&str]| -> Option<PathBuf> {
+        (1..=parts.len()).rev().find_map(|k| {
+            let stem: PathBuf = parts[..k].iter().collect();
+            [stem.with_extension("rs"), stem.join("mod.rs")]
+                .into_iter()
+                .find(|p| files.contains(p))
+        })
+    };
+    let mut graph = std::collections::BTreeMap::new();
+    for file in &files {
+        let text = std::fs::read_to_string(src.join(file)).unwrap();
+        // Comments (doc links included) name paths without importing them.
+        let code: String = text
+            .split("#[cfg(test)]\nmod tests")
+            .next()
+            .unwrap()
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        // The module path of this file's own folder, for `super::`.
+        let dir: Vec<String> = file
+            .parent()
+            .unwrap()
+            .components()
+            .filter_map(|c| {
+                c.as_os_str()
+                    .to_str()
+                    .filter(|s| *s != ".")
+                    .map(String::from)
+            })
+            .collect();
+        let here: Vec<String> = if file.file_name().unwrap() == "mod.rs" {
+            dir.iter()
+                .take(dir.len().saturating_sub(1))
+                .cloned()
+                .collect()
+        } else {
+            dir.clone()
+        };
+        let mut edges = std::collections::BTreeSet::new();
+        for (prefix, base) in [("crate::", Vec::new()), ("super::", here)] {
+            for (at, _) in code.match_indices(prefix) {
+                if code[..at].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
+                    continue;
+                }
+                let rest = &code[at + prefix.len()..];
+                let path: Vec<&str> = rest
+                    .split(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
+                    .next()
+                    .unwrap()
+                    .split("::")
+                    .filter(|s| !s.is_empty())
+                    .collect();
+                let mut parts: Vec<&str> = base.iter().map(String::as_str).collect();
+                parts.extend(path);
+                if let Some(target) = module_file(&parts)
+                    && &target != file
+                {
+                    edges.insert(target);
+                }
+            }
+        }
+        graph.insert(file.clone(), edges);
+    }
+    graph
+}
+
+/// The library has no import circle: its files can be laid out on floors,
+/// each importing only files below it (issue 26, item 3).
+#[test]
+fn the_library_has_no_import_circle() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let graph = import_graph(&root.join("crates/gwo-keys/src"));
+    assert!(graph.len() > 40, "{} files read", graph.len());
+    let edges: usize = graph.values().map(|e| e.len()).sum();
+    assert!(edges > 150, "{edges} imports read");
+    // Peel off files that import nothing left; what remains sits on a circle.
+    let mut left = graph.clone();
+    loop {
+        let ground: Vec<PathBuf> = left
+            .iter()
+            .filter(|(_, e)| e.iter().all(|t| !left.contains_key(t)))
+            .map(|(f, _)| f.clone())
+            .collect();
+        if ground.is_empty() {
+            break;
+        }
+        for f in ground {
+            left.remove(&f);
+        }
+    }
+    assert!(
+        left.is_empty(),
+        "files on import circles: {:?}",
+        left.iter()
+            .map(|(f, e)| (
+                f,
+                e.iter()
+                    .filter(|t| left.contains_key(*t))
+                    .collect::<Vec<_>>()
+            ))
+            .collect::<Vec<_>>()
+    );
+}
