@@ -296,10 +296,6 @@ impl Model {
     }
 }
 
-/// `q` times the rotation by `angle` about the channel's axis (unchanged
-/// for a position channel): the product with a one-axis quaternion, written
-/// out so it takes 8 multiplications instead of 16.
-
 /// Per joint, the longest local translation over every frame: the bone
 /// length a rebuilt pose can have.
 fn levers(translations: &[DVec3], joints: usize) -> Vec<f64> {
@@ -312,6 +308,9 @@ fn levers(translations: &[DVec3], joints: usize) -> Vec<f64> {
     lever
 }
 
+/// `q` times the rotation by `angle` about the channel's axis (unchanged
+/// for a position channel): the product with a one-axis quaternion, written
+/// out so it takes 8 multiplications instead of 16.
 #[cfg(test)]
 pub(super) fn turn(q: DQuat, channel: Channel, angle: f64) -> DQuat {
     let (s, c) = super::trig::sin_cos(0.5 * angle);
