@@ -85,6 +85,8 @@ impl Model {
     /// are found to move apart too far for that, 0 is returned without
     /// finishing the sum, and once it passes `need`, the sum so far may be.
     /// An infinite `need` asks for the whole bound.
+    // Inlined into its one caller, as it was when both were compiled together.
+    #[inline]
     pub(super) fn carried(&self, carry: &Carry, to: usize, need: f64, w: &mut Workspace) -> f64 {
         let (start, end, root) = (carry.start, carry.end, carry.root);
         if to <= end {
