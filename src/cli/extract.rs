@@ -88,9 +88,7 @@ impl ExtractArgs {
             && !self.resume
             && self.shard.is_none()
     }
-}
 
-impl ExtractArgs {
     /// Refuses, for a batch, the outputs only a single clip has.
     pub(super) fn refuse_single_clip_outputs(&self) -> Result<()> {
         for (flag, given) in [
@@ -130,7 +128,10 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     let keys = report.key_indices();
     // Every output is staged and only renamed into place once all are ready.
     let mut staged = Staged::new();
-    let angles = if config.prepare.raw_angles {
+    // The angles the report measured, for the extra outputs only: the plain
+    // run needs no second pass over the clip.
+    let extras = args.plot.is_some() || args.write_keys.is_some() || args.gltf.is_some();
+    let angles = if config.prepare.raw_angles || !extras {
         std::borrow::Cow::Borrowed(&clip)
     } else {
         gwo_keys::euler::continuous_clip(&clip)
