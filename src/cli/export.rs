@@ -8,7 +8,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::args::choice;
-use super::{check_paths, json_line};
+use super::{check_paths, clip_and_keys, json_line};
 use gwo_keys::bvh;
 use gwo_keys::gltf::{self, Format};
 use gwo_keys::interpolate::Interpolation;
@@ -81,10 +81,8 @@ struct Sizes {
 
 pub(crate) fn run(args: ExportArgs) -> Result<()> {
     let format = Format::of(&args.output, "-o")?;
-    let keys: Vec<(&str, &std::path::Path)> =
-        args.keys.iter().map(|k| ("--keys", k.as_path())).collect();
     check_paths(
-        &[&[("the input clip", args.input.as_path())], &keys[..]].concat(),
+        &clip_and_keys(&args.input, args.keys.as_deref()),
         &[("-o", Some(&args.output))],
     )?;
     let file = bvh::load(&args.input)?;

@@ -132,10 +132,7 @@ fn check_paths(inputs: &[(&str, &Path)], outputs: &[(&str, Option<&Path>)]) -> R
     for &(flag, path) in &outputs {
         let Some(path) = path else { continue };
         if let Target::File(at) = Target::of(path)? {
-            let dir = match at.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p,
-                _ => Path::new("."),
-            };
+            let dir = gwo_keys::output::folder_of(&at);
             if !dir.is_dir() {
                 return Err(Error::Write {
                     path: path.to_path_buf(),
@@ -149,6 +146,14 @@ fn check_paths(inputs: &[(&str, &Path)], outputs: &[(&str, Option<&Path>)]) -> R
         }
     }
     Ok(())
+}
+
+/// The inputs of a command that reads a clip and, maybe, a keys file, as
+/// [`check_paths`] names them.
+fn clip_and_keys<'a>(clip: &'a Path, keys: Option<&'a Path>) -> Vec<(&'static str, &'a Path)> {
+    std::iter::once(("the input clip", clip))
+        .chain(keys.map(|k| ("--keys", k)))
+        .collect()
 }
 
 /// Makes Ctrl-C and SIGTERM end a single-clip command cleanly: temporary

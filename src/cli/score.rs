@@ -94,7 +94,6 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
             .map_or((None, None), |(a, b)| (Some(a), Some(b))),
     };
     let how = gwo_keys::prepare::Preparation {
-        range,
         raw_angles: true,
         ..args.clip.preparation(range)
     };

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::select::SelectArgs;
-use super::{check_paths, emit};
+use super::{check_paths, clip_and_keys, emit};
 use gwo_keys::bvh;
 use gwo_keys::extract::extract;
 use gwo_keys::keyfile::StoredKeys;
@@ -45,10 +45,8 @@ pub(crate) fn run(args: ViewArgs) -> Result<()> {
             path.display()
         )));
     }
-    let keys: Vec<(&str, &std::path::Path)> =
-        args.keys.iter().map(|k| ("--keys", k.as_path())).collect();
     check_paths(
-        &[&[("the input clip", args.input.as_path())], &keys[..]].concat(),
+        &clip_and_keys(&args.input, args.keys.as_deref()),
         &[("-o", args.output.as_deref())],
     )?;
     let config = args.select.config()?;

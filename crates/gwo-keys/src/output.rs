@@ -143,10 +143,15 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
 /// tell a full disk from other failures. Only for paths the caller made
 /// (records below an output folder): it writes regular files only.
 pub fn write_atomic_io(path: &Path, contents: &[u8]) -> std::io::Result<()> {
-    let target = follow_links(path)?;
-    let temp = Temporary::beside(&target)?;
-    temp.fill(contents)?;
-    temp.rename()
+    Target::File(follow_links(path)?).write(contents)
+}
+
+/// The folder `path` is in: its parent, or `.` for a bare file name.
+pub fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
 }
 
 /// Temporary files that exist now, for a signal handler to remove.
@@ -175,10 +180,7 @@ impl Temporary {
     /// name, never following or replacing anything already there.
     fn beside(target: &Path) -> std::io::Result<Temporary> {
         use std::os::unix::fs::OpenOptionsExt;
-        let dir = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
+        let dir = folder_of(target);
         let name = target.file_name().ok_or_else(|| {
             std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name")
         })?;
@@ -339,10 +341,7 @@ fn output_identity(path: &Path) -> Option<(Identity, bool)> {
         return Some((Identity::Inode(meta.dev(), meta.ino()), device));
     }
     let name = resolved.file_name()?;
-    let dir = match resolved.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let dir = folder_of(&resolved);
     let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
     Some((Identity::Path(dir.join(name)), false))
 }

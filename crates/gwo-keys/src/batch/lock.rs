@@ -114,10 +114,7 @@ fn not_writable(path: &Path, err: &std::io::Error) -> Error {
         }
         _ => return Error::write(path, err),
     };
-    let folder = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
+    let folder = crate::output::folder_of(path);
     Error::Write {
         path: folder.to_path_buf(),
         message: format!("the output folder {message}; nothing was run"),
