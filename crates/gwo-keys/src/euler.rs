@@ -111,17 +111,7 @@ fn distance(a: &[f64], b: &[f64]) -> f64 {
 /// Steps of more than [`WRAP_STEP`] degrees between neighbouring frames of
 /// `first..=last`, over all rotation channels.
 pub fn count_wraps(motion: &Motion, skeleton: &Skeleton, first: usize, last: usize) -> usize {
-    let cols: Vec<usize> = skeleton
-        .joints
-        .iter()
-        .flat_map(|j| {
-            j.channels
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| c.is_rotation())
-                .map(move |(k, _)| j.first_column + k)
-        })
-        .collect();
+    let cols = skeleton.rotation_columns();
     (first + 1..=last)
         .map(|n| {
             let (a, b) = (motion.frame(n - 1), motion.frame(n));

@@ -212,28 +212,13 @@ pub fn parse_range(text: &str) -> Result<(Option<usize>, Option<usize>)> {
     Ok((side(a)?, side(b)?))
 }
 
-/// Columns of the rotation channels.
-fn rotation_columns(skeleton: &Skeleton) -> Vec<usize> {
-    skeleton
-        .joints
-        .iter()
-        .flat_map(|j| {
-            j.channels
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| c.is_rotation())
-                .map(move |(k, _)| j.first_column + k)
-        })
-        .collect()
-}
-
 /// The size (degrees) of frame 0's jump into frame 1 when frame 0 is a
 /// T-pose lead-in: at least [`TPOSE_ZEROS`] of its rotation channels exactly
 /// zero, a jump of at least
 /// [`TPOSE_JUMP`] in some rotation channel, and at least [`TPOSE_RATIO`] times
 /// the median step among the next few frames.
 pub fn tpose_lead_in(motion: &Motion, skeleton: &Skeleton) -> Option<f64> {
-    let cols = rotation_columns(skeleton);
+    let cols = skeleton.rotation_columns();
     if motion.frames() < 3 || cols.is_empty() {
         return None;
     }

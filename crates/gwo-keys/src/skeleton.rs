@@ -95,6 +95,20 @@ pub struct Skeleton {
 }
 
 impl Skeleton {
+    /// The motion columns of every rotation channel, in file order.
+    pub fn rotation_columns(&self) -> Vec<usize> {
+        self.joints
+            .iter()
+            .flat_map(|j| {
+                j.channels
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| c.is_rotation())
+                    .map(move |(k, _)| j.first_column + k)
+            })
+            .collect()
+    }
+
     /// Total number of channels, i.e. values per motion row.
     pub fn channel_count(&self) -> usize {
         self.joints.iter().map(|j| j.channels.len()).sum()
