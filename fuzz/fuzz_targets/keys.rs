@@ -8,10 +8,10 @@ use std::path::Path;
 
 use gwo_keys::extract::ExtractConfig;
 use gwo_keys::interpolate::Interpolation;
-use gwo_keys::per_channel::rebuild_stored;
 use gwo_keys::keyfile::StoredKeys;
 use gwo_keys::method::MethodKind;
 use gwo_keys::objective::Metric;
+use gwo_keys::per_channel::rebuild_stored;
 use gwo_keys::plot::{Sheet, View};
 use gwo_keys::units::{UnitChoice, Units};
 use libfuzzer_sys::fuzz_target;
