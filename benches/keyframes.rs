@@ -9,19 +9,19 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gwo_keys::interpolate::Interpolation;
+use gwo_keys::clip::motion::Motion;
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::cost::objective::{Metric, Objective};
 use gwo_keys::method::gwo::{Gwo, GwoState};
-use gwo_keys::method::optimal;
 use gwo_keys::method::search::Step;
-use gwo_keys::method::tolerance::fewest_keys_within;
-use gwo_keys::motion::Motion;
-use gwo_keys::objective::{Metric, Objective};
+use gwo_keys::solve::optimal;
+use gwo_keys::solve::tolerance::fewest_keys_within;
 
 /// The dance clip (1124 x 96) or a synthetic stand-in of that size.
 fn dance() -> Motion {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu_05_02_dance_pirouette.bvh");
-    match gwo_keys::bvh::load(&path) {
+    match gwo_keys::io::bvh::load(&path) {
         Ok(clip) => clip.motion,
         Err(_) => {
             eprintln!("../shared/mocap absent: benchmarking a generated 1124 x 96 clip");
@@ -96,13 +96,13 @@ fn benches(c: &mut Criterion) {
 fn positions(c: &mut Criterion) {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap/cmu_05_02_dance_pirouette.bvh");
-    let Ok(clip) = gwo_keys::bvh::load(&path) else {
+    let Ok(clip) = gwo_keys::io::bvh::load(&path) else {
         eprintln!(
             "../shared/mocap absent: the joint-position benches need the dance clip; skipped"
         );
         return;
     };
-    let clip = gwo_keys::euler::continuous_clip(&clip);
+    let clip = gwo_keys::clip::euler::continuous_clip(&clip);
     let objective = Objective::build(
         &clip.motion,
         &clip.skeleton,

@@ -7,16 +7,16 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use gwo_keys::extract::{ExtractConfig, extract};
+use gwo_keys::export::view::{Assets, page, thumbnail};
 use gwo_keys::method::MethodKind;
-use gwo_keys::view::{Assets, page, thumbnail};
+use gwo_keys::pipeline::extract::{ExtractConfig, extract};
 
 fn benches(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let clip = gwo_keys::bvh::load(&root.join("../shared/mocap/cmu_05_02_dance_pirouette.bvh"))
+    let clip = gwo_keys::io::bvh::load(&root.join("../shared/mocap/cmu_05_02_dance_pirouette.bvh"))
         .or_else(|_| {
             eprintln!("../shared/mocap absent: benchmarking fixtures/wave.bvh");
-            gwo_keys::bvh::load(&root.join("fixtures/wave.bvh"))
+            gwo_keys::io::bvh::load(&root.join("fixtures/wave.bvh"))
         })
         .expect("a clip to benchmark");
     let report = extract(&clip, &ExtractConfig::new(MethodKind::Gwo)).expect("keys");

@@ -376,8 +376,8 @@ fn bad_flags_name_themselves() {
         .assert()
         .success();
     let (a, b) = (
-        gwo_keys::bvh::load(std::path::Path::new(p)).unwrap(),
-        gwo_keys::bvh::load(&recon).unwrap(),
+        gwo_keys::io::bvh::load(std::path::Path::new(p)).unwrap(),
+        gwo_keys::io::bvh::load(&recon).unwrap(),
     );
     assert_eq!(a.motion.frames(), b.motion.frames());
     for n in (0..100).chain(201..300) {
@@ -485,8 +485,8 @@ fn reconstruct_rebuilds_the_clip_from_extracted_keys() {
     let report: Value = serde_json::from_slice(&std::fs::read(&keys).unwrap()).unwrap();
     let key_list: Vec<usize> = serde_json::from_value(report["keyframes"].clone()).unwrap();
     // The key-pose BVH holds exactly the key rows, in order.
-    let original = gwo_keys::bvh::load(&wave).unwrap();
-    let key_clip = gwo_keys::bvh::load(&poses).unwrap();
+    let original = gwo_keys::io::bvh::load(&wave).unwrap();
+    let key_clip = gwo_keys::io::bvh::load(&poses).unwrap();
     assert_eq!(key_clip.motion.frames(), key_list.len());
     for (row, &k) in key_clip.motion.rows().zip(&key_list) {
         assert_eq!(row, original.motion.frame(k));
@@ -506,7 +506,7 @@ fn reconstruct_rebuilds_the_clip_from_extracted_keys() {
             .assert()
             .success()
             .stdout("");
-        let rebuilt = gwo_keys::bvh::load(&recon).unwrap();
+        let rebuilt = gwo_keys::io::bvh::load(&recon).unwrap();
         assert_eq!(rebuilt.motion.frames(), 300);
         assert_eq!(rebuilt.frame_time, original.frame_time);
         assert_eq!(

@@ -5,17 +5,18 @@
 mod common;
 
 use common::{all_key_sets, fixture, naive_error, naive_fitness, rel_diff, rows_of, shared_mocap};
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::extract::{ExtractConfig, Target, extract};
-use gwo_keys::kinematics;
-use gwo_keys::method::optimal;
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::kinematics;
+use gwo_keys::clip::motion::Motion;
+use gwo_keys::clip::prepare::{self, FileFrame, Preparation};
+use gwo_keys::clip::skeleton::Skeleton;
+use gwo_keys::cost::objective::Objective;
+use gwo_keys::io::bvh;
 use gwo_keys::method::search::SearchSettings;
-use gwo_keys::method::tolerance::fewest_keys_within;
 use gwo_keys::method::{MethodKind, MethodSettings};
-use gwo_keys::motion::Motion;
-use gwo_keys::objective::Objective;
-use gwo_keys::prepare::{self, FileFrame, Preparation};
-use gwo_keys::skeleton::Skeleton;
+use gwo_keys::pipeline::extract::{ExtractConfig, Target, extract};
+use gwo_keys::solve::optimal;
+use gwo_keys::solve::tolerance::fewest_keys_within;
 use proptest::prelude::*;
 
 /// The exact optimum's report (channel metric), with continuous or raw angles.
@@ -65,13 +66,13 @@ fn continuous_angles_remove_the_sweep_and_keep_every_pose() {
     let clip = turning_clip();
     let n = clip.motion.frames();
     assert_eq!(
-        gwo_keys::euler::count_wraps(&clip.motion, &clip.skeleton, 0, n - 1),
+        gwo_keys::clip::euler::count_wraps(&clip.motion, &clip.skeleton, 0, n - 1),
         1
     );
-    let (smooth, changed) = gwo_keys::euler::continuous(&clip.motion, &clip.skeleton);
+    let (smooth, changed) = gwo_keys::clip::euler::continuous(&clip.motion, &clip.skeleton);
     let smooth = smooth.expect("the wrap is repaired");
     assert_eq!(
-        gwo_keys::euler::count_wraps(&smooth, &clip.skeleton, 0, n - 1),
+        gwo_keys::clip::euler::count_wraps(&smooth, &clip.skeleton, 0, n - 1),
         0
     );
     assert_eq!(changed.iter().filter(|&&c| c).count(), 1);
@@ -331,11 +332,11 @@ fn the_knee_does_not_move_with_the_largest_count_asked_for() {
 fn elapsed_time_counts_the_search_objective_build() {
     let clip = bvh::load(&fixture("wave.bvh")).unwrap();
     let config = ExtractConfig {
-        metric: gwo_keys::objective::Metric::Positions,
+        metric: gwo_keys::cost::objective::Metric::Positions,
         ..ExtractConfig::new(MethodKind::Gwo)
     };
-    let plan = gwo_keys::plan::Plan::resolve(&clip, &config).unwrap();
-    let outcome = gwo_keys::extract::run(&plan).unwrap();
+    let plan = gwo_keys::pipeline::plan::Plan::resolve(&clip, &config).unwrap();
+    let outcome = gwo_keys::pipeline::extract::run(&plan).unwrap();
     assert!(plan.build_ms > 0.0);
     assert!(outcome.elapsed_ms >= plan.build_ms);
     let report = gwo_keys::report::Report::assemble(&plan, &outcome);
@@ -381,7 +382,7 @@ fn real_clips_wraps_and_tpose_lead_ins() {
         };
         let (raw, clean) = (run(false), run(true));
         assert_eq!(raw.wraps, wraps, "{name}");
-        let smooth = gwo_keys::euler::continuous(&clip.motion, &clip.skeleton).0;
+        let smooth = gwo_keys::clip::euler::continuous(&clip.motion, &clip.skeleton).0;
         let smooth = smooth.unwrap_or_else(|| clip.motion.clone());
         if wraps > 0 {
             // With as many keys as the raw optimum, the unwrapped clip's
@@ -450,7 +451,7 @@ fn degenerate_clips_and_static_positions_answer_at_once() {
         (&one, Target::Ratio(1.0), vec![], (None, None)),
         (
             &one,
-            Target::Tolerance(gwo_keys::units::Length::File(1.0)),
+            Target::Tolerance(gwo_keys::clip::units::Length::File(1.0)),
             vec![0],
             (None, None),
         ),
@@ -484,8 +485,8 @@ fn degenerate_clips_and_static_positions_answer_at_once() {
         &still.motion,
         &still.skeleton,
         0.3,
-        gwo_keys::objective::Metric::Positions,
-        gwo_keys::interpolate::Interpolation::Slerp,
+        gwo_keys::cost::objective::Metric::Positions,
+        gwo_keys::cost::interpolate::Interpolation::Slerp,
         None,
     );
     let n = still.motion.frames();
@@ -505,7 +506,7 @@ fn degenerate_clips_and_static_positions_answer_at_once() {
 /// refute a feasible one.
 #[test]
 fn positions_tolerance_is_the_naive_fewest() {
-    use gwo_keys::kinematics::pose;
+    use gwo_keys::clip::kinematics::pose;
     let file = bvh::load(&fixture("wave.bvh")).unwrap();
     let c = file.motion.channels();
     let n = 150;
@@ -554,10 +555,10 @@ fn positions_tolerance_is_the_naive_fewest() {
             }
         }
         let mut config = ExtractConfig::new(MethodKind::Optimal);
-        config.metric = gwo_keys::objective::Metric::Positions;
+        config.metric = gwo_keys::cost::objective::Metric::Positions;
         config.prepare.raw_angles = true;
         config.prepare.keep_tpose = true;
-        config.target = Target::Tolerance(gwo_keys::units::Length::File(tolerance));
+        config.target = Target::Tolerance(gwo_keys::clip::units::Length::File(tolerance));
         let report = extract(&clip, &config).unwrap();
         let (fewest, least) = best[n - 1];
         assert_eq!(report.count, fewest, "tolerance {tolerance}");

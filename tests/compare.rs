@@ -5,9 +5,9 @@ mod common;
 
 use assert_cmd::Command;
 use common::{blessing, fixture};
-use gwo_keys::bvh;
-use gwo_keys::compare::{self, CompareConfig};
-use gwo_keys::table;
+use gwo_keys::io::bvh;
+use gwo_keys::study::compare::{self, CompareConfig};
+use gwo_keys::study::table;
 use serde_json::Value;
 
 const FILES: [&str; 3] = ["wave.bvh", "piecewise_linear.bvh", "six_channels.bvh"];

@@ -7,11 +7,12 @@ mod common;
 use std::path::Path;
 
 use assert_cmd::Command;
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::compare::{self, CompareConfig};
-use gwo_keys::consistency;
-use gwo_keys::gait::Gait;
-use gwo_keys::prepare::{Preparation, Prepared};
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::prepare::{Preparation, Prepared};
+use gwo_keys::io::bvh;
+use gwo_keys::study::compare::{self, CompareConfig};
+use gwo_keys::study::consistency;
+use gwo_keys::study::gait::Gait;
 
 /// Frames per gait cycle of the synthetic walk (one second at 60 fps).
 const CYCLE: usize = 60;

@@ -5,12 +5,13 @@
 
 mod common;
 
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::euler::continuous_clip;
-use gwo_keys::extract::{ExtractConfig, extract};
-use gwo_keys::interpolate::Interpolation;
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::euler::continuous_clip;
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::cost::objective::Metric;
+use gwo_keys::io::bvh;
 use gwo_keys::method::MethodKind;
-use gwo_keys::objective::Metric;
+use gwo_keys::pipeline::extract::{ExtractConfig, extract};
 use gwo_keys::report::Report;
 
 /// Frame `n` of channel `c` rebuilt from `keys` by the textbook Catmull-Rom:
@@ -90,7 +91,7 @@ fn polishing_for_the_cubic_never_loses_to_the_straight_line_keys() {
             let mut linear = ExtractConfig::new(MethodKind::Optimal);
             linear.metric = metric;
             let straight = extract(&clip, &linear).unwrap();
-            let stored = gwo_keys::keyfile::StoredKeys {
+            let stored = gwo_keys::report::stored::StoredKeys {
                 keys: straight.key_indices(),
                 frames: clip.motion.frames(),
                 channels: None,
@@ -99,9 +100,12 @@ fn polishing_for_the_cubic_never_loses_to_the_straight_line_keys() {
                 clip_channels: None,
                 range: None,
             };
-            let rescored =
-                gwo_keys::score::score(&clip, &stored, &config(MethodKind::Optimal, metric))
-                    .unwrap();
+            let rescored = gwo_keys::report::score::score(
+                &clip,
+                &stored,
+                &config(MethodKind::Optimal, metric),
+            )
+            .unwrap();
             assert!(
                 cubic.fitness <= rescored.fitness + 1e-12,
                 "{name} {metric:?}: polished {} > straight keys {}",

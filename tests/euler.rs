@@ -7,11 +7,12 @@ mod common;
 use assert_cmd::Command;
 use common::shared_mocap;
 use glam::{DQuat, EulerRot};
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::euler::{continuous, count_wraps};
-use gwo_keys::kinematics;
-use gwo_keys::motion::Motion;
-use gwo_keys::skeleton::Skeleton;
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::euler::{continuous, count_wraps};
+use gwo_keys::clip::kinematics;
+use gwo_keys::clip::motion::Motion;
+use gwo_keys::clip::skeleton::Skeleton;
+use gwo_keys::io::bvh;
 
 /// The largest distance between the poses of two motions, frame by frame,
 /// relative to the largest coordinate.
@@ -160,8 +161,8 @@ fn rebuilt_bvh_has_continuous_angles_unless_asked_for_raw_ones() {
     // keys: a spin that is not in the motion.
     let raw = rebuild(&["--raw-angles"]);
     let (e_smooth, e_raw) = (
-        gwo_keys::interpolate::position_error(&clip.motion, &smooth.motion, &clip.skeleton),
-        gwo_keys::interpolate::position_error(&clip.motion, &raw.motion, &clip.skeleton),
+        gwo_keys::cost::interpolate::position_error(&clip.motion, &smooth.motion, &clip.skeleton),
+        gwo_keys::cost::interpolate::position_error(&clip.motion, &raw.motion, &clip.skeleton),
     );
     assert!(
         e_raw.max > 5.0 * e_smooth.max,

@@ -4,9 +4,9 @@
 
 mod common;
 
-use gwo_keys::bvh::to_bvh_string;
-use gwo_keys::motion::Motion;
-use gwo_keys::skeleton::{Channel, Joint, Skeleton};
+use gwo_keys::clip::motion::Motion;
+use gwo_keys::clip::skeleton::{Channel, Joint, Skeleton};
+use gwo_keys::io::bvh::to_bvh_string;
 
 use Channel::*;
 

@@ -207,9 +207,9 @@ fn document_poses(g: &Glb) -> (Vec<f64>, Vec<Vec<DVec3>>) {
 /// Checks an export of `clip` at `frames` against the clip's own forward
 /// kinematics; returns the largest mismatch as a share of the height.
 fn check_against_fk(clip_path: &Path, glb: &Path, frames: &[usize], scale: f64) -> f64 {
-    let file = gwo_keys::bvh::load(clip_path).expect("clip loads");
-    let clip = gwo_keys::euler::continuous_clip(&file);
-    let height = (gwo_keys::units::standing_height(&clip.skeleton) * scale).max(1e-9);
+    let file = gwo_keys::io::bvh::load(clip_path).expect("clip loads");
+    let clip = gwo_keys::clip::euler::continuous_clip(&file);
+    let height = (gwo_keys::clip::units::standing_height(&clip.skeleton) * scale).max(1e-9);
     let g = read_glb(glb);
     let (times, poses) = document_poses(&g);
     assert_eq!(times.len(), frames.len());
@@ -221,7 +221,7 @@ fn check_against_fk(clip_path: &Path, glb: &Path, frames: &[usize], scale: f64) 
             "time of frame {f}: {} vs {want}",
             times[k]
         );
-        let fk = gwo_keys::kinematics::pose(&clip.skeleton, clip.motion.frame(f));
+        let fk = gwo_keys::clip::kinematics::pose(&clip.skeleton, clip.motion.frame(f));
         // The document's first nodes are the joints, then the End Sites, as a Pose.
         for (p, q) in fk.iter().zip(&poses[k]) {
             worst = worst.max((*p * scale - *q).length() / height);
@@ -299,7 +299,7 @@ fn keys_export_rebuilds_the_clips_poses_at_every_key() {
         let doc = read_glb(&glb);
         let names = check_names(&doc);
         // Joints keep their BVH names; End Sites are <joint>_end.
-        let file = gwo_keys::bvh::load(&clip).unwrap();
+        let file = gwo_keys::io::bvh::load(&clip).unwrap();
         assert_eq!(names[0], file.skeleton.joints[0].name);
         assert!(names.iter().any(|n| n.ends_with("_end")));
     }
@@ -375,7 +375,7 @@ fn all_frames_export_matches_every_frame_and_the_accessors_are_counted() {
     let clip = fixture("wave.bvh");
     let glb = dir.path().join("all.glb");
     let v = run_json(&["export", s(&clip), "--all-frames", "-o", s(&glb)]);
-    let file = gwo_keys::bvh::load(&clip).unwrap();
+    let file = gwo_keys::io::bvh::load(&clip).unwrap();
     let n = file.motion.frames();
     assert_eq!(v["frames"].as_u64(), Some(n as u64));
     assert_eq!(
@@ -420,7 +420,7 @@ fn all_frames_export_matches_every_frame_and_the_accessors_are_counted() {
     // The stick mesh: 8 vertices per bone with a length, bound to joints of the skin.
     let prim = &g.json["meshes"][0]["primitives"][0];
     let positions = g.floats(prim["attributes"]["POSITION"].as_u64().unwrap() as usize);
-    let bones = gwo_keys::kinematics::bones(&file.skeleton).len();
+    let bones = gwo_keys::clip::kinematics::bones(&file.skeleton).len();
     assert_eq!(positions.len(), 8 * bones);
     let pacc = &g.json["accessors"][prim["attributes"]["POSITION"].as_u64().unwrap() as usize];
     for axis in 0..3 {
@@ -481,7 +481,7 @@ fn gltf_and_glb_carry_the_same_document() {
     assert_eq!(json, g.json);
     assert_eq!(bin, g.bin);
     let (times, _) = document_poses(&g);
-    let frame_time = gwo_keys::bvh::load(&clip).unwrap().frame_time;
+    let frame_time = gwo_keys::io::bvh::load(&clip).unwrap().frame_time;
     assert!(
         (frame_time - 1.0 / 30.0).abs() < 1e-9,
         "wave.bvh plays at 30 fps"

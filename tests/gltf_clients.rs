@@ -152,7 +152,7 @@ fn export_keys(clip: &Path, dir: &Path, stem: &str) -> Exported {
         .iter()
         .map(|v| v.as_u64().unwrap() as usize)
         .collect();
-    let file = gwo_keys::bvh::load(clip).unwrap();
+    let file = gwo_keys::io::bvh::load(clip).unwrap();
     let points = file.skeleton.joints.len() + file.skeleton.end_site_count();
     let json = glb_json(&glb);
     let names = json["nodes"].as_array().unwrap()[..points]
@@ -180,14 +180,14 @@ fn glb_json(path: &Path) -> Value {
 
 /// World points (m) of every frame of `motion`.
 fn fk(
-    skeleton: &gwo_keys::skeleton::Skeleton,
-    motion: &gwo_keys::motion::Motion,
+    skeleton: &gwo_keys::clip::skeleton::Skeleton,
+    motion: &gwo_keys::clip::motion::Motion,
     scale: f64,
 ) -> Vec<Vec<DVec3>> {
     motion
         .rows()
         .map(|row| {
-            gwo_keys::kinematics::pose(skeleton, row)
+            gwo_keys::clip::kinematics::pose(skeleton, row)
                 .into_iter()
                 .map(|p| p * scale)
                 .collect()
@@ -333,15 +333,15 @@ fn blender_imports_the_keys_at_the_clips_poses() {
                     .unwrap_or_else(|| panic!("no bone {n} in {bones:?}"))
             })
             .collect();
-        let file = gwo_keys::bvh::load(clip).unwrap();
-        let angles = gwo_keys::euler::continuous_clip(&file);
+        let file = gwo_keys::io::bvh::load(clip).unwrap();
+        let angles = gwo_keys::clip::euler::continuous_clip(&file);
         let original = fk(&angles.skeleton, &angles.motion, e.metres_per_unit);
-        let stored = gwo_keys::keyfile::StoredKeys::read(&e.keys_json, &file).unwrap();
-        let slerp = gwo_keys::interpolate::reconstruct_with(
+        let stored = gwo_keys::report::stored::StoredKeys::read(&e.keys_json, &file).unwrap();
+        let slerp = gwo_keys::cost::interpolate::reconstruct_with(
             &angles.motion,
             &angles.skeleton,
             &stored.spanning(),
-            gwo_keys::interpolate::Interpolation::Slerp,
+            gwo_keys::cost::interpolate::Interpolation::Slerp,
         );
         let rebuilt = fk(&angles.skeleton, &slerp, e.metres_per_unit);
         let positions = theirs["positions"].as_array().unwrap();
@@ -433,7 +433,7 @@ fn three_js_plays_every_frame_as_reconstruct_slerp() {
                 s(&rebuilt_path),
             ],
         );
-        let rebuilt = gwo_keys::bvh::load(&rebuilt_path).unwrap();
+        let rebuilt = gwo_keys::io::bvh::load(&rebuilt_path).unwrap();
         let want = fk(&rebuilt.skeleton, &rebuilt.motion, e.metres_per_unit);
         let first = e.keys[0];
         let mut clip_worst: f64 = 0.0;

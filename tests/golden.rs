@@ -8,11 +8,11 @@ mod common;
 
 use assert_cmd::Command;
 use common::{blessing, fixture};
-use gwo_keys::bvh;
+use gwo_keys::cost::objective::Objective;
+use gwo_keys::io::bvh;
 use gwo_keys::method::gwo::{Gwo, Variant};
 use gwo_keys::method::optimal::Optimal;
 use gwo_keys::method::{Problem, Selector};
-use gwo_keys::objective::Objective;
 
 /// (label, method) pairs covering the defaults and the paper-faithful forms.
 fn methods() -> Vec<(&'static str, Box<dyn Selector>)> {

@@ -5,10 +5,11 @@
 mod common;
 
 use common::{VALID_FIXTURES, fixture, naive_pose, shared_mocap};
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::interpolate::{Interpolation, position_error, reconstruct_with};
-use gwo_keys::kinematics::{bones, pose};
-use gwo_keys::skeleton::Channel;
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::kinematics::{bones, pose};
+use gwo_keys::clip::skeleton::Channel;
+use gwo_keys::cost::interpolate::{Interpolation, position_error, reconstruct_with};
+use gwo_keys::io::bvh;
 
 fn assert_fk_matches_naive(clip: &Clip, frames: impl Iterator<Item = usize>) {
     for f in frames {
@@ -36,7 +37,7 @@ fn fk_matches_matrices_on_fixtures() {
 }
 
 /// Writes `clip` and reads it back.
-fn round_trip(clip: &Clip, motion: &gwo_keys::motion::Motion) -> Clip {
+fn round_trip(clip: &Clip, motion: &gwo_keys::clip::motion::Motion) -> Clip {
     let text = bvh::to_bvh_string(&clip.skeleton, motion, clip.frame_time);
     bvh::parse(text.as_bytes(), &clip.path).unwrap()
 }
@@ -147,10 +148,10 @@ fn real_clips_fk_bones_round_trip() {
 
 mod positions_metric {
     use super::*;
+    use gwo_keys::cost::objective::{Metric, Objective};
     use gwo_keys::method::gwo::Gwo;
-    use gwo_keys::method::optimal;
     use gwo_keys::method::{Problem, Selector};
-    use gwo_keys::objective::{Metric, Objective};
+    use gwo_keys::solve::optimal;
 
     /// Naive positions E of `keys`: rebuild every frame, then FK with rotation matrices.
     fn naive_positions_error(clip: &Clip, keys: &[usize], interp: Interpolation) -> f64 {
@@ -174,7 +175,7 @@ mod positions_metric {
         let c = clip.motion.channels();
         let values = clip.motion.values()[..frames * c].to_vec();
         Clip {
-            motion: gwo_keys::motion::Motion::from_rows(frames, c, values),
+            motion: gwo_keys::clip::motion::Motion::from_rows(frames, c, values),
             ..clip
         }
     }
@@ -302,10 +303,10 @@ mod positions_metric {
 
 mod positions_consistency {
     use super::*;
-    use gwo_keys::motion::Motion;
-    use gwo_keys::objective::{Metric, Objective};
+    use gwo_keys::clip::motion::Motion;
+    use gwo_keys::clip::skeleton::{Joint, Skeleton};
+    use gwo_keys::cost::objective::{Metric, Objective};
     use gwo_keys::report::measure;
-    use gwo_keys::skeleton::{Joint, Skeleton};
 
     /// A root and a one-axis "knee" swinging across 180 degrees.
     fn knee() -> Clip {
@@ -405,11 +406,11 @@ fn repeated_rotation_axes_compose_in_order() {
             naive += (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>();
         }
     }
-    let objective = gwo_keys::objective::Objective::build(
+    let objective = gwo_keys::cost::objective::Objective::build(
         &clip.motion,
         &clip.skeleton,
         0.3,
-        gwo_keys::objective::Metric::Positions,
+        gwo_keys::cost::objective::Metric::Positions,
         Interpolation::Linear,
         None,
     );

@@ -5,7 +5,7 @@
 mod common;
 
 use common::fixture;
-use gwo_keys::bvh;
+use gwo_keys::io::bvh;
 
 fn read(name: &str) -> Vec<u8> {
     std::fs::read(fixture(name)).unwrap()

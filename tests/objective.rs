@@ -5,15 +5,15 @@
 mod common;
 
 use common::{all_key_sets, fixture, naive_error, naive_fitness, rel_diff, rows_of};
-use gwo_keys::bvh;
-use gwo_keys::extract::{ExtractConfig, extract};
+use gwo_keys::clip::motion::Motion;
+use gwo_keys::cost::objective::Objective;
+use gwo_keys::io::bvh;
 use gwo_keys::method::MethodKind;
 use gwo_keys::method::gwo::{Gwo, Variant};
-use gwo_keys::method::optimal;
 use gwo_keys::method::search::{InitDensity, Refine, SearchSettings};
 use gwo_keys::method::{Problem, Selector};
-use gwo_keys::motion::Motion;
-use gwo_keys::objective::Objective;
+use gwo_keys::pipeline::extract::{ExtractConfig, extract};
+use gwo_keys::solve::optimal;
 use proptest::prelude::*;
 
 /// Key sets to score on a clip of n frames: ends only, every frame, strides, the optimum.

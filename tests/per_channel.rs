@@ -9,14 +9,15 @@ mod common;
 
 use std::process::Command;
 
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::euler::continuous_clip;
-use gwo_keys::extract::{ExtractConfig, Target, extract};
-use gwo_keys::interpolate::Interpolation;
-use gwo_keys::kinematics;
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::euler::continuous_clip;
+use gwo_keys::clip::kinematics;
+use gwo_keys::clip::motion::Motion;
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::cost::objective::Metric;
+use gwo_keys::io::bvh;
 use gwo_keys::method::MethodKind;
-use gwo_keys::motion::Motion;
-use gwo_keys::objective::Metric;
+use gwo_keys::pipeline::extract::{ExtractConfig, Target, extract};
 use gwo_keys::report::Report;
 
 fn bin() -> Command {
@@ -104,7 +105,7 @@ fn at_a_count_of_points_the_channel_error_is_the_brute_force_least() {
     let clip = cut("wave.bvh", 9);
     let rows: Vec<Vec<f64>> = clip.motion.rows().map(|r| r.to_vec()).collect();
     let groups: Vec<Vec<usize>> =
-        gwo_keys::per_channel::groups(&clip.skeleton, Interpolation::Linear)
+        gwo_keys::cost::per_channel::groups(&clip.skeleton, Interpolation::Linear)
             .into_iter()
             .map(|g| g.columns)
             .collect();
@@ -300,7 +301,8 @@ fn score_and_reconstruct_take_a_per_channel_report() {
     let clip = bvh::load(&wave).unwrap();
     let back = bvh::load(&bvh_out).unwrap();
     let original = continuous_clip(&clip);
-    let err = gwo_keys::interpolate::position_error(&original.motion, &back.motion, &clip.skeleton);
+    let err =
+        gwo_keys::cost::interpolate::position_error(&original.motion, &back.motion, &clip.skeleton);
     assert!(
         (err.rmse - report.position_rmse).abs() <= 1e-4 * report.position_rmse,
         "{} vs {}",
@@ -393,8 +395,8 @@ fn groups_that_do_not_span_the_clip_keep_the_frames_outside_them() {
         Interpolation::Slerp,
         Interpolation::Cubic,
     ] {
-        let mut ck = gwo_keys::per_channel::ChannelKeys {
-            groups: gwo_keys::per_channel::groups(&clip.skeleton, interp),
+        let mut ck = gwo_keys::cost::per_channel::ChannelKeys {
+            groups: gwo_keys::cost::per_channel::groups(&clip.skeleton, interp),
         };
         for g in &mut ck.groups {
             g.keys = keys.clone();

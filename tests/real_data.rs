@@ -9,11 +9,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use common::{bvh_files, naive_error, naive_fitness, rel_diff, rows_of, shared_mocap};
-use gwo_keys::bvh;
+use gwo_keys::cost::objective::Objective;
+use gwo_keys::io::bvh;
 use gwo_keys::method::gwo::Gwo;
-use gwo_keys::method::optimal;
 use gwo_keys::method::{Problem, Selector};
-use gwo_keys::objective::Objective;
+use gwo_keys::solve::optimal;
 
 /// Rows of a TSV file keyed by its first column.
 fn tsv(path: &Path) -> BTreeMap<String, BTreeMap<String, String>> {
@@ -198,8 +198,8 @@ fn default_gwo_is_within_bounds_of_the_optimum_on_every_clip() {
 
 #[test]
 fn unlimited_positions_optimum_is_not_beaten_by_the_banded_solver() {
-    use gwo_keys::interpolate::Interpolation;
-    use gwo_keys::objective::Metric;
+    use gwo_keys::cost::interpolate::Interpolation;
+    use gwo_keys::cost::objective::Metric;
     let Some(dir) = shared_mocap("unlimited_positions_optimum_is_not_beaten_by_the_banded_solver")
     else {
         return;
@@ -342,8 +342,8 @@ fn default_against_exact(
     dir: &std::path::Path,
     names: &[String],
 ) -> Vec<(String, usize, f64, f64, f64)> {
-    use gwo_keys::extract::{ExtractConfig, extract};
     use gwo_keys::method::MethodKind;
+    use gwo_keys::pipeline::extract::{ExtractConfig, extract};
     names
         .iter()
         .map(|name| {

@@ -8,8 +8,9 @@ mod common;
 
 use assert_cmd::Command;
 use common::{fixture, naive_pose};
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::euler::{continuous, count_wraps};
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::euler::{continuous, count_wraps};
+use gwo_keys::io::bvh;
 use serde_json::Value;
 
 fn gwo_keys() -> Command {

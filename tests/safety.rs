@@ -553,7 +553,7 @@ fn an_empty_output_path_is_bad_input() {
         }
     }
     // The library refuses an empty path itself, whoever calls it.
-    let err = gwo_keys::output::write_atomic(Path::new(""), b"x").unwrap_err();
+    let err = gwo_keys::io::output::write_atomic(Path::new(""), b"x").unwrap_err();
     assert!(err.is_bad_input() && err.to_string().contains("an output path is empty"));
     assert_eq!(names(dir.path()), ["k.json", "wave.bvh"]);
 }

@@ -7,9 +7,9 @@
 
 use std::process::Command;
 
-use gwo_keys::bvh::to_bvh_string;
-use gwo_keys::motion::Motion;
-use gwo_keys::skeleton::{Channel, Joint, Skeleton};
+use gwo_keys::clip::motion::Motion;
+use gwo_keys::clip::skeleton::{Channel, Joint, Skeleton};
+use gwo_keys::io::bvh::to_bvh_string;
 
 /// A 31-joint chain (root with six channels) and smooth motion on all 96 channels.
 fn clip_text(frames: usize) -> String {

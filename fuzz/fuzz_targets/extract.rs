@@ -4,16 +4,16 @@
 //! stay within the range, hold its ends and every locked frame.
 #![no_main]
 
-use gwo_keys::extract::{ExtractConfig, Target, extract};
-use gwo_keys::interpolate::Interpolation;
+use gwo_keys::clip::prepare::Preparation;
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::cost::objective::Metric;
 use gwo_keys::method::search::SearchSettings;
 use gwo_keys::method::{MethodKind, MethodSettings};
-use gwo_keys::objective::Metric;
-use gwo_keys::prepare::Preparation;
+use gwo_keys::pipeline::extract::{ExtractConfig, Target, extract};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(clip) = gwo_keys::bvh::parse(data, std::path::Path::new("fuzz.bvh")) else {
+    let Ok(clip) = gwo_keys::io::bvh::parse(data, std::path::Path::new("fuzz.bvh")) else {
         return;
     };
     if clip.motion.frames() > 400 || clip.motion.channels() > 64 || clip.skeleton.joints.len() > 64
@@ -32,7 +32,7 @@ fuzz_target!(|data: &[u8]| {
         0 => Target::Fitness,
         1 => Target::Count(3),
         2 => Target::Ratio(0.3),
-        _ => Target::Tolerance(gwo_keys::units::Length::File(1.0)),
+        _ => Target::Tolerance(gwo_keys::clip::units::Length::File(1.0)),
     };
     let settings = MethodSettings {
         search: SearchSettings {

@@ -6,14 +6,14 @@
 
 use std::path::Path;
 
-use gwo_keys::extract::ExtractConfig;
-use gwo_keys::interpolate::Interpolation;
-use gwo_keys::keyfile::StoredKeys;
+use gwo_keys::clip::units::{UnitChoice, Units};
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::cost::objective::Metric;
+use gwo_keys::cost::per_channel::rebuild_stored;
+use gwo_keys::export::plot::{Sheet, View};
 use gwo_keys::method::MethodKind;
-use gwo_keys::objective::Metric;
-use gwo_keys::per_channel::rebuild_stored;
-use gwo_keys::plot::{Sheet, View};
-use gwo_keys::units::{UnitChoice, Units};
+use gwo_keys::pipeline::extract::ExtractConfig;
+use gwo_keys::report::stored::StoredKeys;
 use libfuzzer_sys::fuzz_target;
 
 /// Small fixtures of every shape the readers meet: one frame, two, six
@@ -40,8 +40,8 @@ const CLIPS: [(&str, &[u8]); 4] = [
 fuzz_target!(|data: &[u8]| {
     let path = Path::new("fuzz.keys.json");
     for (name, bytes) in CLIPS {
-        let file = gwo_keys::bvh::parse(bytes, Path::new(name)).expect("fixtures load");
-        let clip = gwo_keys::euler::continuous_clip(&file);
+        let file = gwo_keys::io::bvh::parse(bytes, Path::new(name)).expect("fixtures load");
+        let clip = gwo_keys::clip::euler::continuous_clip(&file);
         let (n, c) = (clip.motion.frames(), clip.motion.channels());
         let Ok(stored) = StoredKeys::parse(data, path, n) else {
             continue;
@@ -76,12 +76,12 @@ fuzz_target!(|data: &[u8]| {
             stable: true,
             ..ExtractConfig::new(MethodKind::Optimal)
         };
-        if let Ok(report) = gwo_keys::score::score(&file, &stored, &config) {
+        if let Ok(report) = gwo_keys::report::score::score(&file, &stored, &config) {
             assert!(report.error.is_finite() && report.error >= 0.0);
-            let _ = gwo_keys::view::page(
+            let _ = gwo_keys::export::view::page(
                 &file,
                 &report,
-                &gwo_keys::view::Assets::Shared("v.js".into()),
+                &gwo_keys::export::view::Assets::Shared("v.js".into()),
             );
         }
         // plot (of keys that span the clip, as the command draws them)
@@ -92,13 +92,13 @@ fuzz_target!(|data: &[u8]| {
                 units: Units::resolve(UnitChoice::Auto, &clip.skeleton),
                 first_frame: 0,
             };
-            let _ = gwo_keys::plot::keyframe_sheet(&clip, &stored.keys, &how);
+            let _ = gwo_keys::export::plot::keyframe_sheet(&clip, &stored.keys, &how);
         }
         // export
         let (played, frames) =
-            gwo_keys::gltf::playback(&clip, &stored.keys, stored.channels.as_ref(), interp);
-        if let Ok(doc) = gwo_keys::gltf::build(&played, &frames, 0.01) {
-            assert!(!gwo_keys::gltf::glb(&doc).is_empty());
+            gwo_keys::export::gltf::playback(&clip, &stored.keys, stored.channels.as_ref(), interp);
+        if let Ok(doc) = gwo_keys::export::gltf::build(&played, &frames, 0.01) {
+            assert!(!gwo_keys::export::gltf::glb(&doc).is_empty());
         }
     }
 });

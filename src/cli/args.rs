@@ -5,16 +5,16 @@ use clap::Args;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 
 use gwo_keys::Result;
-use gwo_keys::interpolate::Interpolation;
+use gwo_keys::clip::prepare::Preparation;
+use gwo_keys::clip::units::{Unit, UnitChoice};
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::cost::objective::Metric;
+use gwo_keys::export::plot::View;
 use gwo_keys::method::ga::{Crossover, Operators};
 use gwo_keys::method::gwo::Variant;
 use gwo_keys::method::pso::Coefficients;
 use gwo_keys::method::search::{InitDensity, Refine, SearchSettings};
 use gwo_keys::method::{MethodKind, MethodSettings};
-use gwo_keys::objective::Metric;
-use gwo_keys::plot::View;
-use gwo_keys::prepare::Preparation;
-use gwo_keys::units::{Unit, UnitChoice};
 
 /// A library enum offered as a command-line choice.
 pub(crate) trait Choice: Copy + Send + Sync + 'static {

@@ -10,7 +10,7 @@ use super::extract::ExtractArgs;
 use super::{EXIT_INTERRUPTED, EXIT_SOME_FAILED};
 use gwo_keys::Result;
 use gwo_keys::batch::{self, Destination};
-use gwo_keys::output::{Target, check_distinct};
+use gwo_keys::io::output::{Target, check_distinct};
 
 /// Failed clips named in the summary; the rest are counted.
 const NAMED_FAILURES: usize = 10;

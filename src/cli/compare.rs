@@ -6,13 +6,14 @@ use clap::{Args, ValueEnum};
 
 use super::args::{ClipArgs, SearchArgs};
 use super::{check_paths, svg_path};
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::compare::{self, CompareConfig};
+use gwo_keys::clip::Clip;
+use gwo_keys::cost::objective::Metric;
+use gwo_keys::io::bvh;
+use gwo_keys::io::output::Staged;
 use gwo_keys::method::MethodKind;
-use gwo_keys::objective::Metric;
-use gwo_keys::output::Staged;
-use gwo_keys::{Error, Result, table};
-use gwo_keys::{consistency, speed};
+use gwo_keys::study::compare::{self, CompareConfig};
+use gwo_keys::study::{consistency, speed, table};
+use gwo_keys::{Error, Result};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Format {
@@ -151,8 +152,13 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
             "{}: keys of every method (seed 0); grey: pose speed; shaded: its fastest third, frames {}-{}",
             file.file, fast.first, fast.last
         );
-        let svg =
-            gwo_keys::plot::methods_timeline(&title, fast.offset, file.frames, &rows, Some(&fast))?;
+        let svg = gwo_keys::export::plot::methods_timeline(
+            &title,
+            fast.offset,
+            file.frames,
+            &rows,
+            Some(&fast),
+        )?;
         plot = Some((path, svg));
         comparison.fastest_third = Some(fast);
     }

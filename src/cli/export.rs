@@ -9,11 +9,11 @@ use serde::Serialize;
 
 use super::args::choice;
 use super::{check_paths, clip_and_keys, json_line};
-use gwo_keys::bvh;
-use gwo_keys::gltf::{self, Format};
-use gwo_keys::interpolate::Interpolation;
-use gwo_keys::keyfile::StoredKeys;
-use gwo_keys::units::{UnitChoice, Units};
+use gwo_keys::clip::units::{UnitChoice, Units};
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::export::gltf::{self, Format};
+use gwo_keys::io::bvh;
+use gwo_keys::report::stored::StoredKeys;
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
@@ -89,7 +89,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
     let clip = if args.raw_angles {
         std::borrow::Cow::Borrowed(&file)
     } else {
-        gwo_keys::euler::continuous_clip(&file)
+        gwo_keys::clip::euler::continuous_clip(&file)
     };
     let n = clip.motion.frames();
     let units = Units::resolve(args.units, &clip.skeleton);

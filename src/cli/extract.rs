@@ -7,11 +7,11 @@ use clap::Args;
 use super::args::choice;
 use super::select::SelectArgs;
 use super::{check_paths, json_line, svg_path};
-use gwo_keys::bvh;
-use gwo_keys::extract::{ExtractConfig, extract};
-use gwo_keys::motion::Motion;
-use gwo_keys::output::Staged;
-use gwo_keys::plot::View;
+use gwo_keys::clip::motion::Motion;
+use gwo_keys::export::plot::View;
+use gwo_keys::io::bvh;
+use gwo_keys::io::output::Staged;
+use gwo_keys::pipeline::extract::{ExtractConfig, extract};
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
@@ -110,7 +110,7 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
         svg_path("--plot", path)?;
     }
     if let Some(path) = &args.gltf {
-        gwo_keys::gltf::Format::of(path, "--gltf")?;
+        gwo_keys::export::gltf::Format::of(path, "--gltf")?;
     }
     let config = args.config()?;
     let input = &args.inputs[0];
@@ -134,7 +134,7 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     let angles = if config.prepare.raw_angles || !extras {
         std::borrow::Cow::Borrowed(&clip)
     } else {
-        gwo_keys::euler::continuous_clip(&clip)
+        gwo_keys::clip::euler::continuous_clip(&clip)
     };
     if let Some(path) = &args.plot {
         let svg = super::plot::sheet(&angles, &keys, config.interp, args.view, config.units)?;
@@ -158,17 +158,18 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
 /// The report's key poses as glTF for `path` (its extension gives the
 /// container), scaled as the report's unit says, and what the report says of it.
 fn gltf_of(
-    angles: &gwo_keys::bvh::Clip,
+    angles: &gwo_keys::clip::Clip,
     report: &gwo_keys::report::Report,
     path: &std::path::Path,
-) -> Result<(gwo_keys::gltf::Written, Vec<u8>)> {
+) -> Result<(gwo_keys::export::gltf::Written, Vec<u8>)> {
     let keys = report.key_indices();
-    let interp = gwo_keys::interpolate::Interpolation::from_name(&report.interp);
+    let interp = gwo_keys::cost::interpolate::Interpolation::from_name(&report.interp);
     let (played, frames) =
-        gwo_keys::gltf::playback(angles, &keys, report.channel_keys.as_ref(), interp);
-    let doc = gwo_keys::gltf::build(&played, &frames, report.metres_per_unit)?;
-    let bytes = gwo_keys::gltf::encode(&doc, gwo_keys::gltf::Format::of(path, "--gltf")?);
-    let written = gwo_keys::gltf::Written {
+        gwo_keys::export::gltf::playback(angles, &keys, report.channel_keys.as_ref(), interp);
+    let doc = gwo_keys::export::gltf::build(&played, &frames, report.metres_per_unit)?;
+    let bytes =
+        gwo_keys::export::gltf::encode(&doc, gwo_keys::export::gltf::Format::of(path, "--gltf")?);
+    let written = gwo_keys::export::gltf::Written {
         path: path.display().to_string(),
         bytes: bytes.len() as u64,
         frames: frames.len(),

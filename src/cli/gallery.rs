@@ -10,7 +10,7 @@ use super::select::SelectArgs;
 use super::{EXIT_INTERRUPTED, EXIT_SOME_FAILED};
 use gwo_keys::Result;
 use gwo_keys::batch;
-use gwo_keys::view::gallery;
+use gwo_keys::batch::gallery;
 
 #[derive(Debug, Args)]
 pub(crate) struct GalleryArgs {

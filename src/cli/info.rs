@@ -6,11 +6,13 @@ use clap::Args;
 
 use super::args::choice;
 use super::emit;
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::escape::{path_text, terminal};
-use gwo_keys::prepare::{Preparation, Prepared};
-use gwo_keys::units::{UnitChoice, Units};
-use gwo_keys::{Error, Result, kinematics};
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::kinematics;
+use gwo_keys::clip::prepare::{Preparation, Prepared};
+use gwo_keys::clip::units::{UnitChoice, Units};
+use gwo_keys::io::bvh;
+use gwo_keys::io::escape::{path_text, terminal};
+use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
 pub(crate) struct InfoArgs {

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Parser, Subcommand};
 
-use gwo_keys::output::{Staged, Target};
+use gwo_keys::io::output::{Staged, Target};
 use gwo_keys::{Error, Result};
 
 /// Exit status of a run that could not finish for reasons not the input's
@@ -128,11 +128,11 @@ fn check_paths(inputs: &[(&str, &Path)], outputs: &[(&str, Option<&Path>)]) -> R
     if let Some(first) = outputs.first_mut() {
         first.1 = first.1.or(Some(Path::new("-")));
     }
-    gwo_keys::output::check_distinct(inputs, &outputs)?;
+    gwo_keys::io::output::check_distinct(inputs, &outputs)?;
     for &(flag, path) in &outputs {
         let Some(path) = path else { continue };
         if let Target::File(at) = Target::of(path)? {
-            let dir = gwo_keys::output::folder_of(&at);
+            let dir = gwo_keys::io::output::folder_of(&at);
             if !dir.is_dir() {
                 return Err(Error::Write {
                     path: path.to_path_buf(),
@@ -162,7 +162,7 @@ fn clip_and_keys<'a>(clip: &'a Path, keys: Option<&'a Path>) -> Vec<(&'static st
 fn stop_cleanly_on_signal() {
     // A second handler cannot be installed in one process; the first one stays.
     let _ = ctrlc::set_handler(|| {
-        gwo_keys::output::remove_live_temporaries();
+        gwo_keys::io::output::remove_live_temporaries();
         eprintln!("gwo-keys: interrupted; no output was written");
         std::process::exit(i32::from(EXIT_INTERRUPTED));
     });
@@ -184,10 +184,10 @@ fn capped_threads(asked: usize) -> usize {
 }
 
 /// Prints `line` on stderr with its control characters shown escaped
-/// ([`gwo_keys::escape::terminal`]): messages quote file and joint names,
+/// ([`gwo_keys::io::escape::terminal`]): messages quote file and joint names,
 /// which must not reach a terminal raw.
 pub(crate) fn say(line: &str) {
-    eprintln!("{}", gwo_keys::escape::terminal(line));
+    eprintln!("{}", gwo_keys::io::escape::terminal(line));
 }
 
 /// A one-line JSON document.

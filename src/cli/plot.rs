@@ -7,11 +7,12 @@ use clap::Args;
 use super::args::choice;
 use super::{check_paths, emit, svg_path};
 use gwo_keys::Result;
-use gwo_keys::bvh::{self, Clip};
-use gwo_keys::interpolate::Interpolation;
-use gwo_keys::keyfile::StoredKeys;
-use gwo_keys::plot::{Sheet, View};
-use gwo_keys::units::{UnitChoice, Units};
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::units::{UnitChoice, Units};
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::export::plot::{Sheet, View};
+use gwo_keys::io::bvh;
+use gwo_keys::report::stored::StoredKeys;
 
 #[derive(Debug, Args)]
 pub(crate) struct PlotArgs {
@@ -49,7 +50,7 @@ pub(crate) fn run(args: PlotArgs) -> Result<()> {
     )?;
     let file = bvh::load(&args.input)?;
     // The error curve is of the rebuild from continuous angles, as extract measures it.
-    let clip = gwo_keys::euler::continuous_clip(&file);
+    let clip = gwo_keys::clip::euler::continuous_clip(&file);
     let stored = StoredKeys::read(&args.keys, &clip)?;
     let svg = sheet(&clip, &stored.keys, args.interp, args.view, args.units)?;
     emit(args.output.as_ref(), svg.as_bytes())
@@ -72,9 +73,9 @@ pub(super) fn sheet(
         first_frame: start,
     };
     if start == 0 && end + 1 == clip.motion.frames() {
-        return gwo_keys::plot::keyframe_sheet(clip, keys, &how);
+        return gwo_keys::export::plot::keyframe_sheet(clip, keys, &how);
     }
     let local: Vec<usize> = keys.iter().map(|k| k - start).collect();
     let range = clip.with_motion(clip.motion.between(start, end));
-    gwo_keys::plot::keyframe_sheet(&range, &local, &how)
+    gwo_keys::export::plot::keyframe_sheet(&range, &local, &how)
 }

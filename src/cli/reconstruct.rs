@@ -7,10 +7,10 @@ use clap::Args;
 use super::args::choice;
 use super::{check_paths, emit};
 use gwo_keys::Result;
-use gwo_keys::bvh;
-use gwo_keys::interpolate::Interpolation;
-use gwo_keys::keyfile::StoredKeys;
-use gwo_keys::per_channel::rebuild_stored;
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::cost::per_channel::rebuild_stored;
+use gwo_keys::io::bvh;
+use gwo_keys::report::stored::StoredKeys;
 
 #[derive(Debug, Args)]
 pub(crate) struct ReconstructArgs {
@@ -45,7 +45,7 @@ pub(crate) fn run(args: ReconstructArgs) -> Result<()> {
     let clip = if args.raw_angles {
         std::borrow::Cow::Borrowed(&file)
     } else {
-        gwo_keys::euler::continuous_clip(&file)
+        gwo_keys::clip::euler::continuous_clip(&file)
     };
     let stored = StoredKeys::read(&args.keys, &clip)?;
     warn_outside(&stored, &args.keys.display().to_string());

@@ -7,14 +7,14 @@ use clap::Args;
 
 use super::args::ClipArgs;
 use super::{EXIT_OVER_THRESHOLD, check_paths, emit, json_line};
-use gwo_keys::bvh;
-use gwo_keys::extract::ExtractConfig;
-use gwo_keys::interpolate::Interpolation;
-use gwo_keys::keyfile::StoredKeys;
+use gwo_keys::clip::units::Length;
+use gwo_keys::cost::interpolate::Interpolation;
+use gwo_keys::cost::objective::Metric;
+use gwo_keys::io::bvh;
 use gwo_keys::method::MethodKind;
-use gwo_keys::objective::Metric;
-use gwo_keys::score::{Thresholds, score};
-use gwo_keys::units::Length;
+use gwo_keys::pipeline::extract::ExtractConfig;
+use gwo_keys::report::score::{Thresholds, score};
+use gwo_keys::report::stored::StoredKeys;
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
@@ -88,16 +88,16 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
     // What the gate must measure: --range, else the report's own range,
     // else the clip as extract takes it (a T-pose lead-in left out).
     let range = match &args.range {
-        Some(text) => gwo_keys::prepare::parse_range(text)?,
+        Some(text) => gwo_keys::clip::prepare::parse_range(text)?,
         None => stored
             .range
             .map_or((None, None), |(a, b)| (Some(a), Some(b))),
     };
-    let how = gwo_keys::prepare::Preparation {
+    let how = gwo_keys::clip::prepare::Preparation {
         raw_angles: true,
         ..args.clip.preparation(range)
     };
-    let span = gwo_keys::prepare::Prepared::new(&clip, &how)?.span;
+    let span = gwo_keys::clip::prepare::Prepared::new(&clip, &how)?.span;
     stored.check_span(&args.keys, span.start.0, span.end.0)?;
     let config = ExtractConfig {
         metric: args.clip.metric_or(Metric::Positions),
@@ -110,7 +110,7 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
     };
     let report = score(&clip, &stored, &config)?;
     emit(args.output.as_ref(), json_line(&report).as_bytes())?;
-    let units = gwo_keys::units::Units::resolve(config.units, &clip.skeleton);
+    let units = gwo_keys::clip::units::Units::resolve(config.units, &clip.skeleton);
     Ok(match limits.broken(&report, &units) {
         Some(why) => {
             super::say(&format!("gwo-keys: over threshold: {why}"));

@@ -5,11 +5,11 @@
 use clap::Args;
 
 use super::args::{ClipArgs, SearchArgs, choice};
-use gwo_keys::extract::{ExtractConfig, Target};
+use gwo_keys::clip::prepare;
+use gwo_keys::clip::units::Length;
+use gwo_keys::cost::objective::Metric;
 use gwo_keys::method::MethodKind;
-use gwo_keys::objective::Metric;
-use gwo_keys::prepare;
-use gwo_keys::units::Length;
+use gwo_keys::pipeline::extract::{ExtractConfig, Target};
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]

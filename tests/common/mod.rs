@@ -7,8 +7,8 @@
 
 use std::path::{Path, PathBuf};
 
-use gwo_keys::bvh::Clip;
-use gwo_keys::skeleton::Channel;
+use gwo_keys::clip::Clip;
+use gwo_keys::clip::skeleton::Channel;
 
 /// Every fixture that loads (the malformed ones live in `fixtures/bad`).
 pub const VALID_FIXTURES: [&str; 10] = [
@@ -98,7 +98,7 @@ pub fn naive_fitness(rows: &[Vec<f64>], keys: &[usize], weight: f64) -> f64 {
 }
 
 /// Rows of a loaded clip as owned vectors.
-pub fn rows_of(motion: &gwo_keys::motion::Motion) -> Vec<Vec<f64>> {
+pub fn rows_of(motion: &gwo_keys::clip::motion::Motion) -> Vec<Vec<f64>> {
     motion.rows().map(|r| r.to_vec()).collect()
 }
 
@@ -141,8 +141,8 @@ pub fn two_joint_skeleton(
     child: &str,
     offset: [f64; 3],
     end: [f64; 3],
-) -> gwo_keys::skeleton::Skeleton {
-    use gwo_keys::skeleton::{Channel::*, Joint, Skeleton};
+) -> gwo_keys::clip::skeleton::Skeleton {
+    use gwo_keys::clip::skeleton::{Channel::*, Joint, Skeleton};
     Skeleton {
         joints: vec![
             Joint {

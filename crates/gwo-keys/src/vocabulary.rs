@@ -29,7 +29,7 @@ pub enum Interpolation {
     Linear,
     /// Positions linearly; joint rotations by quaternion slerp.
     Slerp,
-    /// Every channel by a Catmull-Rom cubic through the keys ([`crate::cubic`]).
+    /// Every channel by a Catmull-Rom cubic through the keys ([`crate::cost::cubic`]).
     Cubic,
 }
 

@@ -124,7 +124,7 @@ pub fn check_folder_collisions(root: &Path, inputs: &[Input]) -> Result<()> {
         let target = folder_path(root, input);
         // Case folded, as a case-insensitive file system would; by the
         // escaped form, where the lossy one would fold distinct names into one.
-        let key = crate::escape::path_text(target.as_os_str())
+        let key = crate::io::escape::path_text(target.as_os_str())
             .0
             .to_lowercase();
         if let Some(other) = seen.insert(key, &input.path) {

@@ -114,7 +114,7 @@ fn not_writable(path: &Path, err: &std::io::Error) -> Error {
         }
         _ => return Error::write(path, err),
     };
-    let folder = crate::output::folder_of(path);
+    let folder = crate::io::output::folder_of(path);
     Error::Write {
         path: folder.to_path_buf(),
         message: format!("the output folder {message}; nothing was run"),

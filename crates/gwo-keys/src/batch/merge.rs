@@ -44,7 +44,7 @@ struct Line<'a> {
 pub fn merge(parts: &[PathBuf], inputs: Option<&[Input]>) -> Result<Merged> {
     let contents: Vec<Vec<u8>> = parts
         .iter()
-        .map(|p| crate::input::read(p, crate::input::Kind::Records, None))
+        .map(|p| crate::io::input::read(p, crate::io::input::Kind::Records, None))
         .collect::<Result<_>>()?;
     merge_contents(parts, &contents, inputs)
 }
@@ -171,7 +171,11 @@ fn order_by_inputs(lines: &mut Vec<(PathBuf, Line)>, inputs: &[Input]) -> Result
         let missing: Vec<String> = inputs
             .iter()
             .filter(|i| !recorded.contains(&identity(&i.path)))
-            .map(|i| crate::escape::path_text(i.path.as_os_str()).0.into_owned())
+            .map(|i| {
+                crate::io::escape::path_text(i.path.as_os_str())
+                    .0
+                    .into_owned()
+            })
             .collect();
         let named = missing[..missing.len().min(NAMED_MISSING)].join(", ");
         let more = if missing.len() > NAMED_MISSING {

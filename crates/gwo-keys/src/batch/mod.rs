@@ -11,6 +11,8 @@
 //! report has a `failure` field in) and the batch goes on; with `--out-dir`
 //! its record is `<name>.failed.json`, never a `.keys.json`.
 
+#[cfg(feature = "pages")]
+pub mod gallery;
 mod inputs;
 mod lock;
 mod merge;
@@ -25,9 +27,9 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::config::ExtractConfig;
 use crate::error::{Error, Result};
-use crate::output::{write_atomic, write_atomic_io};
+use crate::io::output::{write_atomic, write_atomic_io};
+use crate::pipeline::config::ExtractConfig;
 pub use inputs::{
     Input, check_folder_collisions, discover, failure_path, folder_path, parse_shard, shard,
 };
@@ -273,7 +275,7 @@ fn run_locked(
                         (None, failure) => {
                             s.failed += 1;
                             s.failures.push((
-                                crate::escape::path_text(input.path.as_os_str())
+                                crate::io::escape::path_text(input.path.as_os_str())
                                     .0
                                     .into_owned(),
                                 failure.unwrap_or_default(),

@@ -5,10 +5,10 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use super::inputs::Input;
-use crate::bvh;
-use crate::config::ExtractConfig;
 use crate::error::{Error, Result};
-use crate::extract::extract;
+use crate::io::bvh;
+use crate::pipeline::config::ExtractConfig;
+use crate::pipeline::extract::extract;
 
 /// The outcome of one clip.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,7 +68,7 @@ pub fn failure_line(file: &Path, failure: &str) -> String {
         file_escaped: bool,
         failure: &'a str,
     }
-    let (file, file_escaped) = crate::escape::path_text(file.as_os_str());
+    let (file, file_escaped) = crate::io::escape::path_text(file.as_os_str());
     serde_json::to_string(&Failure {
         file: &file,
         file_escaped,
@@ -86,7 +86,7 @@ pub fn recorded_file(record: &serde_json::Value) -> Option<PathBuf> {
         .get("file_escaped")
         .and_then(serde_json::Value::as_bool)
         .unwrap_or(false);
-    crate::escape::unescape_path(file, escaped)
+    crate::io::escape::unescape_path(file, escaped)
 }
 
 /// Whether a record says its clip failed: it has `failure` (or, as written
@@ -126,7 +126,7 @@ pub(super) fn read_recorded(path: &Path) -> Result<Option<Recorded>> {
     if std::fs::symlink_metadata(path).is_err() {
         return Ok(None);
     }
-    let bytes = crate::input::read(path, crate::input::Kind::Records, None)?;
+    let bytes = crate::io::input::read(path, crate::io::input::Kind::Records, None)?;
     parse_recorded(&bytes, path).map(Some)
 }
 
@@ -174,7 +174,7 @@ pub fn parse_recorded(bytes: &[u8], path: &Path) -> Result<Recorded> {
 /// Rewrites the JSON Lines file at `path` with its records in the order of
 /// `inputs` (records of other files keep their order, after them).
 pub(super) fn reorder(path: &Path, inputs: &[Input]) -> Result<()> {
-    let text = crate::input::read(path, crate::input::Kind::Records, None)?;
+    let text = crate::io::input::read(path, crate::io::input::Kind::Records, None)?;
     let rank: std::collections::HashMap<PathBuf, usize> = inputs
         .iter()
         .enumerate()
@@ -199,7 +199,7 @@ pub(super) fn reorder(path: &Path, inputs: &[Input]) -> Result<()> {
         out.extend_from_slice(line);
         out.push(b'\n');
     }
-    crate::output::write_atomic(path, &out)
+    crate::io::output::write_atomic(path, &out)
 }
 
 #[cfg(test)]

@@ -3,7 +3,7 @@
 //! strongest frames with non-maximum suppression, and principal components of
 //! the motion.
 
-use crate::motion::Motion;
+use crate::clip::motion::Motion;
 
 /// A discrete Gaussian of standard deviation `sigma` frames, radius 3 sigma, sum 1.
 fn kernel(sigma: f64) -> Vec<f64> {

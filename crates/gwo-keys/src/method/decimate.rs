@@ -18,7 +18,7 @@ use std::collections::BinaryHeap;
 use serde_json::{Map, Value};
 
 use super::{Problem, Selection, Selector, count_params, resolve_count, trivial_keys};
-use crate::costs::Costs;
+use crate::cost::Costs;
 use crate::error::Result;
 
 /// Greedy removal of the cheapest key.
@@ -139,8 +139,8 @@ impl Selector for Decimate {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::Motion;
-    use crate::objective::Objective;
+    use crate::clip::motion::Motion;
+    use crate::cost::objective::Objective;
 
     fn polyline() -> Motion {
         // Straight pieces with corners at 4 and 9.

@@ -10,8 +10,8 @@ use serde_json::{Map, Value, json};
 
 use super::curves::{extrema_by_prominence, pick_strongest, smooth};
 use super::{Problem, Selection, Selector, count_params, resolve_count, trivial_keys, with_ends};
+use crate::clip::motion::Motion;
 use crate::error::Result;
-use crate::motion::Motion;
 
 /// Extrema of the distance-to-first-frame curve.
 #[derive(Debug, Clone, PartialEq)]

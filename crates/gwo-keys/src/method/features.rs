@@ -10,7 +10,7 @@
 //! their mean to keep sums of squares small.
 
 use super::Problem;
-use crate::kinematics;
+use crate::clip::kinematics;
 
 /// A frames x width matrix of centred pose features.
 #[derive(Debug, Clone)]

@@ -10,11 +10,11 @@
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::random::Uniforms;
 use super::search::{SearchSettings, Step, drive};
 use super::{Problem, Selection, Selector, lock_in, trivial_keys};
+use crate::cost::objective::Objective;
 use crate::error::{Error, Result};
-use crate::objective::Objective;
+use crate::random::Uniforms;
 
 /// Crossover operator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -2,7 +2,7 @@
 //! `compare` treat them alike.
 //!
 //! A method sees a [`Problem`]: the clip's motion and skeleton and the
-//! [`Objective`](crate::objective::Objective) (segment costs and weight). It returns sorted key indices
+//! [`Objective`](crate::cost::objective::Objective) (segment costs and weight). It returns sorted key indices
 //! that include the first and last frame. The optimizers (GWO, PSO, GA, QPSO) and
 //! the exact solver minimise the fitness; the classic methods and `optimal
 //! --count` are driven by a key count.
@@ -18,23 +18,20 @@ pub mod distance_curve;
 pub(crate) mod features;
 pub mod ga;
 pub mod gwo;
+pub mod motion_saliency;
 pub mod optimal;
-pub(crate) mod polish;
 pub mod pso;
 pub mod qpso;
 pub mod quaternion;
-pub(crate) mod random;
-pub(crate) mod refine;
-pub mod saliency;
-pub mod salient;
+pub mod salient_poses;
 pub mod search;
 mod selector;
 pub mod simplify;
-pub mod tolerance;
 pub mod uniform;
 
+pub(crate) use crate::solve::trivial_keys;
 pub use selector::{Problem, Selection, Selector, resolve_count};
-pub(crate) use selector::{count_params, lock_in, trivial_keys, with_ends};
+pub(crate) use selector::{count_params, lock_in, with_ends};
 
 use crate::error::{Error, Result};
 use cluster::Cluster;
@@ -42,12 +39,12 @@ use decimate::Decimate;
 use distance_curve::DistanceCurve;
 use ga::Ga;
 use gwo::{Gwo, Variant};
+use motion_saliency::Saliency;
 use optimal::Optimal;
 use pso::Pso;
 use qpso::Qpso;
 use quaternion::Quaternion;
-use saliency::Saliency;
-use salient::Salient;
+use salient_poses::Salient;
 use search::SearchSettings;
 use simplify::Simplify;
 use uniform::Uniform;

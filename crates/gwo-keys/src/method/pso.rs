@@ -11,11 +11,11 @@
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::random::Uniforms;
 use super::search::{SearchSettings, Step, drive, key_bits};
 use super::{Problem, Selection, Selector, lock_in, trivial_keys};
+use crate::cost::objective::Objective;
 use crate::error::{Error, Result};
-use crate::objective::Objective;
+use crate::random::Uniforms;
 
 /// The coefficients of the velocity update.
 #[derive(Debug, Clone, PartialEq)]

@@ -21,11 +21,11 @@
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::random::Uniforms;
 use super::search::{SearchSettings, Step, drive, key_bits};
 use super::{Problem, Selection, Selector, lock_in, trivial_keys};
+use crate::cost::objective::Objective;
 use crate::error::{Error, Result};
-use crate::objective::Objective;
+use crate::random::Uniforms;
 
 /// The contraction-expansion schedule.
 #[derive(Debug, Clone, PartialEq)]
@@ -270,7 +270,7 @@ impl Selector for Qpso {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::Motion;
+    use crate::clip::motion::Motion;
 
     #[test]
     fn the_swarm_spends_the_budget_gwo_spends() {

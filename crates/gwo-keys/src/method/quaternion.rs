@@ -13,9 +13,9 @@ use glam::DQuat;
 use serde_json::{Map, Value};
 
 use super::{Problem, Selection, Selector, count_params, resolve_count, trivial_keys};
+use crate::clip::motion::Motion;
+use crate::clip::skeleton::{Channel, Skeleton};
 use crate::error::{Error, Result};
-use crate::motion::Motion;
-use crate::skeleton::{Channel, Skeleton};
 
 /// Threshold walk on quaternion pose distance.
 #[derive(Debug, Clone, PartialEq)]

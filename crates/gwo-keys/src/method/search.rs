@@ -11,9 +11,10 @@ use std::fmt;
 
 use serde_json::{Map, Value, json};
 
-use super::{Selection, refine};
+use super::Selection;
+use crate::cost::objective::Objective;
 use crate::error::{Error, Result};
-use crate::objective::Objective;
+use crate::solve::refine;
 
 /// Density of keys in the initial population.
 #[derive(Debug, Clone, Copy, PartialEq)]

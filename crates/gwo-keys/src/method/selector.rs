@@ -4,11 +4,11 @@
 
 use serde_json::{Map, Value, json};
 
-use super::optimal;
+use crate::clip::motion::Motion;
+use crate::clip::skeleton::Skeleton;
+use crate::cost::objective::Objective;
 use crate::error::{Error, Result};
-use crate::motion::Motion;
-use crate::objective::Objective;
-use crate::skeleton::Skeleton;
+use crate::solve::optimal;
 
 /// Everything a method may look at.
 #[derive(Debug, Clone, Copy)]
@@ -94,16 +94,6 @@ pub trait Selector: Sync {
 
     /// Chooses keys for `problem`.
     fn select(&self, problem: &Problem<'_>) -> Result<Selection>;
-}
-
-/// The trivial answers every method shares: N = 1 gives [0], N = 2 gives [0, 1].
-pub(crate) fn trivial_keys(frames: usize) -> Option<Vec<usize>> {
-    match frames {
-        0 => Some(Vec::new()),
-        1 => Some(vec![0]),
-        2 => Some(vec![0, 1]),
-        _ => None,
-    }
 }
 
 /// The key count a count-driven method uses: `count` when given (checked

@@ -13,8 +13,8 @@ use std::collections::BinaryHeap;
 use serde_json::{Map, Value};
 
 use super::{Problem, Selection, Selector, count_params, resolve_count, trivial_keys};
+use crate::clip::motion::Motion;
 use crate::error::Result;
-use crate::motion::Motion;
 
 /// Best-first Ramer-Douglas-Peucker.
 #[derive(Debug, Clone, PartialEq)]

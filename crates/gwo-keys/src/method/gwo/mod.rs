@@ -18,11 +18,11 @@ mod update;
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 
-use super::random::Uniforms;
 use super::search::{SearchSettings, Step, drive};
 use super::{Problem, Selection, Selector, lock_in, trivial_keys};
+use crate::cost::objective::Objective;
 use crate::error::Result;
-use crate::objective::Objective;
+use crate::random::Uniforms;
 
 /// Which binary form of the position update to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -264,8 +264,8 @@ impl Leaders {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::clip::motion::Motion;
     use crate::method::search::Refine;
-    use crate::motion::Motion;
 
     fn wavy(frames: usize) -> Motion {
         let values = (0..frames * 3)

@@ -15,7 +15,7 @@
 //! frame lists; the first and last frame are always set.
 
 use super::Variant;
-use crate::method::random::Uniforms;
+use crate::random::Uniforms;
 
 /// The transfer function of both variants.
 #[inline]
