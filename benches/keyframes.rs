@@ -10,12 +10,13 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gwo_keys::clip::motion::Motion;
-use gwo_keys::cost::interpolate::Interpolation;
-use gwo_keys::cost::objective::{Metric, Objective};
+use gwo_keys::cost::objective::Objective;
 use gwo_keys::method::gwo::{Gwo, GwoState};
 use gwo_keys::method::search::Step;
 use gwo_keys::solve::optimal;
 use gwo_keys::solve::tolerance::fewest_keys_within;
+use gwo_keys::vocabulary::Interpolation;
+use gwo_keys::vocabulary::Metric;
 
 /// The dance clip (1124 x 96) or a synthetic stand-in of that size.
 fn dance() -> Motion {

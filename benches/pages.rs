@@ -9,7 +9,8 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use gwo_keys::export::view::{Assets, page, thumbnail};
 use gwo_keys::method::MethodKind;
-use gwo_keys::pipeline::extract::{ExtractConfig, extract};
+use gwo_keys::pipeline::ExtractConfig;
+use gwo_keys::report::extract;
 
 fn benches(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));

@@ -14,9 +14,11 @@ use gwo_keys::cost::objective::Objective;
 use gwo_keys::io::bvh;
 use gwo_keys::method::search::SearchSettings;
 use gwo_keys::method::{MethodKind, MethodSettings};
-use gwo_keys::pipeline::extract::{ExtractConfig, Target, extract};
+use gwo_keys::pipeline::ExtractConfig;
+use gwo_keys::report::extract;
 use gwo_keys::solve::optimal;
 use gwo_keys::solve::tolerance::fewest_keys_within;
+use gwo_keys::vocabulary::Target;
 use proptest::prelude::*;
 
 /// The exact optimum's report (channel metric), with continuous or raw angles.
@@ -332,14 +334,15 @@ fn the_knee_does_not_move_with_the_largest_count_asked_for() {
 fn elapsed_time_counts_the_search_objective_build() {
     let clip = bvh::load(&fixture("wave.bvh")).unwrap();
     let config = ExtractConfig {
-        metric: gwo_keys::cost::objective::Metric::Positions,
+        metric: gwo_keys::vocabulary::Metric::Positions,
         ..ExtractConfig::new(MethodKind::Gwo)
     };
     let plan = gwo_keys::pipeline::plan::Plan::resolve(&clip, &config).unwrap();
-    let outcome = gwo_keys::pipeline::extract::run(&plan).unwrap();
+    let outcome = gwo_keys::pipeline::select::select(&plan).unwrap();
     assert!(plan.build_ms > 0.0);
     assert!(outcome.elapsed_ms >= plan.build_ms);
-    let report = gwo_keys::report::Report::assemble(&plan, &outcome);
+    let report =
+        gwo_keys::report::Report::new(&gwo_keys::pipeline::measure::measure(&plan, &outcome));
     assert!(report.elapsed_ms.unwrap() >= plan.build_ms - 1e-3);
 }
 
@@ -485,8 +488,8 @@ fn degenerate_clips_and_static_positions_answer_at_once() {
         &still.motion,
         &still.skeleton,
         0.3,
-        gwo_keys::cost::objective::Metric::Positions,
-        gwo_keys::cost::interpolate::Interpolation::Slerp,
+        gwo_keys::vocabulary::Metric::Positions,
+        gwo_keys::vocabulary::Interpolation::Slerp,
         None,
     );
     let n = still.motion.frames();
@@ -555,7 +558,7 @@ fn positions_tolerance_is_the_naive_fewest() {
             }
         }
         let mut config = ExtractConfig::new(MethodKind::Optimal);
-        config.metric = gwo_keys::cost::objective::Metric::Positions;
+        config.metric = gwo_keys::vocabulary::Metric::Positions;
         config.prepare.raw_angles = true;
         config.prepare.keep_tpose = true;
         config.target = Target::Tolerance(gwo_keys::clip::units::Length::File(tolerance));

@@ -188,7 +188,8 @@ fn keys_at_the_same_phases_have_no_spread_and_every_method_matches_the_naive_mea
         keys.sort_unstable();
         file.methods[0].runs[0].keyframes = keys;
     }
-    let measured = consistency::measure(&clips, &comparison, &Preparation::default()).unwrap();
+    let measured =
+        consistency::across_cycles(&clips, &comparison, &Preparation::default()).unwrap();
     assert!(measured.clips.iter().all(|g| g.no_gait.is_none()));
     assert_eq!(
         measured.clips.iter().map(|g| g.strikes).collect::<Vec<_>>(),

@@ -7,12 +7,13 @@ mod common;
 
 use gwo_keys::clip::Clip;
 use gwo_keys::clip::euler::continuous_clip;
-use gwo_keys::cost::interpolate::Interpolation;
-use gwo_keys::cost::objective::Metric;
 use gwo_keys::io::bvh;
 use gwo_keys::method::MethodKind;
-use gwo_keys::pipeline::extract::{ExtractConfig, extract};
+use gwo_keys::pipeline::ExtractConfig;
 use gwo_keys::report::Report;
+use gwo_keys::report::extract;
+use gwo_keys::vocabulary::Interpolation;
+use gwo_keys::vocabulary::Metric;
 
 /// Frame `n` of channel `c` rebuilt from `keys` by the textbook Catmull-Rom:
 /// Hermite basis, slopes from the neighbouring keys' chord (one-sided at the ends).

@@ -341,7 +341,7 @@ fn blender_imports_the_keys_at_the_clips_poses() {
             &angles.motion,
             &angles.skeleton,
             &stored.spanning(),
-            gwo_keys::cost::interpolate::Interpolation::Slerp,
+            gwo_keys::vocabulary::Interpolation::Slerp,
         );
         let rebuilt = fk(&angles.skeleton, &slerp, e.metres_per_unit);
         let positions = theirs["positions"].as_array().unwrap();

@@ -8,8 +8,9 @@ use common::{VALID_FIXTURES, fixture, naive_pose, shared_mocap};
 use gwo_keys::clip::Clip;
 use gwo_keys::clip::kinematics::{bones, pose};
 use gwo_keys::clip::skeleton::Channel;
-use gwo_keys::cost::interpolate::{Interpolation, position_error, reconstruct_with};
+use gwo_keys::cost::interpolate::{position_error, reconstruct_with};
 use gwo_keys::io::bvh;
+use gwo_keys::vocabulary::Interpolation;
 
 fn assert_fk_matches_naive(clip: &Clip, frames: impl Iterator<Item = usize>) {
     for f in frames {
@@ -148,10 +149,11 @@ fn real_clips_fk_bones_round_trip() {
 
 mod positions_metric {
     use super::*;
-    use gwo_keys::cost::objective::{Metric, Objective};
+    use gwo_keys::cost::objective::Objective;
     use gwo_keys::method::gwo::Gwo;
     use gwo_keys::method::{Problem, Selector};
     use gwo_keys::solve::optimal;
+    use gwo_keys::vocabulary::Metric;
 
     /// Naive positions E of `keys`: rebuild every frame, then FK with rotation matrices.
     fn naive_positions_error(clip: &Clip, keys: &[usize], interp: Interpolation) -> f64 {
@@ -305,8 +307,9 @@ mod positions_consistency {
     use super::*;
     use gwo_keys::clip::motion::Motion;
     use gwo_keys::clip::skeleton::{Joint, Skeleton};
-    use gwo_keys::cost::objective::{Metric, Objective};
-    use gwo_keys::report::measure;
+    use gwo_keys::cost::objective::Objective;
+    use gwo_keys::pipeline::measure::measure_keys as measure;
+    use gwo_keys::vocabulary::Metric;
 
     /// A root and a one-axis "knee" swinging across 180 degrees.
     fn knee() -> Clip {
@@ -410,7 +413,7 @@ fn repeated_rotation_axes_compose_in_order() {
         &clip.motion,
         &clip.skeleton,
         0.3,
-        gwo_keys::cost::objective::Metric::Positions,
+        gwo_keys::vocabulary::Metric::Positions,
         Interpolation::Linear,
         None,
     );

@@ -287,3 +287,63 @@ fn the_library_has_no_import_circle() {
             .collect::<Vec<_>>()
     );
 }
+
+/// The library's layers, lowest first: a file's layer is its top folder (or,
+/// for a file at the top, the file itself). CONTRIBUTING and lib.rs list
+/// them in this order.
+const LAYERS: [&[&str]; 11] = [
+    &["error.rs", "cpu.rs", "random.rs"],
+    &["clip"],
+    &["vocabulary.rs"],
+    &["io"],
+    &["cost"],
+    &["solve"],
+    &["method"],
+    &["pipeline"],
+    &["report"],
+    &["study"],
+    &["export", "batch"],
+];
+
+/// The layer of a library file, by [`LAYERS`].
+fn layer_of(file: &Path) -> Option<usize> {
+    let top = file
+        .components()
+        .find_map(|c| c.as_os_str().to_str().filter(|s| *s != "."))?;
+    LAYERS.iter().position(|layer| layer.contains(&top))
+}
+
+/// Imports flow down the layers: at most two run back up (issue 26, item 3),
+/// and every file is on a layer.
+#[test]
+fn the_library_layers_only_import_downward() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let graph = import_graph(&root.join("crates/gwo-keys/src"));
+    let mut up = Vec::new();
+    for (file, edges) in &graph {
+        if file.ends_with("lib.rs") {
+            continue;
+        }
+        let here = layer_of(file).unwrap_or_else(|| panic!("{} is on no layer", file.display()));
+        for target in edges {
+            let there =
+                layer_of(target).unwrap_or_else(|| panic!("{} is on no layer", target.display()));
+            if there > here {
+                up.push(format!("{} -> {}", file.display(), target.display()));
+            }
+        }
+    }
+    eprintln!("{} imports run back up a layer: {up:?}", up.len());
+    assert!(up.len() <= 2, "imports running back up a layer: {up:#?}");
+    // The export and batch layers sit side by side only as far as batch uses export.
+    let sideways: Vec<String> = graph
+        .iter()
+        .filter(|(f, _)| f.starts_with("./export") || f.starts_with("export"))
+        .flat_map(|(f, e)| {
+            e.iter()
+                .filter(|t| t.starts_with("./batch") || t.starts_with("batch"))
+                .map(move |t| format!("{} -> {}", f.display(), t.display()))
+        })
+        .collect();
+    assert!(sideways.is_empty(), "export imports batch: {sideways:?}");
+}

@@ -12,7 +12,8 @@ use gwo_keys::method::MethodKind;
 use gwo_keys::method::gwo::{Gwo, Variant};
 use gwo_keys::method::search::{InitDensity, Refine, SearchSettings};
 use gwo_keys::method::{Problem, Selector};
-use gwo_keys::pipeline::extract::{ExtractConfig, extract};
+use gwo_keys::pipeline::ExtractConfig;
+use gwo_keys::report::extract;
 use gwo_keys::solve::optimal;
 use proptest::prelude::*;
 

@@ -13,12 +13,14 @@ use gwo_keys::clip::Clip;
 use gwo_keys::clip::euler::continuous_clip;
 use gwo_keys::clip::kinematics;
 use gwo_keys::clip::motion::Motion;
-use gwo_keys::cost::interpolate::Interpolation;
-use gwo_keys::cost::objective::Metric;
 use gwo_keys::io::bvh;
 use gwo_keys::method::MethodKind;
-use gwo_keys::pipeline::extract::{ExtractConfig, Target, extract};
+use gwo_keys::pipeline::ExtractConfig;
 use gwo_keys::report::Report;
+use gwo_keys::report::extract;
+use gwo_keys::vocabulary::Interpolation;
+use gwo_keys::vocabulary::Metric;
+use gwo_keys::vocabulary::Target;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gwo-keys"))
@@ -37,7 +39,7 @@ fn succeed(command: &mut Command) -> Vec<u8> {
 
 fn config(metric: Metric, target: Target) -> ExtractConfig {
     let mut c = ExtractConfig::new(MethodKind::Gwo);
-    c.per_channel = true;
+    c.storage = gwo_keys::vocabulary::Storage::PerChannel;
     c.metric = metric;
     c.target = target;
     c

@@ -198,8 +198,8 @@ fn default_gwo_is_within_bounds_of_the_optimum_on_every_clip() {
 
 #[test]
 fn unlimited_positions_optimum_is_not_beaten_by_the_banded_solver() {
-    use gwo_keys::cost::interpolate::Interpolation;
-    use gwo_keys::cost::objective::Metric;
+    use gwo_keys::vocabulary::Interpolation;
+    use gwo_keys::vocabulary::Metric;
     let Some(dir) = shared_mocap("unlimited_positions_optimum_is_not_beaten_by_the_banded_solver")
     else {
         return;
@@ -343,7 +343,8 @@ fn default_against_exact(
     names: &[String],
 ) -> Vec<(String, usize, f64, f64, f64)> {
     use gwo_keys::method::MethodKind;
-    use gwo_keys::pipeline::extract::{ExtractConfig, extract};
+    use gwo_keys::pipeline::ExtractConfig;
+    use gwo_keys::report::extract;
     names
         .iter()
         .map(|name| {

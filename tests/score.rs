@@ -133,3 +133,48 @@ fn score_fails_with_one_line_when_a_threshold_is_exceeded() {
     let v: Value = serde_json::from_slice(&over.stdout).unwrap();
     assert_eq!(v["position_rmse"], report["position_rmse"]);
 }
+
+/// Every report carries its schema version after `version`; stored keys of a newer
+/// schema are refused in one line naming the file, and a report of the
+/// version before the field (none) still scores.
+#[test]
+fn reports_carry_their_schema_and_a_newer_one_is_refused() {
+    let clip = fixture("wave.bvh");
+    let dir = tempfile::tempdir().unwrap();
+    let out = gwo_keys()
+        .args(["extract", clip.to_str().unwrap(), "--stable"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.starts_with("{\"file\":"), "{text}");
+    assert!(
+        text.contains("\"version\":\"0.1.0\",\"schema\":1}"),
+        "{text}"
+    );
+    let mut report: Value = serde_json::from_str(&text).unwrap();
+    let score = |report: &Value| {
+        let keys = dir.path().join("keys.json");
+        std::fs::write(&keys, report.to_string()).unwrap();
+        gwo_keys()
+            .args(["score", clip.to_str().unwrap(), "--keys"])
+            .arg(&keys)
+            .output()
+            .unwrap()
+    };
+    report["schema"] = Value::from(2);
+    let refused = score(&report);
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8(refused.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("keys.json") && err.contains("schema 2: written by a newer gwo-keys"),
+        "{err}"
+    );
+    report.as_object_mut().unwrap().remove("schema");
+    let scored = score(&report);
+    assert!(scored.status.success(), "{scored:?}");
+    let scored: Value = serde_json::from_slice(&scored.stdout).unwrap();
+    assert_eq!(scored["schema"], 1);
+    assert_eq!(scored["keyframes"], report["keyframes"]);
+}

@@ -5,11 +5,13 @@
 #![no_main]
 
 use gwo_keys::clip::prepare::Preparation;
-use gwo_keys::cost::interpolate::Interpolation;
-use gwo_keys::cost::objective::Metric;
 use gwo_keys::method::search::SearchSettings;
 use gwo_keys::method::{MethodKind, MethodSettings};
-use gwo_keys::pipeline::extract::{ExtractConfig, Target, extract};
+use gwo_keys::pipeline::ExtractConfig;
+use gwo_keys::report::extract;
+use gwo_keys::vocabulary::Interpolation;
+use gwo_keys::vocabulary::Metric;
+use gwo_keys::vocabulary::Target;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -7,13 +7,13 @@
 use std::path::Path;
 
 use gwo_keys::clip::units::{UnitChoice, Units};
-use gwo_keys::cost::interpolate::Interpolation;
-use gwo_keys::cost::objective::Metric;
 use gwo_keys::cost::per_channel::rebuild_stored;
 use gwo_keys::export::plot::{Sheet, View};
 use gwo_keys::method::MethodKind;
-use gwo_keys::pipeline::extract::ExtractConfig;
+use gwo_keys::pipeline::ExtractConfig;
 use gwo_keys::report::stored::StoredKeys;
+use gwo_keys::vocabulary::Interpolation;
+use gwo_keys::vocabulary::Metric;
 use libfuzzer_sys::fuzz_target;
 
 /// Small fixtures of every shape the readers meet: one frame, two, six

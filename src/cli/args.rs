@@ -7,14 +7,14 @@ use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use gwo_keys::Result;
 use gwo_keys::clip::prepare::Preparation;
 use gwo_keys::clip::units::{Unit, UnitChoice};
-use gwo_keys::cost::interpolate::Interpolation;
-use gwo_keys::cost::objective::Metric;
 use gwo_keys::export::plot::View;
 use gwo_keys::method::ga::{Crossover, Operators};
 use gwo_keys::method::gwo::Variant;
 use gwo_keys::method::pso::Coefficients;
 use gwo_keys::method::search::{InitDensity, Refine, SearchSettings};
 use gwo_keys::method::{MethodKind, MethodSettings};
+use gwo_keys::vocabulary::Interpolation;
+use gwo_keys::vocabulary::Metric;
 
 /// A library enum offered as a command-line choice.
 pub(crate) trait Choice: Copy + Send + Sync + 'static {

@@ -7,12 +7,12 @@ use clap::{Args, ValueEnum};
 use super::args::{ClipArgs, SearchArgs};
 use super::{check_paths, svg_path};
 use gwo_keys::clip::Clip;
-use gwo_keys::cost::objective::Metric;
 use gwo_keys::io::bvh;
 use gwo_keys::io::output::Staged;
 use gwo_keys::method::MethodKind;
 use gwo_keys::study::compare::{self, CompareConfig};
 use gwo_keys::study::{consistency, speed, table};
+use gwo_keys::vocabulary::Metric;
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -137,7 +137,11 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
         comparison.leave_out_timings();
     }
     if args.consistency {
-        comparison.consistency = Some(consistency::measure(&clips, &comparison, &config.prepare)?);
+        comparison.consistency = Some(consistency::across_cycles(
+            &clips,
+            &comparison,
+            &config.prepare,
+        )?);
     }
     let mut plot = None;
     if let Some(path) = &args.plot {

@@ -10,10 +10,10 @@ use serde::Serialize;
 use super::args::choice;
 use super::{check_paths, clip_and_keys, json_line};
 use gwo_keys::clip::units::{UnitChoice, Units};
-use gwo_keys::cost::interpolate::Interpolation;
 use gwo_keys::export::gltf::{self, Format};
 use gwo_keys::io::bvh;
 use gwo_keys::report::stored::StoredKeys;
+use gwo_keys::vocabulary::Interpolation;
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]

@@ -11,7 +11,9 @@ use gwo_keys::clip::motion::Motion;
 use gwo_keys::export::plot::View;
 use gwo_keys::io::bvh;
 use gwo_keys::io::output::Staged;
-use gwo_keys::pipeline::extract::{ExtractConfig, extract};
+use gwo_keys::pipeline::ExtractConfig;
+use gwo_keys::pipeline::measure::Extraction;
+use gwo_keys::report::Report;
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
@@ -124,8 +126,8 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
         ],
     )?;
     let clip = bvh::load(input)?;
-    let mut report = extract(&clip, &config)?;
-    let keys = report.key_indices();
+    let extraction = gwo_keys::pipeline::run(&clip, &config)?;
+    let keys = extraction.key_indices();
     // Every output is staged and only renamed into place once all are ready.
     let mut staged = Staged::new();
     // The angles the report measured, for the extra outputs only: the plain
@@ -146,11 +148,13 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
         let text = bvh::to_bvh_string(&clip.skeleton, &poses, clip.frame_time);
         staged.add(Some(path), text.into_bytes())?;
     }
+    let mut gltf = None;
     if let Some(path) = &args.gltf {
-        let (written, bytes) = gltf_of(&angles, &report, path)?;
+        let (written, bytes) = gltf_of(&angles, &extraction, path)?;
         staged.add(Some(path), bytes)?;
-        report.gltf = Some(written);
+        gltf = Some(written);
     }
+    let report = Report::new(&extraction).with_gltf(gltf);
     staged.add(args.output.as_deref(), json_line(&report).into_bytes())?;
     staged.commit().map(|()| 0)
 }
@@ -159,22 +163,26 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
 /// container), scaled as the report's unit says, and what the report says of it.
 fn gltf_of(
     angles: &gwo_keys::clip::Clip,
-    report: &gwo_keys::report::Report,
+    extraction: &Extraction,
     path: &std::path::Path,
 ) -> Result<(gwo_keys::export::gltf::Written, Vec<u8>)> {
-    let keys = report.key_indices();
-    let interp = gwo_keys::cost::interpolate::Interpolation::from_name(&report.interp);
-    let (played, frames) =
-        gwo_keys::export::gltf::playback(angles, &keys, report.channel_keys.as_ref(), interp);
-    let doc = gwo_keys::export::gltf::build(&played, &frames, report.metres_per_unit)?;
+    let keys = extraction.key_indices();
+    let (played, frames) = gwo_keys::export::gltf::playback(
+        angles,
+        &keys,
+        extraction.channel_keys.as_ref(),
+        extraction.interp,
+    );
+    let metres_per_unit = extraction.units.metres_per_unit();
+    let doc = gwo_keys::export::gltf::build(&played, &frames, metres_per_unit)?;
     let bytes =
         gwo_keys::export::gltf::encode(&doc, gwo_keys::export::gltf::Format::of(path, "--gltf")?);
     let written = gwo_keys::export::gltf::Written {
         path: path.display().to_string(),
         bytes: bytes.len() as u64,
         frames: frames.len(),
-        units: report.units.clone(),
-        metres_per_unit: report.metres_per_unit,
+        units: extraction.units.unit.name().to_string(),
+        metres_per_unit,
         resampled: frames != keys,
     };
     Ok((written, bytes))

@@ -9,10 +9,10 @@ use super::{check_paths, emit, svg_path};
 use gwo_keys::Result;
 use gwo_keys::clip::Clip;
 use gwo_keys::clip::units::{UnitChoice, Units};
-use gwo_keys::cost::interpolate::Interpolation;
 use gwo_keys::export::plot::{Sheet, View};
 use gwo_keys::io::bvh;
 use gwo_keys::report::stored::StoredKeys;
+use gwo_keys::vocabulary::Interpolation;
 
 #[derive(Debug, Args)]
 pub(crate) struct PlotArgs {

@@ -7,10 +7,10 @@ use clap::Args;
 use super::args::choice;
 use super::{check_paths, emit};
 use gwo_keys::Result;
-use gwo_keys::cost::interpolate::Interpolation;
 use gwo_keys::cost::per_channel::rebuild_stored;
 use gwo_keys::io::bvh;
 use gwo_keys::report::stored::StoredKeys;
+use gwo_keys::vocabulary::Interpolation;
 
 #[derive(Debug, Args)]
 pub(crate) struct ReconstructArgs {

@@ -8,13 +8,13 @@ use clap::Args;
 use super::args::ClipArgs;
 use super::{EXIT_OVER_THRESHOLD, check_paths, emit, json_line};
 use gwo_keys::clip::units::Length;
-use gwo_keys::cost::interpolate::Interpolation;
-use gwo_keys::cost::objective::Metric;
 use gwo_keys::io::bvh;
 use gwo_keys::method::MethodKind;
-use gwo_keys::pipeline::extract::ExtractConfig;
+use gwo_keys::pipeline::ExtractConfig;
 use gwo_keys::report::score::{Thresholds, score};
 use gwo_keys::report::stored::StoredKeys;
+use gwo_keys::vocabulary::Interpolation;
+use gwo_keys::vocabulary::Metric;
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]

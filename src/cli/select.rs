@@ -7,9 +7,10 @@ use clap::Args;
 use super::args::{ClipArgs, SearchArgs, choice};
 use gwo_keys::clip::prepare;
 use gwo_keys::clip::units::Length;
-use gwo_keys::cost::objective::Metric;
 use gwo_keys::method::MethodKind;
-use gwo_keys::pipeline::extract::{ExtractConfig, Target};
+use gwo_keys::pipeline::ExtractConfig;
+use gwo_keys::vocabulary::Metric;
+use gwo_keys::vocabulary::{Storage, Target};
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
@@ -127,7 +128,11 @@ impl SelectArgs {
             levels: self.levels,
             stable: self.stable,
             units: self.clip.units,
-            per_channel: self.per_channel,
+            storage: if self.per_channel {
+                Storage::PerChannel
+            } else {
+                Storage::Poses
+            },
         };
         config.validate()?;
         Ok(config)

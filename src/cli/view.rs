@@ -10,7 +10,7 @@ use super::select::SelectArgs;
 use super::{check_paths, clip_and_keys, emit};
 use gwo_keys::export::view::{Assets, page};
 use gwo_keys::io::bvh;
-use gwo_keys::pipeline::extract::extract;
+use gwo_keys::report::extract;
 use gwo_keys::report::score::score;
 use gwo_keys::report::stored::StoredKeys;
 use gwo_keys::{Error, Result};

@@ -200,7 +200,7 @@ fn one(site: &Path, line: &str, inputs: &Lookup) -> Result<Either> {
         &Assets::Shared(format!("{up}assets/gwo-viewer.js")),
     )?;
     write_in_place(&page_path, text.as_bytes())?;
-    let angles = if report.angles == "raw" {
+    let angles = if report.raw_angles() {
         std::borrow::Cow::Borrowed(&clip)
     } else {
         crate::clip::euler::continuous_clip(&clip)

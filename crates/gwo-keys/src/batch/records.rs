@@ -8,7 +8,7 @@ use super::inputs::Input;
 use crate::error::{Error, Result};
 use crate::io::bvh;
 use crate::pipeline::config::ExtractConfig;
-use crate::pipeline::extract::extract;
+use crate::report::extract;
 
 /// The outcome of one clip.
 #[derive(Debug, Clone, PartialEq)]

@@ -14,7 +14,7 @@
 //! around it and one on each side). The error is still a sum over segments,
 //! but each segment's cost depends on its neighbours, so the shortest path
 //! that is exact for straight lines does not carry over. The
-//! search runs on the straight-line objective. Then [`polish`] moves,
+//! search runs on the straight-line objective. Then [`crate::solve::cubic::polish`] moves,
 //! removes and inserts keys on the true cubic cost, each move measured
 //! exactly over the segments it touches.
 

@@ -17,8 +17,7 @@ use glam::{DQuat, EulerRot};
 use crate::clip::kinematics::{self, Pose};
 use crate::clip::motion::Motion;
 use crate::clip::skeleton::{Channel, Skeleton};
-
-pub use crate::vocabulary::Interpolation;
+use crate::vocabulary::{Interpolation, Metric};
 
 /// Whether slerp applies to a joint: its rotation channels name all three
 /// axes once. Other joints are interpolated linearly by both routes.
@@ -121,6 +120,33 @@ pub struct PositionError {
     pub max_frame: usize,
     /// Point (joint or End Site) of the largest displacement.
     pub max_point: String,
+}
+
+/// The largest single-frame error of `rebuilt` against `motion`: the largest
+/// joint displacement, or the channel error vector's length.
+pub fn largest_frame_error(
+    motion: &Motion,
+    rebuilt: &Motion,
+    skeleton: &Skeleton,
+    metric: Metric,
+) -> (f64, usize) {
+    if metric == Metric::Positions {
+        let e = position_error(motion, rebuilt, skeleton);
+        return (e.max, e.max_frame);
+    }
+    let mut best = (0.0, 0);
+    for (n, (a, b)) in motion.rows().zip(rebuilt.rows()).enumerate() {
+        let e = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt();
+        if e > best.0 {
+            best = (e, n);
+        }
+    }
+    best
 }
 
 /// Compares the world positions of every joint and End Site, frame by frame.

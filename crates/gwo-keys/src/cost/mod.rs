@@ -20,6 +20,7 @@ pub mod segment;
 use std::sync::Arc;
 
 use crate::error::{Error, Result};
+use crate::vocabulary::Metric;
 use locks::Locks;
 use positions::{Carry, ChordCosts, PositionCosts};
 use segment::{SegmentCosts, coarse_to_fine};
@@ -35,13 +36,13 @@ pub const UNBOUNDED_ON_DEMAND_LIMIT: usize = 5_000;
 /// frames), with the segments that jump a locked frame forbidden.
 #[derive(Debug, Clone)]
 pub struct Costs {
-    measure: Measure,
+    backend: Backend,
     locks: Option<Arc<Locks>>,
 }
 
 /// The segment cost tables of one metric.
 #[derive(Debug, Clone)]
-pub enum Measure {
+pub enum Backend {
     /// Squared channel-space interpolation error (the paper's E).
     Channels(SegmentCosts),
     /// Squared joint-position error after forward kinematics.
@@ -53,28 +54,28 @@ pub enum Measure {
 
 /// Per-thread scratch space for [`Costs::bounded_cost`] and [`Costs::cost_within`].
 #[derive(Debug, Default)]
-pub struct Work {
+pub struct Scratch {
     positions: Option<positions::Workspace>,
 }
 
 impl Costs {
-    /// Costs of `measure`, no frame locked.
-    pub fn new(measure: Measure) -> Self {
+    /// Costs of `backend`, no frame locked.
+    pub fn new(backend: Backend) -> Self {
         Costs {
-            measure,
+            backend,
             locks: None,
         }
     }
 
     /// These costs with segments longer than `gap` frames forbidden too.
     pub fn with_max_gap(mut self, gap: usize) -> Self {
-        self.measure = match self.measure {
-            Measure::Channels(c) => {
+        self.backend = match self.backend {
+            Backend::Channels(c) => {
                 let limit = c.max_gap().min(gap);
-                Measure::Channels(c.with_max_gap(limit))
+                Backend::Channels(c.with_max_gap(limit))
             }
-            Measure::Positions(p) => Measure::Positions(p.with_limit(gap)),
-            Measure::Chord(c) => Measure::Chord(c.with_limit(gap)),
+            Backend::Positions(p) => Backend::Positions(p.with_limit(gap)),
+            Backend::Chord(c) => Backend::Chord(c.with_limit(gap)),
         };
         self
     }
@@ -92,10 +93,10 @@ impl Costs {
         if self.forbids(i, j) {
             return f64::INFINITY;
         }
-        match &self.measure {
-            Measure::Channels(c) => c.cost(i, j),
-            Measure::Positions(p) => p.cost(i, j),
-            Measure::Chord(c) => c.cost(i, j),
+        match &self.backend {
+            Backend::Channels(c) => c.cost(i, j),
+            Backend::Positions(p) => p.cost(i, j),
+            Backend::Chord(c) => c.cost(i, j),
         }
     }
 
@@ -108,7 +109,7 @@ impl Costs {
     /// The cost of i..j when it is at most `bound`, else `None` (also for a
     /// forbidden segment); when `Some`, equal to [`Self::cost`]. Segments
     /// rebuilt frame by frame stop as soon as they are certainly over the bound.
-    pub fn bounded_cost(&self, i: usize, j: usize, bound: f64, work: &mut Work) -> Option<f64> {
+    pub fn bounded_cost(&self, i: usize, j: usize, bound: f64, work: &mut Scratch) -> Option<f64> {
         self.bounded_or_low(i, j, bound, false, work).ok()
     }
 
@@ -123,17 +124,17 @@ impl Costs {
         j: usize,
         bound: f64,
         low_checked: bool,
-        work: &mut Work,
+        work: &mut Scratch,
     ) -> std::result::Result<f64, f64> {
         if self.forbids(i, j) {
             return Err(f64::INFINITY);
         }
-        match &self.measure {
-            Measure::Channels(_) | Measure::Chord(_) => {
+        match &self.backend {
+            Backend::Channels(_) | Backend::Chord(_) => {
                 let cost = self.cost(i, j);
                 if cost <= bound { Ok(cost) } else { Err(cost) }
             }
-            Measure::Positions(p) => {
+            Backend::Positions(p) => {
                 let w = work.positions.get_or_insert_with(|| p.workspace());
                 p.bounded_or_low(i, j, bound, low_checked, w)
             }
@@ -145,23 +146,23 @@ impl Costs {
     /// ([`Self::carried`]); `None` where costs are lookups anyway or the
     /// bound cannot be carried.
     /// A bound `work` has just found is carried point by point where it can be.
-    pub fn carry(&self, i: usize, j: usize, low: f64, work: &Work) -> Option<Carry> {
-        match &self.measure {
-            Measure::Positions(p) => p.carry(i, j, low, work.positions.as_ref()),
-            Measure::Channels(_) | Measure::Chord(_) => None,
+    pub fn carry(&self, i: usize, j: usize, low: f64, work: &Scratch) -> Option<Carry> {
+        match &self.backend {
+            Backend::Positions(p) => p.carry(i, j, low, work.positions.as_ref()),
+            Backend::Channels(_) | Backend::Chord(_) => None,
         }
     }
 
     /// A lower bound on the cost of the carried segment's start to `j`
     /// (0 once the carried bound has worn off), exact as far as it is above
     /// `need`: one that cannot pass `need` may come back as 0.
-    pub fn carried(&self, carry: &Carry, j: usize, need: f64, work: &mut Work) -> f64 {
-        match &self.measure {
-            Measure::Positions(p) => {
+    pub fn carried(&self, carry: &Carry, j: usize, need: f64, work: &mut Scratch) -> f64 {
+        match &self.backend {
+            Backend::Positions(p) => {
                 let w = work.positions.get_or_insert_with(|| p.workspace());
                 p.carried(carry, j, need, w)
             }
-            Measure::Channels(_) | Measure::Chord(_) => 0.0,
+            Backend::Channels(_) | Backend::Chord(_) => 0.0,
         }
     }
 
@@ -169,13 +170,13 @@ impl Costs {
     /// itself where it is a lookup (channels, tabulated segments), infinite
     /// for a forbidden segment. Given `most`, the cost a caller can use, a
     /// bound above it found cheaply may come back instead.
-    pub fn lower_bound(&self, i: usize, j: usize, most: Option<f64>, work: &mut Work) -> f64 {
+    pub fn lower_bound(&self, i: usize, j: usize, most: Option<f64>, work: &mut Scratch) -> f64 {
         if self.forbids(i, j) {
             return f64::INFINITY;
         }
-        match &self.measure {
-            Measure::Channels(_) | Measure::Chord(_) => self.cost(i, j),
-            Measure::Positions(p) => {
+        match &self.backend {
+            Backend::Channels(_) | Backend::Chord(_) => self.cost(i, j),
+            Backend::Positions(p) => {
                 let w = work.positions.get_or_insert_with(|| p.workspace());
                 p.lower_bound(i, j, most, w)
             }
@@ -186,21 +187,27 @@ impl Costs {
     /// frames has a per-frame error (see [`Self::largest_frame_error`]) above
     /// `tolerance`, else `None`. Frames are checked coarse to fine, so a
     /// segment that fails usually fails after a frame or two.
-    pub fn cost_within(&self, i: usize, j: usize, tolerance: f64, work: &mut Work) -> Option<f64> {
+    pub fn cost_within(
+        &self,
+        i: usize,
+        j: usize,
+        tolerance: f64,
+        work: &mut Scratch,
+    ) -> Option<f64> {
         if j - i > self.max_gap() || self.forbids(i, j) {
             return None;
         }
-        match &self.measure {
-            Measure::Channels(c) => {
+        match &self.backend {
+            Backend::Channels(c) => {
                 let limit = tolerance * tolerance;
                 let within = coarse_to_fine(j - i).all(|k| c.frame_error(i, j, i + k) <= limit);
                 within.then(|| c.cost(i, j))
             }
-            Measure::Positions(p) => {
+            Backend::Positions(p) => {
                 let w = work.positions.get_or_insert_with(|| p.workspace());
                 p.cost_within(i, j, tolerance, w)
             }
-            Measure::Chord(c) => {
+            Backend::Chord(c) => {
                 let p = c.exact();
                 let w = work.positions.get_or_insert_with(|| p.workspace());
                 p.cost_within(i, j, tolerance, w)
@@ -213,20 +220,20 @@ impl Costs {
     /// positions metric the largest single joint displacement.
     pub fn largest_frame_error(&self, keys: &[usize]) -> (f64, usize) {
         let (mut largest, mut at) = (0.0f64, keys.first().copied().unwrap_or(0));
-        let mut work = self.work();
+        let mut work = self.scratch();
         for w in keys.windows(2) {
-            let (e, n) = match &self.measure {
-                Measure::Channels(c) => {
+            let (e, n) = match &self.backend {
+                Backend::Channels(c) => {
                     let (e, n) = (w[0] + 1..w[1])
                         .map(|n| (c.frame_error(w[0], w[1], n), n))
                         .fold((0.0f64, 0), |b, x| if x.0 > b.0 { x } else { b });
                     (e.sqrt(), n)
                 }
-                Measure::Positions(p) => {
+                Backend::Positions(p) => {
                     let ws = work.positions.get_or_insert_with(|| p.workspace());
                     p.largest_in(w[0], w[1], ws)
                 }
-                Measure::Chord(c) => {
+                Backend::Chord(c) => {
                     let p = c.exact();
                     let ws = work.positions.get_or_insert_with(|| p.workspace());
                     p.largest_in(w[0], w[1], ws)
@@ -242,10 +249,10 @@ impl Costs {
     /// Per-frame errors up to this are rounding, not error: 1e-10 of the
     /// largest (centred) channel value, or of the largest joint coordinate.
     pub fn noise_floor(&self) -> f64 {
-        match &self.measure {
-            Measure::Channels(c) => 1e-10 * (1.0 + c.largest_value()),
-            Measure::Positions(p) => p.noise(),
-            Measure::Chord(c) => c.exact().noise(),
+        match &self.backend {
+            Backend::Channels(c) => 1e-10 * (1.0 + c.largest_value()),
+            Backend::Positions(p) => p.noise(),
+            Backend::Chord(c) => c.exact().noise(),
         }
     }
 
@@ -274,23 +281,23 @@ impl Costs {
     /// Whether long segments are evaluated frame by frame when asked (so a
     /// solver should bound them, [`Self::bounded_cost`]) rather than looked up.
     pub fn evaluates_on_demand(&self) -> bool {
-        match &self.measure {
-            Measure::Channels(_) | Measure::Chord(_) => false,
-            Measure::Positions(p) => p.max_gap() == usize::MAX,
+        match &self.backend {
+            Backend::Channels(_) | Backend::Chord(_) => false,
+            Backend::Positions(p) => p.max_gap() == usize::MAX,
         }
     }
 
     /// Fresh scratch space for one thread.
-    pub fn work(&self) -> Work {
-        Work::default()
+    pub fn scratch(&self) -> Scratch {
+        Scratch::default()
     }
 
     /// The costs a heuristic searches: the chord surrogate of joint-position
     /// costs (same locks and gap limit), or `None` when these are cheap already.
     pub fn surrogate(&self) -> Option<Costs> {
-        match &self.measure {
-            Measure::Positions(p) => Some(Costs {
-                measure: Measure::Chord(p.chord()),
+        match &self.backend {
+            Backend::Positions(p) => Some(Costs {
+                backend: Backend::Chord(p.chord()),
                 locks: self.locks.clone(),
             }),
             _ => None,
@@ -298,8 +305,8 @@ impl Costs {
     }
 
     /// The metric's tables.
-    pub fn measure(&self) -> &Measure {
-        &self.measure
+    pub fn backend(&self) -> &Backend {
+        &self.backend
     }
 
     /// The locked frames, if any.
@@ -309,10 +316,10 @@ impl Costs {
 
     /// Number of frames N.
     pub fn frames(&self) -> usize {
-        match &self.measure {
-            Measure::Channels(c) => c.frames(),
-            Measure::Positions(p) => p.frames(),
-            Measure::Chord(c) => c.exact().frames(),
+        match &self.backend {
+            Backend::Channels(c) => c.frames(),
+            Backend::Positions(p) => p.frames(),
+            Backend::Chord(c) => c.exact().frames(),
         }
     }
 
@@ -323,18 +330,19 @@ impl Costs {
 
     /// Longest allowed segment (`usize::MAX`: no limit).
     pub fn max_gap(&self) -> usize {
-        match &self.measure {
-            Measure::Channels(c) => c.max_gap(),
-            Measure::Positions(p) => p.max_gap(),
-            Measure::Chord(c) => c.exact().max_gap(),
+        match &self.backend {
+            Backend::Channels(c) => c.max_gap(),
+            Backend::Positions(p) => p.max_gap(),
+            Backend::Chord(c) => c.exact().max_gap(),
         }
     }
 
-    /// The metric's name in reports.
-    pub fn metric(&self) -> &'static str {
-        match &self.measure {
-            Measure::Channels(_) => "channels",
-            Measure::Positions(_) | Measure::Chord(_) => "positions",
+    /// The error these costs measure (a surrogate measures as the costs it
+    /// stands in for).
+    pub fn metric(&self) -> Metric {
+        match &self.backend {
+            Backend::Channels(_) => Metric::Channels,
+            Backend::Positions(_) | Backend::Chord(_) => Metric::Positions,
         }
     }
 }

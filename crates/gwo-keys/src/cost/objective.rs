@@ -18,10 +18,8 @@ use crate::clip::skeleton::Skeleton;
 use crate::cost::locks::Locks;
 use crate::cost::positions::PositionCosts;
 use crate::cost::segment::SegmentCosts;
-use crate::cost::{Costs, Measure};
-use crate::vocabulary::Interpolation;
-
-pub use crate::vocabulary::Metric;
+use crate::cost::{Backend, Costs};
+use crate::vocabulary::{Interpolation, Metric};
 
 /// Emax below this fraction of the clip's variance is rounding noise: the
 /// clip is exactly two keys' worth of motion.
@@ -51,7 +49,7 @@ pub struct Objective {
 impl Objective {
     /// The paper's objective: channel error, no gap limit; `weight` is `l` in [0, 1].
     pub fn new(motion: &Motion, weight: f64) -> Self {
-        Objective::from_measure(Measure::Channels(SegmentCosts::new(motion)), weight)
+        Objective::from_backend(Backend::Channels(SegmentCosts::new(motion)), weight)
     }
 
     /// The objective for `metric` with segments of at most `max_gap` frames
@@ -65,24 +63,24 @@ impl Objective {
         interp: Interpolation,
         max_gap: Option<usize>,
     ) -> Self {
-        let measure = match metric {
+        let backend = match metric {
             Metric::Channels => {
                 let table = SegmentCosts::new(motion);
-                Measure::Channels(match max_gap {
+                Backend::Channels(match max_gap {
                     Some(g) => table.with_max_gap(g),
                     None => table,
                 })
             }
             Metric::Positions => {
-                Measure::Positions(PositionCosts::new(motion, skeleton, interp, max_gap))
+                Backend::Positions(PositionCosts::new(motion, skeleton, interp, max_gap))
             }
         };
-        Objective::from_measure(measure, weight)
+        Objective::from_backend(backend, weight)
     }
 
-    fn from_measure(measure: Measure, weight: f64) -> Self {
-        let (error_max, linear) = match &measure {
-            Measure::Channels(c) => {
+    fn from_backend(backend: Backend, weight: f64) -> Self {
+        let (error_max, linear) = match &backend {
+            Backend::Channels(c) => {
                 let n = c.frames();
                 let error_max = if n >= 2 {
                     c.cost(0, n - 1) / n as f64
@@ -91,10 +89,10 @@ impl Objective {
                 };
                 (error_max, error_max <= NEGLIGIBLE_EMAX * c.variance())
             }
-            Measure::Chord(c) => {
-                return Objective::from_measure(Measure::Positions(c.exact().clone()), weight);
+            Backend::Chord(c) => {
+                return Objective::from_backend(Backend::Positions(c.exact().clone()), weight);
             }
-            Measure::Positions(p) => {
+            Backend::Positions(p) => {
                 let error_max = p.ends_cost() / p.frames().max(1) as f64;
                 // A clip whose points never move has no error to speak of, whatever
                 // rounding left: none, a negligible share of the variance, or every
@@ -107,7 +105,7 @@ impl Objective {
             }
         };
         Objective {
-            costs: Costs::new(measure),
+            costs: Costs::new(backend),
             weight,
             error_max,
             linear,

@@ -11,6 +11,7 @@
 
 use super::Problem;
 use crate::clip::kinematics;
+use crate::vocabulary::Metric;
 
 /// A frames x width matrix of centred pose features.
 #[derive(Debug, Clone)]
@@ -25,7 +26,7 @@ impl Features {
     pub(crate) fn of(problem: &Problem<'_>) -> Self {
         let motion = problem.motion;
         let frames = motion.frames();
-        let positions = problem.objective.costs().metric() == "positions";
+        let positions = problem.objective.costs().metric() == Metric::Positions;
         let (width, values) = match problem.skeleton {
             Some(skeleton) if positions => {
                 let rows: Vec<Vec<f64>> = motion

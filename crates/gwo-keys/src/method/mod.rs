@@ -7,78 +7,27 @@
 //! the exact solver minimise the fitness; the classic methods and `optimal
 //! --count` are driven by a key count.
 //!
-//! This file is also the registry: [`MethodKind`] names every method, says
-//! whether it chooses its own key count, and builds it from the settings. A
-//! new method is its own file plus its entry here.
+//! This file is also the registry: one line per method, in the order tables
+//! list them, gives its module, its [`MethodKind`], its name for `--method`
+//! and reports, whether it is a population search, how it is built from the
+//! settings, and its line of `--help`. A new method is its own file plus
+//! its line there; the enum, the table and the count follow from the lines.
 
-pub mod cluster;
 pub mod curves;
-pub mod decimate;
-pub mod distance_curve;
 pub(crate) mod features;
-pub mod ga;
-pub mod gwo;
-pub mod motion_saliency;
-pub mod optimal;
-pub mod pso;
-pub mod qpso;
-pub mod quaternion;
-pub mod salient_poses;
 pub mod search;
 mod selector;
-pub mod simplify;
-pub mod uniform;
 
 pub(crate) use crate::solve::trivial_keys;
 pub use selector::{Problem, Selection, Selector, resolve_count};
 pub(crate) use selector::{count_params, lock_in, with_ends};
 
 use crate::error::{Error, Result};
-use cluster::Cluster;
-use decimate::Decimate;
-use distance_curve::DistanceCurve;
-use ga::Ga;
-use gwo::{Gwo, Variant};
-use motion_saliency::Saliency;
-use optimal::Optimal;
-use pso::Pso;
-use qpso::Qpso;
-use quaternion::Quaternion;
-use salient_poses::Salient;
+use gwo::Variant;
 use search::SearchSettings;
-use simplify::Simplify;
-use uniform::Uniform;
 
-/// A selection method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum MethodKind {
-    /// The binary Grey Wolf Optimizer (the paper's method).
-    Gwo,
-    /// Binary particle swarm optimisation.
-    Pso,
-    /// A binary genetic algorithm.
-    Ga,
-    /// Binary quantum-behaved particle swarm optimisation.
-    Qpso,
-    /// Evenly spaced keys.
-    Uniform,
-    /// Multiscale motion saliency.
-    Saliency,
-    /// Quaternion pose-distance threshold walk.
-    Quaternion,
-    /// Extrema of the distance-to-first-frame curve.
-    DistanceCurve,
-    /// Ramer-Douglas-Peucker curve simplification.
-    Simplify,
-    /// k-means of poses, a key per cluster.
-    Cluster,
-    /// Greedy removal of the key that adds least error.
-    Decimate,
-    /// The exact minimax selection (Salient Poses).
-    Salient,
-    /// The exact optimum of the same fitness.
-    Optimal,
-}
+/// Builds a method from the settings and an optional key count.
+type Build = fn(&MethodSettings, Option<usize>) -> Box<dyn Selector>;
 
 /// What the registry knows of one method.
 struct Entry {
@@ -87,88 +36,56 @@ struct Entry {
     summary: &'static str,
     /// A population search: seeded, and it chooses its own count.
     optimizer: bool,
+    build: Build,
 }
 
-const ENTRIES: [Entry; 13] = [
-    Entry {
-        kind: MethodKind::Gwo,
-        name: "gwo",
-        summary: "Binary Grey Wolf Optimizer (the paper's method)",
-        optimizer: true,
-    },
-    Entry {
-        kind: MethodKind::Pso,
-        name: "pso",
-        summary: "Binary particle swarm optimisation, same fitness",
-        optimizer: true,
-    },
-    Entry {
-        kind: MethodKind::Ga,
-        name: "ga",
-        summary: "Binary genetic algorithm, same fitness",
-        optimizer: true,
-    },
-    Entry {
-        kind: MethodKind::Qpso,
-        name: "qpso",
-        summary: "Binary quantum-behaved particle swarm (Sun et al. 2004), same fitness",
-        optimizer: true,
-    },
-    Entry {
-        kind: MethodKind::Uniform,
-        name: "uniform",
-        summary: "K evenly spaced keys",
-        optimizer: false,
-    },
-    Entry {
-        kind: MethodKind::Saliency,
-        name: "saliency",
-        summary: "Multiscale motion saliency (Halit and Capin 2011), K keys",
-        optimizer: false,
-    },
-    Entry {
-        kind: MethodKind::Quaternion,
-        name: "quaternion",
-        summary: "Quaternion pose-distance threshold walk (Li et al. 2015), K keys",
-        optimizer: false,
-    },
-    Entry {
-        kind: MethodKind::DistanceCurve,
-        name: "distance-curve",
-        summary: "Most prominent extrema of the distance-to-first-frame curve, K keys",
-        optimizer: false,
-    },
-    Entry {
-        kind: MethodKind::Simplify,
-        name: "simplify",
-        summary: "Ramer-Douglas-Peucker curve simplification (Lim and Thalmann 2001), K keys",
-        optimizer: false,
-    },
-    Entry {
-        kind: MethodKind::Cluster,
-        name: "cluster",
-        summary: "k-means of poses, the frame nearest each centre, K keys",
-        optimizer: false,
-    },
-    Entry {
-        kind: MethodKind::Decimate,
-        name: "decimate",
-        summary: "Greedy removal of the key adding least error (after Liu et al.), K keys",
-        optimizer: false,
-    },
-    Entry {
-        kind: MethodKind::Salient,
-        name: "salient",
-        summary: "Exact least largest distance from the chords (Salient Poses, Roberts et al. 2019), K keys",
-        optimizer: false,
-    },
-    Entry {
-        kind: MethodKind::Optimal,
-        name: "optimal",
-        summary: "The exact minimum of the same fitness (or of the error, with a count)",
-        optimizer: false,
-    },
-];
+/// The registry's lines become the method modules, [`MethodKind`] (each
+/// variant documented by its summary), [`MethodKind::ALL`] and the table.
+macro_rules! registry {
+    ($($module:ident: $kind:ident, $name:literal, optimizer: $optimizer:literal, $build:expr, $summary:literal;)+) => {
+        $(pub mod $module;)+
+
+        /// A selection method.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum MethodKind {
+            $(#[doc = $summary] $kind,)+
+        }
+
+        /// How many methods there are.
+        const COUNT: usize = [$($name),+].len();
+
+        const ENTRIES: [Entry; COUNT] = [
+            $(Entry {
+                kind: MethodKind::$kind,
+                name: $name,
+                summary: $summary,
+                optimizer: $optimizer,
+                build: $build,
+            },)+
+        ];
+
+        impl MethodKind {
+            /// Every method, in the order tables list them.
+            pub const ALL: [MethodKind; COUNT] = [$(MethodKind::$kind),+];
+        }
+    };
+}
+
+registry! {
+    gwo: Gwo, "gwo", optimizer: true, |s, _| Box::new(s.gwo()), "Binary Grey Wolf Optimizer (the paper's method)";
+    pso: Pso, "pso", optimizer: true, |s, _| Box::new(s.pso()), "Binary particle swarm optimisation, same fitness";
+    ga: Ga, "ga", optimizer: true, |s, _| Box::new(s.ga()), "Binary genetic algorithm, same fitness";
+    qpso: Qpso, "qpso", optimizer: true, |s, _| Box::new(s.qpso()), "Binary quantum-behaved particle swarm (Sun et al. 2004), same fitness";
+    uniform: Uniform, "uniform", optimizer: false, |_, count| Box::new(uniform::Uniform { count }), "K evenly spaced keys";
+    motion_saliency: Saliency, "saliency", optimizer: false, |_, count| Box::new(motion_saliency::Saliency { count }), "Multiscale motion saliency (Halit and Capin 2011), K keys";
+    quaternion: Quaternion, "quaternion", optimizer: false, |_, count| Box::new(quaternion::Quaternion { count }), "Quaternion pose-distance threshold walk (Li et al. 2015), K keys";
+    distance_curve: DistanceCurve, "distance-curve", optimizer: false, |_, count| Box::new(distance_curve::DistanceCurve { count }), "Most prominent extrema of the distance-to-first-frame curve, K keys";
+    simplify: Simplify, "simplify", optimizer: false, |_, count| Box::new(simplify::Simplify { count }), "Ramer-Douglas-Peucker curve simplification (Lim and Thalmann 2001), K keys";
+    cluster: Cluster, "cluster", optimizer: false, |_, count| Box::new(cluster::Cluster { count }), "k-means of poses, the frame nearest each centre, K keys";
+    decimate: Decimate, "decimate", optimizer: false, |_, count| Box::new(decimate::Decimate { count }), "Greedy removal of the key adding least error (after Liu et al.), K keys";
+    salient_poses: Salient, "salient", optimizer: false, |_, count| Box::new(salient_poses::Salient { count }), "Exact least largest distance from the chords (Salient Poses, Roberts et al. 2019), K keys";
+    optimal: Optimal, "optimal", optimizer: false, |_, count| Box::new(optimal::Optimal { count }), "The exact minimum of the same fitness (or of the error, with a count)";
+}
 
 /// The settings every method may draw on; each takes what it needs.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -214,32 +131,32 @@ impl MethodSettings {
     }
 
     /// GWO with these settings.
-    pub fn gwo(&self) -> Gwo {
-        Gwo {
+    pub fn gwo(&self) -> gwo::Gwo {
+        gwo::Gwo {
             search: self.search.clone(),
             variant: self.variant,
         }
     }
 
     /// PSO with these settings.
-    pub fn pso(&self) -> Pso {
-        Pso {
+    pub fn pso(&self) -> pso::Pso {
+        pso::Pso {
             search: self.search.clone(),
             coefficients: self.pso.clone(),
         }
     }
 
     /// QPSO with these settings.
-    pub fn qpso(&self) -> Qpso {
-        Qpso {
+    pub fn qpso(&self) -> qpso::Qpso {
+        qpso::Qpso {
             search: self.search.clone(),
             contraction: self.qpso.clone(),
         }
     }
 
     /// GA with these settings.
-    pub fn ga(&self) -> Ga {
-        Ga {
+    pub fn ga(&self) -> ga::Ga {
+        ga::Ga {
             search: self.search.clone(),
             operators: self.ga.clone(),
         }
@@ -247,23 +164,6 @@ impl MethodSettings {
 }
 
 impl MethodKind {
-    /// Every method, in the order tables list them.
-    pub const ALL: [MethodKind; 13] = [
-        MethodKind::Gwo,
-        MethodKind::Pso,
-        MethodKind::Ga,
-        MethodKind::Qpso,
-        MethodKind::Uniform,
-        MethodKind::Saliency,
-        MethodKind::Quaternion,
-        MethodKind::DistanceCurve,
-        MethodKind::Simplify,
-        MethodKind::Cluster,
-        MethodKind::Decimate,
-        MethodKind::Salient,
-        MethodKind::Optimal,
-    ];
-
     fn entry(self) -> &'static Entry {
         ENTRIES
             .iter()
@@ -316,21 +216,7 @@ impl MethodKind {
     /// exact solver) keep exactly that many keys; the optimizers ignore it
     /// (their result is brought to the count afterwards).
     pub fn build(self, settings: &MethodSettings, count: Option<usize>) -> Box<dyn Selector> {
-        match self {
-            MethodKind::Gwo => Box::new(settings.gwo()),
-            MethodKind::Pso => Box::new(settings.pso()),
-            MethodKind::Ga => Box::new(settings.ga()),
-            MethodKind::Qpso => Box::new(settings.qpso()),
-            MethodKind::Uniform => Box::new(Uniform { count }),
-            MethodKind::Saliency => Box::new(Saliency { count }),
-            MethodKind::Quaternion => Box::new(Quaternion { count }),
-            MethodKind::DistanceCurve => Box::new(DistanceCurve { count }),
-            MethodKind::Simplify => Box::new(Simplify { count }),
-            MethodKind::Cluster => Box::new(Cluster { count }),
-            MethodKind::Decimate => Box::new(Decimate { count }),
-            MethodKind::Salient => Box::new(Salient { count }),
-            MethodKind::Optimal => Box::new(Optimal { count }),
-        }
+        (self.entry().build)(settings, count)
     }
 }
 

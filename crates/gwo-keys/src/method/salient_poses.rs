@@ -36,7 +36,7 @@ use super::simplify::simplify_to_count;
 use super::{Problem, Selection, Selector, count_params, resolve_count, trivial_keys};
 use crate::clip::motion::Motion;
 use crate::cost::segment::coarse_to_fine;
-use crate::cost::{Costs, Measure};
+use crate::cost::{Costs, Backend};
 use crate::error::{Error, Result};
 
 /// Largest number of frame checks (times the feature width) an unbounded
@@ -109,8 +109,8 @@ impl Segments {
         }
         // The costs are the features' summed squared distances (channels only):
         // the rounding they may carry, from prefix sums over the whole clip.
-        let rounding = match costs.measure() {
-            Measure::Channels(c) if bound.is_finite() => {
+        let rounding = match costs.backend() {
+            Backend::Channels(c) if bound.is_finite() => {
                 let scale = 1.0 + c.largest_value();
                 Some(1e-8 * n as f64 * scale * scale)
             }

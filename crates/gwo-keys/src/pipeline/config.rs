@@ -4,11 +4,10 @@
 //! line validates them.
 
 use crate::clip::prepare::Preparation;
-use crate::clip::units::{Length, UnitChoice};
+use crate::clip::units::UnitChoice;
 use crate::error::{Error, Result};
 use crate::method::{MethodKind, MethodSettings};
-use crate::vocabulary::Interpolation;
-use crate::vocabulary::Metric;
+use crate::vocabulary::{Interpolation, Metric, Storage, Target};
 
 /// Largest gap `--max-gap` accepts with the positions metric.
 const LARGEST_POSITIONS_GAP: usize = 100_000;
@@ -42,26 +41,9 @@ pub struct ExtractConfig {
     pub stable: bool,
     /// The clip's unit of length (`--units`).
     pub units: UnitChoice,
-    /// Each group of channels its own keys under one budget of key points
-    /// (`--per-channel`, [`crate::cost::per_channel`]).
-    pub per_channel: bool,
-}
-
-/// What decides how many keys a method keeps.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum Target {
-    /// The fitness of eq. (9) (optimizers, exact solver); count-driven
-    /// methods use the exact optimum's count.
-    #[default]
-    Fitness,
-    /// Exactly this many keys (`--count`).
-    Count(usize),
-    /// round(R x frames) keys (`--ratio`).
-    Ratio(f64),
-    /// The fewest keys whose largest per-frame error is at most T (`--tolerance`):
-    /// a joint displacement (any length) with the positions metric, the
-    /// channel error vector's length (file units only) with the channel metric.
-    Tolerance(Length),
+    /// Whole poses, or each group of channels its own keys under one budget
+    /// of key points (`--per-channel`).
+    pub storage: Storage,
 }
 
 impl ExtractConfig {
@@ -82,7 +64,7 @@ impl ExtractConfig {
             levels: None,
             stable: false,
             units: UnitChoice::Auto,
-            per_channel: false,
+            storage: Storage::Poses,
         }
     }
 
@@ -107,7 +89,7 @@ impl ExtractConfig {
             )));
         }
         self.settings.validate(self.method)?;
-        if self.per_channel {
+        if self.storage == Storage::PerChannel {
             let refuse = |flag: &str| {
                 Err(Error::Config(format!(
                     "--per-channel chooses each curve's keys itself (shortest paths under one \

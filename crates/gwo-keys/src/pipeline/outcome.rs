@@ -5,11 +5,24 @@
 use serde::{Deserialize, Serialize};
 
 use crate::cost::per_channel::ChannelKeys;
-use crate::method::Selection;
+use crate::method::{MethodKind, Selection};
+
+/// Who chose the keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Chooser {
+    /// A selection method, on whole poses.
+    Method(MethodKind),
+    /// The per-channel selector (`--per-channel`).
+    PerChannel,
+    /// Nobody here: keys read from a file (`score`).
+    Stored,
+}
 
 /// What selection produced, before it is written down.
 #[derive(Debug, Clone)]
 pub struct Outcome {
+    /// Who chose the keys.
+    pub chooser: Chooser,
     /// The keys (range indices) and the method's statistics and notes.
     pub selection: Selection,
     /// The exact optimum's fitness, with `--gap`.
@@ -30,7 +43,7 @@ pub struct Outcome {
 pub struct Levels {
     /// One row per count, from the fewest allowed keys to MAX.
     pub rows: Vec<Level>,
-    /// The suggested count (see [`knee`]).
+    /// The suggested count (see [`crate::pipeline::levels::knee`]).
     pub knee: Option<usize>,
     /// What the user should know about the table.
     pub notes: Vec<String>,

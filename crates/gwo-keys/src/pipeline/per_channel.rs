@@ -1,27 +1,23 @@
-//! Running `--per-channel` on a plan: the weights of its metric, the budget
+//! The per-channel selector (`--per-channel`), run on a plan: the weights of its metric, the budget
 //! its goal sets (a price, a count of points, or a tolerance), and the
 //! largest frame error of a rebuild.
 
 use std::time::Instant;
 
+use crate::cost::interpolate::largest_frame_error;
 use crate::cost::per_channel::{Budget, ChannelKeys, choose, weights};
 use crate::error::Result;
-use crate::pipeline::outcome::Outcome;
+use crate::pipeline::outcome::{Chooser, Outcome};
 use crate::pipeline::plan::{Goal, Plan};
 use crate::vocabulary::Interpolation;
 use crate::vocabulary::Metric;
 
 /// `--per-channel`: every group's keys for the plan's goal ([`crate::cost::per_channel`]).
-pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
-    let work = plan.work();
-    let (motion, skeleton) = (&work.motion, &work.skeleton);
+pub fn select(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
+    let clip = plan.sub_clip();
+    let (motion, skeleton) = (&clip.motion, &clip.skeleton);
     let objective = &plan.objective;
-    let positions = objective.costs().metric() == "positions";
-    let metric = if positions {
-        Metric::Positions
-    } else {
-        Metric::Channels
-    };
+    let metric = plan.metric;
     let weights = weights(motion, skeleton, metric);
     let locks = objective.costs().locks();
     let max_gap = if plan.gaps.from_user {
@@ -70,7 +66,7 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
                 g.keys = crate::solve::cubic::polish(&costs, &g.keys, &goal);
             }
         }
-        let bound = (!cubic && !positions && plan.interp == Interpolation::Linear)
+        let bound = (!cubic && metric == Metric::Channels && plan.interp == Interpolation::Linear)
             .then_some(chosen.error_bound)
             .flatten()
             .map(|b| b / n as f64);
@@ -104,7 +100,7 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
             // The highest price (fewest points) whose rebuild keeps every frame within t.
             let worst = |keys: &ChannelKeys| {
                 let rebuilt = keys.rebuild(motion, skeleton, plan.interp);
-                largest_frame_error(motion, &rebuilt, skeleton, positions).0
+                largest_frame_error(motion, &rebuilt, skeleton, metric).0
             };
             let scale = ends_error().max(1e-300);
             let (mut lo, mut hi) = (scale * 1e-18, scale * 10.0);
@@ -130,6 +126,7 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
     let mut selection = crate::method::Selection::direct(keys.union());
     selection.notes = notes;
     Ok(Outcome {
+        chooser: Chooser::PerChannel,
         selection,
         optimum: None,
         levels: None,
@@ -137,31 +134,4 @@ pub(crate) fn run(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
         channel_keys: Some(keys),
         error_bound: bound,
     })
-}
-
-/// The largest single-frame error of `rebuilt` against `motion`: the largest
-/// joint displacement, or the channel error vector's length.
-pub(crate) fn largest_frame_error(
-    motion: &crate::clip::motion::Motion,
-    rebuilt: &crate::clip::motion::Motion,
-    skeleton: &crate::clip::skeleton::Skeleton,
-    positions: bool,
-) -> (f64, usize) {
-    if positions {
-        let e = crate::cost::interpolate::position_error(motion, rebuilt, skeleton);
-        return (e.max, e.max_frame);
-    }
-    let mut best = (0.0, 0);
-    for (n, (a, b)) in motion.rows().zip(rebuilt.rows()).enumerate() {
-        let e = a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| (x - y) * (x - y))
-            .sum::<f64>()
-            .sqrt();
-        if e > best.0 {
-            best = (e, n);
-        }
-    }
-    best
 }

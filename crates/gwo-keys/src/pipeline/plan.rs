@@ -17,9 +17,8 @@ use crate::cost::objective::Objective;
 use crate::cost::positions::{DEFAULT_SEARCH_GAP, TABLE_LIMIT};
 use crate::error::{Error, Result};
 use crate::method::{MethodKind, MethodSettings};
-use crate::pipeline::config::{ExtractConfig, Target};
-use crate::vocabulary::Interpolation;
-use crate::vocabulary::Metric;
+use crate::pipeline::config::ExtractConfig;
+use crate::vocabulary::{Interpolation, Metric, Storage, Target};
 
 /// The widest positions band a fixed count may ask for without `--max-gap`.
 const WIDEST_COUNT_BAND: usize = 256;
@@ -81,9 +80,11 @@ pub struct Plan<'a> {
     pub levels: Option<(usize, Objective)>,
     /// The config's `--stable`.
     pub stable: bool,
-    /// Each group of channels keyed on its own (`--per-channel`); a count
-    /// goal is then a number of key points.
-    pub per_channel: bool,
+    /// The error the keys are measured by.
+    pub metric: Metric,
+    /// Whole poses, or each group of channels keyed on its own
+    /// (`--per-channel`; a count goal is then a number of key points).
+    pub storage: Storage,
     /// The clip's unit of length.
     pub units: Units,
     /// Warnings of the loader and the preparation.
@@ -117,17 +118,16 @@ impl<'a> Plan<'a> {
         }
         let whole_pose = |r: f64| ((r * n as f64).round() as usize).clamp(n.min(2), n);
         let channels = prepared.clip.motion.channels();
+        let per_channel = config.storage == Storage::PerChannel;
         let goal = match config.target {
             Target::Fitness => Goal::Fitness,
             Target::Count(k) => Goal::Count(k),
             // Per channel: the key points of that many whole-pose keys.
-            Target::Ratio(r) if config.per_channel => Goal::Count(whole_pose(r) * channels),
+            Target::Ratio(r) if per_channel => Goal::Count(whole_pose(r) * channels),
             Target::Ratio(r) => Goal::Count(whole_pose(r)),
             Target::Tolerance(t) => Goal::Tolerance(t.in_file_units(&units)),
         };
-        if config.per_channel
-            && let Goal::Count(points) = goal
-        {
+        if per_channel && let Goal::Count(points) = goal {
             let fewest = crate::cost::per_channel::fewest_points(
                 &prepared.clip.skeleton,
                 config.interp,
@@ -148,7 +148,7 @@ impl<'a> Plan<'a> {
             }
         }
         let count = match goal {
-            Goal::Count(k) if !config.per_channel => Some(k),
+            Goal::Count(k) if !per_channel => Some(k),
             _ => None,
         };
         let gaps = gap_limits(config, count, n);
@@ -176,7 +176,7 @@ impl<'a> Plan<'a> {
         let start = Instant::now();
         let objective = build(gaps.search);
         // The exact solver and per-channel keys search no surrogate.
-        let surrogate = if config.method == MethodKind::Optimal || config.per_channel {
+        let surrogate = if config.method == MethodKind::Optimal || per_channel {
             None
         } else {
             // An optimizer's count is reached by greedy moves on the surrogate,
@@ -193,7 +193,8 @@ impl<'a> Plan<'a> {
             })
         };
         let build_ms = start.elapsed().as_secs_f64() * 1e3;
-        let exact = config.gap.then(|| {
+        // The exact optimum is over straight lines; there is none to compare under the cubic.
+        let exact = (config.gap && config.interp != Interpolation::Cubic).then(|| {
             if gaps.exact == gaps.search {
                 objective.clone()
             } else {
@@ -226,7 +227,8 @@ impl<'a> Plan<'a> {
             exact,
             levels,
             stable: config.stable,
-            per_channel: config.per_channel,
+            metric: config.metric,
+            storage: config.storage,
             units,
             warnings,
             build_ms,
@@ -239,7 +241,7 @@ impl<'a> Plan<'a> {
     }
 
     /// The sub-clip the method sees.
-    pub fn work(&self) -> &Clip {
+    pub fn sub_clip(&self) -> &Clip {
         &self.prepared.clip
     }
 

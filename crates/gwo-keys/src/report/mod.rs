@@ -1,9 +1,12 @@
-//! The JSON result of one extraction (its schema is docs/report.md), assembled
-//! once from the plan and the outcome of selection.
+//! The report: the JSON an extraction is written down as (its schema is
+//! docs/report.md), built from the pipeline's typed
+//! [`crate::pipeline::measure::Extraction`], with its optional
+//! parts (a glTF file written) composed in. Stored keys are read back from
+//! it by [`stored`]; [`score`] measures them again.
 //!
-//! Field order is the struct's; optional fields are omitted when absent. The
-//! error, error_max and fitness come from the direct reconstruction in
-//! [`crate::cost::interpolate`], not from the prefix sums the search used.
+//! Field order is the struct's; optional fields are omitted when absent.
+//! Every name and unit a person reads is spelled here: the pipeline's
+//! result is typed.
 
 pub mod score;
 pub mod stored;
@@ -13,14 +16,30 @@ use serde_json::{Map, Value};
 
 use crate::clip::Clip;
 use crate::clip::prepare::FileFrame;
-use crate::cost::Measure;
-use crate::cost::interpolate::{keyed_position_error, squared_error};
-use crate::cost::objective::Objective;
 use crate::cost::per_channel::ChannelKeys;
+use crate::error::Result;
+use crate::pipeline::config::ExtractConfig;
+use crate::pipeline::measure::Extraction;
+use crate::pipeline::outcome::Chooser;
 pub use crate::pipeline::outcome::Level;
-use crate::pipeline::outcome::Outcome;
-use crate::pipeline::plan::{Goal, Plan};
-use crate::vocabulary::Interpolation;
+use crate::vocabulary::{Interpolation, Metric};
+
+/// The version of the report's schema. 1: the fields of docs/report.md.
+pub const SCHEMA: u32 = 1;
+
+/// The schema of a report that names none.
+fn first_schema() -> u32 {
+    1
+}
+
+/// Runs the extraction of `clip` as `config` says and writes it down.
+///
+/// The clip is first prepared (range, T-pose lead-in, unwrapping; see
+/// [`crate::clip::prepare`]); the method works on that sub-clip, and the
+/// report's frame indices are the file's.
+pub fn extract(clip: &Clip, config: &ExtractConfig) -> Result<Report> {
+    Ok(Report::new(&crate::pipeline::run(clip, config)?))
+}
 
 /// One file's keyframes and their quality.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -142,6 +161,11 @@ pub struct Report {
     pub elapsed_ms: Option<f64>,
     /// gwo-keys version.
     pub version: String,
+    /// The version of this schema ([`SCHEMA`]), after `version` so that
+    /// every field before it reads as before; reports written before the
+    /// field existed have none, and read as version 1.
+    #[serde(default = "first_schema")]
+    pub schema: u32,
     /// The glTF file written with `--gltf`, when one was.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gltf: Option<GltfWritten>,
@@ -160,263 +184,91 @@ pub struct PositionMax {
     pub joint: String,
 }
 
-/// The quality figures of a key set, measured directly.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measured {
-    /// E.
-    pub error: f64,
-    /// Emax.
-    pub error_max: f64,
-    /// f.
-    pub fitness: f64,
-}
-
-impl Measured {
-    /// E and Emax with the fitness they give (eq. 9) when `stored` of `of`
-    /// are kept (keys of frames, or key points of values). A (numerically)
-    /// zero Emax drops the error term, as in the objective.
-    fn new(objective: &Objective, error: f64, error_max: f64, stored: f64, of: f64) -> Measured {
-        let normalised = if objective.is_linear() {
-            0.0
-        } else {
-            error / error_max
-        };
-        let weight = objective.weight();
-        Measured {
-            error,
-            error_max,
-            fitness: weight * normalised + (1.0 - weight) * stored / of,
-        }
-    }
-}
-
-/// Measures `keys` on the clip's motion by direct interpolation, in the
-/// objective's metric: channels (rebuilt linearly, or by the cubic with
-/// `interp` cubic), or joint positions rebuilt with `interp`.
-pub fn measure(
-    clip: &Clip,
-    objective: &Objective,
-    interp: Interpolation,
-    keys: &[usize],
-) -> Measured {
-    let motion = &clip.motion;
-    let n = motion.frames();
-    let summed = |keys: &[usize]| match objective.costs().measure() {
-        Measure::Channels(_) if interp == Interpolation::Cubic => {
-            crate::cost::cubic::CubicCosts::channels(motion).total(keys)
-        }
-        Measure::Channels(_) => squared_error(motion, keys),
-        // A surrogate measures as the true costs it stands in for.
-        Measure::Positions(_) | Measure::Chord(_) => {
-            keyed_position_error(motion, &clip.skeleton, keys, interp).mean_sum_sq * n as f64
-        }
-    };
-    let error = summed(keys) / n as f64;
-    let error_max = if n >= 2 {
-        summed(&[0, n - 1]) / n as f64
-    } else {
-        0.0
-    };
-    Measured::new(objective, error, error_max, keys.len() as f64, n as f64)
-}
-
-/// E, Emax and f, the joint-position error and the largest frame error of
-/// per-channel keys, measured on their rebuild (f counts key points over
-/// frames x channels).
-fn measure_per_channel(
-    plan: &Plan<'_>,
-    keys: &ChannelKeys,
-) -> (
-    Measured,
-    crate::cost::interpolate::PositionError,
-    (f64, usize),
-) {
-    let work = plan.work();
-    let (motion, skeleton) = (&work.motion, &work.skeleton);
-    let n = motion.frames();
-    let objective = &plan.objective;
-    let positions = objective.costs().metric() == "positions";
-    let rebuilt = keys.rebuild(motion, skeleton, plan.interp);
-    let pos = crate::cost::interpolate::position_error(motion, &rebuilt, skeleton);
-    let error = if positions {
-        pos.mean_sum_sq
-    } else {
-        motion
-            .values()
-            .iter()
-            .zip(rebuilt.values())
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            / n as f64
-    };
-    let error_max = if n >= 2 {
-        measure(work, objective, plan.interp, &[0, n - 1]).error
-    } else {
-        0.0
-    };
-    // The joint-position figures already hold the largest displacement.
-    let largest = if positions {
-        (pos.max, pos.max_frame)
-    } else {
-        crate::pipeline::per_channel::largest_frame_error(motion, &rebuilt, skeleton, false)
-    };
-    (
-        Measured::new(
-            objective,
-            error,
-            error_max,
-            keys.key_points() as f64,
-            (n * motion.channels()) as f64,
-        ),
-        pos,
-        largest,
-    )
-}
-
 impl Report {
-    /// The report of `outcome` on `plan`: every figure measured directly on
-    /// the sub-clip (see [`measure`]), every frame index the file's.
-    pub fn assemble(plan: &Plan<'_>, outcome: &Outcome) -> Report {
-        let work = plan.work();
-        let span = plan.span();
-        let objective = &plan.objective;
-        let keys = &outcome.selection.keys;
-        let channels = work.motion.channels();
-        let range_frames = span.frames();
-        let (m, pos, (largest, at), key_points) = match &outcome.channel_keys {
-            Some(ck) => {
-                let per = measure_per_channel(plan, ck);
-                (per.0, per.1, per.2, ck.key_points())
-            }
-            None => {
-                let pos = keyed_position_error(&work.motion, &work.skeleton, keys, plan.interp);
-                let largest = match plan.interp {
-                    Interpolation::Cubic if objective.costs().metric() == "positions" => {
-                        (pos.max, pos.max_frame)
-                    }
-                    Interpolation::Cubic => {
-                        crate::cost::cubic::CubicCosts::channels(&work.motion).worst(keys)
-                    }
-                    _ => objective.costs().largest_frame_error(keys),
-                };
-                (
-                    measure(work, objective, plan.interp, keys),
-                    pos,
-                    largest,
-                    keys.len() * channels,
-                )
-            }
-        };
-        let mut warnings = plan.warnings.clone();
-        warnings.extend(outcome.selection.notes.iter().cloned());
-        warnings.extend(gap_warning(plan, keys));
-        let units = &plan.units;
-        let positions = objective.costs().metric() == "positions";
-        let points = crate::clip::kinematics::point_names(&work.skeleton)
-            .len()
-            .max(1) as f64;
-        let (levels, knee) = match &outcome.levels {
-            Some(l) => {
-                warnings.extend(l.notes.iter().cloned());
-                let rows = l
-                    .rows
-                    .iter()
-                    .map(|r| Level {
-                        rmse_cm: positions.then(|| units.cm((r.error / points).sqrt())),
-                        ..r.clone()
-                    })
-                    .collect();
-                (Some(rows), l.knee)
-            }
-            None => (None, None),
-        };
-        let params = if plan.per_channel {
-            Map::new()
-        } else {
-            plan.method.build(&plan.settings, plan.count()).params()
-        };
-        let (file, file_escaped) = crate::io::escape::path_text(plan.clip.path.as_os_str());
+    /// The report of `extraction`, with no optional part written.
+    pub fn new(x: &Extraction) -> Report {
+        let units = &x.units;
+        let positions = x.metric == Metric::Positions;
+        let (file, file_escaped) = crate::io::escape::path_text(x.path.as_os_str());
+        let (largest, at) = x.largest;
         Report {
             file: file.into_owned(),
             file_escaped,
-            frames: plan.clip.motion.frames(),
-            range_frames,
-            channels: work.motion.channels(),
-            frame_time: work.frame_time,
-            method: if plan.per_channel {
-                "per-channel".to_string()
-            } else {
-                plan.method.name().to_string()
-            },
-            params,
-            keyframes: keys.iter().map(|&k| span.to_file(k)).collect(),
-            count: keys.len(),
-            compression: if outcome.channel_keys.is_some() {
-                key_points as f64 / (range_frames * channels) as f64
-            } else {
-                keys.len() as f64 / range_frames as f64
-            },
-            key_points,
-            channel_keys: outcome
-                .channel_keys
-                .as_ref()
-                .map(|ck| ck.shifted(span.start.0)),
-            error_bound: outcome.error_bound,
-            error: m.error,
-            error_max: m.error_max,
-            fitness: m.fitness,
-            weight: objective.weight(),
-            metric: objective.costs().metric().to_string(),
-            max_gap: limit(objective),
-            interp: plan.interp.name().to_string(),
+            frames: x.frames,
+            range_frames: x.span.frames(),
+            channels: x.channels,
+            frame_time: x.frame_time,
+            method: match x.chooser {
+                Chooser::Method(m) => m.name(),
+                Chooser::PerChannel => "per-channel",
+                Chooser::Stored => "stored",
+            }
+            .to_string(),
+            params: x.params.clone(),
+            keyframes: x.keys.clone(),
+            count: x.keys.len(),
+            compression: x.compression,
+            key_points: x.key_points,
+            channel_keys: x.channel_keys.clone(),
+            error_bound: x.error_bound,
+            error: x.quality.error,
+            error_max: x.quality.error_max,
+            fitness: x.quality.fitness,
+            weight: x.weight,
+            metric: x.metric.name().to_string(),
+            max_gap: x.max_gap,
+            interp: x.interp.name().to_string(),
             units: units.unit.name().to_string(),
             metres_per_unit: units.metres_per_unit(),
             units_guessed: units.guessed,
             height_m: units.height_m(),
-            position_rmse: pos.rmse,
-            position_rmse_cm: units.cm(pos.rmse),
+            position_rmse: x.positions.rmse,
+            position_rmse_cm: units.cm(x.positions.rmse),
             position_max: PositionMax {
-                distance: pos.max,
-                distance_cm: units.cm(pos.max),
-                frame: span.to_file(pos.max_frame),
-                joint: pos.max_point,
+                distance: x.positions.max,
+                distance_cm: units.cm(x.positions.max),
+                frame: x.span.to_file(x.positions.max_frame),
+                joint: x.positions.max_point.clone(),
             },
-            evaluations: outcome.selection.evaluations,
-            optimal_fitness: outcome.optimum,
-            optimality_gap: outcome.optimum.map(|best| {
+            evaluations: x.evaluations,
+            optimal_fitness: x.optimum,
+            optimality_gap: x.optimum.map(|best| {
                 if best > 0.0 {
-                    m.fitness / best - 1.0
+                    x.quality.fitness / best - 1.0
                 } else {
                     0.0
                 }
             }),
-            range: (!span.is_whole(plan.clip.motion.frames())).then_some([span.start, span.end]),
-            angles: if plan.prepared.raw_angles {
-                "raw"
+            range: (!x.span.is_whole(x.frames)).then_some([x.span.start, x.span.end]),
+            angles: if x.raw_angles {
+                RAW_ANGLES
             } else {
                 "continuous"
             }
             .to_string(),
-            euler_fixes: plan.prepared.euler_fixes,
-            wraps: plan.prepared.wraps,
-            locks: (!plan.locks.is_empty()).then(|| plan.locks.clone()),
-            tolerance: match plan.goal {
-                Goal::Tolerance(t) => Some(t),
-                _ => None,
-            },
-            tolerance_cm: match plan.goal {
-                Goal::Tolerance(t) if positions => Some(units.cm(t)),
-                _ => None,
-            },
+            euler_fixes: x.euler_fixes,
+            wraps: x.wraps,
+            locks: (!x.locks.is_empty()).then(|| x.locks.clone()),
+            tolerance: x.tolerance,
+            tolerance_cm: x.tolerance.filter(|_| positions).map(|t| units.cm(t)),
             max_error: Some(largest),
             max_error_cm: positions.then(|| units.cm(largest)),
-            max_error_frame: Some(span.to_file(at)),
-            levels,
-            knee,
-            warnings,
-            elapsed_ms: (!plan.stable).then(|| (outcome.elapsed_ms * 1e3).round() / 1e3),
+            max_error_frame: Some(at),
+            levels: x.levels.clone(),
+            knee: x.knee,
+            warnings: x.warnings.clone(),
+            elapsed_ms: x.elapsed_ms.map(|ms| (ms * 1e3).round() / 1e3),
             version: crate::VERSION.to_string(),
+            schema: SCHEMA,
             gltf: None,
+        }
+    }
+
+    /// This report with the glTF file written beside it, when one was.
+    pub fn with_gltf(self, written: Option<GltfWritten>) -> Report {
+        Report {
+            gltf: written,
+            ..self
         }
     }
 
@@ -424,34 +276,21 @@ impl Report {
     pub fn key_indices(&self) -> Vec<usize> {
         self.keyframes.iter().map(|f| f.0).collect()
     }
-}
 
-/// The objective's gap limit, when it has one.
-fn limit(objective: &Objective) -> Option<usize> {
-    Some(objective.costs().max_gap()).filter(|&g| g != usize::MAX)
-}
+    /// The interpolation the report names (linear for a name this version
+    /// does not know).
+    pub fn interpolation(&self) -> Interpolation {
+        Interpolation::parse(&self.interp).unwrap_or(Interpolation::Linear)
+    }
 
-/// A warning when the keys' widest gap reaches or passes the search limit.
-fn gap_warning(plan: &Plan<'_>, keys: &[usize]) -> Option<String> {
-    let limit = limit(&plan.objective)?;
-    let widest = keys.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
-    if widest > limit {
-        Some(format!(
-            "keys are {widest} frames apart, more than --max-gap {limit} allows; the method found no key set within it"
-        ))
-    } else if widest == limit && plan.gaps.from_user {
-        Some(format!(
-            "a gap between keys reached --max-gap {limit}; a larger gap may fit better"
-        ))
-    } else if widest == limit {
-        Some(format!(
-            "a gap between keys reached {limit} frames, the longest this method searches \
-             with --metric positions; --max-gap G raises it (--method optimal needs no limit)"
-        ))
-    } else {
-        None
+    /// Whether the keys were measured on the file's angles as written.
+    pub fn raw_angles(&self) -> bool {
+        self.angles == RAW_ANGLES
     }
 }
+
+/// The `angles` of a report whose angles were kept as written.
+const RAW_ANGLES: &str = "raw";
 
 /// A glTF file written, as reports tell it.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]

@@ -7,7 +7,7 @@ use crate::clip::units::Length;
 use crate::error::Result;
 use crate::method::Selection;
 use crate::pipeline::config::ExtractConfig;
-use crate::pipeline::outcome::Outcome;
+use crate::pipeline::outcome::{Chooser, Outcome};
 use crate::pipeline::plan::Plan;
 use crate::report::Report;
 use crate::report::stored::StoredKeys;
@@ -87,6 +87,7 @@ pub fn score(clip: &Clip, keys: &StoredKeys, config: &ExtractConfig) -> Result<R
     let plan = Plan::resolve(clip, &config)?;
     let local: Vec<usize> = keys.keys.iter().map(|k| k - first).collect();
     let outcome = Outcome {
+        chooser: Chooser::Stored,
         selection: Selection::direct(local),
         optimum: None,
         levels: None,
@@ -94,9 +95,7 @@ pub fn score(clip: &Clip, keys: &StoredKeys, config: &ExtractConfig) -> Result<R
         channel_keys: keys.channels.as_ref().map(|ck| ck.relative_to(first)),
         error_bound: None,
     };
-    let mut report = Report::assemble(&plan, &outcome);
-    report.method = "stored".into();
-    report.params = Default::default();
-    report.elapsed_ms = None;
-    Ok(report)
+    Ok(Report::new(&crate::pipeline::measure::measure(
+        &plan, &outcome,
+    )))
 }

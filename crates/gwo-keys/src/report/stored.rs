@@ -62,6 +62,14 @@ impl StoredKeys {
         let bad = |message: String| Error::format(path, None, message);
         let value: serde_json::Value =
             serde_json::from_slice(text).map_err(|e| bad(format!("not JSON: {e}")))?;
+        if let Some(schema) = value.get("schema")
+            && schema.as_u64().is_none_or(|v| v > u64::from(super::SCHEMA))
+        {
+            return Err(bad(format!(
+                "schema {schema}: written by a newer gwo-keys (this one reads schema {} and older)",
+                super::SCHEMA
+            )));
+        }
         let list = value.get("keyframes").unwrap_or(&value);
         let keys: Vec<usize> = serde_json::from_value(list.clone()).map_err(|_| {
             bad("expected a JSON array of frame indices or an object with 'keyframes'".into())

@@ -140,7 +140,7 @@ fn pruned_over(
     // to the later ends (see `Costs::carried`), so a start that was far too
     // costly at one end is refuted at the next ends without a frame rebuilt.
     let mut carried: Vec<Option<Carry>> = vec![None; m];
-    let mut work = costs.work();
+    let mut work = costs.scratch();
     for b in 1..m {
         let j = frames[b];
         // Seed the bound with the candidate that is usually best: the last
@@ -182,7 +182,7 @@ fn pruned_over(
             .par_iter_mut()
             .enumerate()
             .map_init(
-                || costs.work(),
+                || costs.scratch(),
                 |work, (k, slot)| {
                     let none = (f64::INFINITY, usize::MAX);
                     let a = floor + k;

@@ -14,7 +14,7 @@
 use std::collections::HashMap;
 
 use crate::cost::objective::Objective;
-use crate::cost::{Costs, Work};
+use crate::cost::{Costs, Scratch};
 
 /// Frames on either side of a key that a move may take it to, per pass.
 pub const RADIUS: usize = 8;
@@ -28,7 +28,7 @@ const TOLERANCE: f64 = 1e-9;
 /// Exact segment costs computed so far, and how they are computed.
 struct Segments<'a> {
     costs: &'a Costs,
-    work: Work,
+    work: Scratch,
     known: HashMap<(usize, usize), f64>,
     /// Lower bounds proven by refutations: cost(i, j) > value.
     above: HashMap<(usize, usize), f64>,
@@ -38,7 +38,7 @@ impl<'a> Segments<'a> {
     fn new(costs: &'a Costs) -> Self {
         Segments {
             costs,
-            work: costs.work(),
+            work: costs.scratch(),
             known: HashMap::new(),
             above: HashMap::new(),
         }

@@ -44,7 +44,7 @@ pub fn fewest_keys_within(objective: &Objective, tolerance: f64) -> Vec<usize> {
         let found = starts
             .par_chunks(CHUNK)
             .map_init(
-                || costs.work(),
+                || costs.scratch(),
                 |work, chunk| {
                     let mut local: Option<((usize, f64), usize)> = None;
                     for &i in chunk {

@@ -17,12 +17,13 @@ use crate::clip::prepare::Preparation;
 use crate::clip::units::UnitChoice;
 use crate::error::Result;
 use crate::method::{MethodKind, MethodSettings, Selector};
-use crate::pipeline::config::{ExtractConfig, Target};
+use crate::pipeline::config::ExtractConfig;
 use crate::pipeline::plan::Plan;
 use crate::report::Report;
 use crate::solve::optimal;
 use crate::vocabulary::Interpolation;
 use crate::vocabulary::Metric;
+use crate::vocabulary::Target;
 
 /// Settings of a comparison (validated).
 #[derive(Debug, Clone, PartialEq)]
@@ -229,7 +230,7 @@ pub struct Comparison {
     /// One entry per file, in input order.
     pub files: Vec<FileComparison>,
     /// Consistency of key phases across the clips' gait cycles, when asked
-    /// for (`compare --consistency`, [`crate::study::consistency::measure`]).
+    /// for (`compare --consistency`, [`crate::study::consistency::across_cycles`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub consistency: Option<Consistency>,
     /// The fastest third of the one clip and every method's keys in it, when
@@ -243,8 +244,8 @@ pub struct Comparison {
 /// One run through the extract pipeline: plan, select, report.
 fn run_once(clip: &Clip, config: &ExtractConfig, seed: u64) -> Result<(Run, Report)> {
     let plan = Plan::resolve(clip, config)?;
-    let outcome = crate::pipeline::extract::run(&plan)?;
-    let report = Report::assemble(&plan, &outcome);
+    let outcome = crate::pipeline::select::select(&plan)?;
+    let report = Report::new(&crate::pipeline::measure::measure(&plan, &outcome));
     let run = Run {
         seed,
         count: report.count,
@@ -457,7 +458,7 @@ pub fn compare(clips: &[Clip], config: &CompareConfig) -> Result<Comparison> {
 }
 
 // What the studies of a comparison add to it, kept here beside the
-// comparison that holds them: computed by [`crate::study::consistency::measure`]
+// comparison that holds them: computed by [`crate::study::consistency::across_cycles`]
 // and [`crate::study::speed::fastest_third`].
 
 /// The gait found in one clip of a comparison.

@@ -116,7 +116,7 @@ fn random_keys(start: usize, end: usize, count: usize, seed: u64) -> Vec<usize> 
 
 /// Measures every method of `comparison` (made of `clips`, prepared as
 /// `prepare` says) for consistency of key phases.
-pub fn measure(
+pub fn across_cycles(
     clips: &[Clip],
     comparison: &Comparison,
     prepare: &Preparation,

@@ -1,6 +1,6 @@
 //! Pages to look at keys with: one clip playing in 3D with its rebuild as a
 //! ghost (`gwo-keys view`), and an index of a whole folder (`gwo-keys
-//! gallery`, [`gallery`]).
+//! gallery`, [`crate::batch::gallery`]).
 //!
 //! A page works offline from `file://`: everything it needs is in it, or
 //! (for the many pages of a gallery) in one shared script beside them. The
@@ -69,14 +69,14 @@ pub fn bundle() -> &'static str {
 /// of stored keys): the original and the rebuild from the report's keys,
 /// with the report's interpolation, angles and units.
 pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
-    let continuous = report.angles != "raw";
+    let continuous = !report.raw_angles();
     let angles = if continuous {
         crate::clip::euler::continuous_clip(clip)
     } else {
         std::borrow::Cow::Borrowed(clip)
     };
     let clip: &Clip = &angles;
-    let interp = Interpolation::from_name(&report.interp);
+    let interp = report.interpolation();
     let keys = report.key_indices();
     let n = clip.motion.frames();
     // Frames outside the keys' range (a T-pose lead-in) are kept as they are.
