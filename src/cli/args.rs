@@ -1,6 +1,8 @@
 //! Arguments several subcommands share, and how the library's enums become
 //! command-line choices (named by the library, described here).
 
+use std::path::PathBuf;
+
 use clap::Args;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 
@@ -359,6 +361,46 @@ impl SearchArgs {
             },
             // QPSO's schedule has no flags: Sun et al.'s 1.0 to 0.5.
             qpso: gwo_keys::method::qpso::Contraction::default(),
+        })
+    }
+}
+
+/// How the input clip is read: the flags every command that takes a clip shares.
+#[derive(Debug, Args, Default)]
+pub(crate) struct ReadArgs {
+    /// The input's format, where its bytes and name do not tell (standard input, `-`):
+    /// bvh, amc, glb or gltf. Files are recognised by their content.
+    #[arg(long, value_name = "FORMAT", value_parser = gwo_keys::io::format::Format::NAMES)]
+    format: Option<String>,
+
+    /// The ASF skeleton of an AMC motion, when it is not the AMC's namesake or its subject's
+    /// NN.asf beside it.
+    #[arg(long, value_name = "ASF")]
+    skeleton: Option<PathBuf>,
+
+    /// Frames per second of a motion that does not store its rate (AMC) [default: 120, the
+    /// CMU rate].
+    #[arg(long, value_name = "FPS")]
+    fps: Option<f64>,
+}
+
+impl ReadArgs {
+    /// The reading options these flags ask for.
+    pub(crate) fn options(&self) -> gwo_keys::Result<gwo_keys::io::ReadOptions> {
+        if let Some(fps) = self.fps
+            && !(fps.is_finite() && fps > 0.0 && fps <= 100_000.0)
+        {
+            return Err(gwo_keys::Error::Config(format!(
+                "--fps must be a positive rate up to 100000, got {fps}"
+            )));
+        }
+        Ok(gwo_keys::io::ReadOptions {
+            format: self
+                .format
+                .as_deref()
+                .and_then(gwo_keys::io::format::Format::parse),
+            skeleton: self.skeleton.clone(),
+            fps: self.fps,
         })
     }
 }

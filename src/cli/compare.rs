@@ -7,7 +7,6 @@ use clap::{Args, ValueEnum};
 use super::args::{ClipArgs, SearchArgs};
 use super::{check_paths, svg_path};
 use gwo_keys::clip::Clip;
-use gwo_keys::io::bvh;
 use gwo_keys::io::output::Staged;
 use gwo_keys::method::MethodKind;
 use gwo_keys::study::compare::{self, CompareConfig};
@@ -30,6 +29,9 @@ pub(crate) struct CompareArgs {
     /// BVH files to compare on.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
+
+    #[command(flatten)]
+    pub(super) read: super::args::ReadArgs,
 
     /// Write the tables here (atomically) instead of stdout.
     #[arg(short, long, value_name = "FILE")]
@@ -127,10 +129,11 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
             ("--plot", args.plot.as_deref()),
         ],
     )?;
+    let read = args.read.options()?;
     let clips = args
         .inputs
         .iter()
-        .map(|p| bvh::load(p))
+        .map(|p| gwo_keys::io::load_clip(p, &read))
         .collect::<Result<Vec<Clip>>>()?;
     let mut comparison = compare::compare(&clips, &config)?;
     if args.stable {

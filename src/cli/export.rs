@@ -11,7 +11,6 @@ use super::args::choice;
 use super::{check_paths, clip_and_keys, json_line};
 use gwo_keys::clip::units::{UnitChoice, Units};
 use gwo_keys::export::gltf::{self, Format};
-use gwo_keys::io::bvh;
 use gwo_keys::report::stored::StoredKeys;
 use gwo_keys::vocabulary::Interpolation;
 use gwo_keys::{Error, Result};
@@ -21,6 +20,9 @@ use gwo_keys::{Error, Result};
 pub(crate) struct ExportArgs {
     /// BVH file to export.
     input: PathBuf,
+
+    #[command(flatten)]
+    pub(super) read: super::args::ReadArgs,
 
     /// Keys to export: a JSON report from extract (its `keyframes`) or a JSON array of frame
     /// indices. A report with `--interp cubic` or `--per-channel` keys is exported as every
@@ -85,7 +87,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
         &clip_and_keys(&args.input, args.keys.as_deref()),
         &[("-o", Some(&args.output))],
     )?;
-    let file = bvh::load(&args.input)?;
+    let file = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
     let clip = if args.raw_angles {
         std::borrow::Cow::Borrowed(&file)
     } else {

@@ -22,6 +22,9 @@ pub(crate) struct ExtractArgs {
     #[arg(required = true)]
     pub(super) inputs: Vec<PathBuf>,
 
+    #[command(flatten)]
+    pub(super) read: super::args::ReadArgs,
+
     /// Extract every .bvh below the folders given.
     #[arg(short, long)]
     pub(super) recursive: bool,
@@ -125,7 +128,7 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
             ("--plot", args.plot.as_deref()),
         ],
     )?;
-    let clip = bvh::load(input)?;
+    let clip = gwo_keys::io::load_clip(input, &args.read.options()?)?;
     let extraction = gwo_keys::pipeline::run(&clip, &config)?;
     let keys = extraction.key_indices();
     // Every output is staged and only renamed into place once all are ready.

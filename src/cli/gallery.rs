@@ -18,6 +18,9 @@ pub(crate) struct GalleryArgs {
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
 
+    #[command(flatten)]
+    pub(super) read: super::args::ReadArgs,
+
     /// Take every .bvh below the folders given.
     #[arg(short, long)]
     recursive: bool,

@@ -10,7 +10,6 @@ use gwo_keys::clip::Clip;
 use gwo_keys::clip::kinematics;
 use gwo_keys::clip::prepare::{Preparation, Prepared};
 use gwo_keys::clip::units::{UnitChoice, Units};
-use gwo_keys::io::bvh;
 use gwo_keys::io::escape::{path_text, terminal};
 use gwo_keys::{Error, Result};
 
@@ -18,6 +17,9 @@ use gwo_keys::{Error, Result};
 pub(crate) struct InfoArgs {
     /// BVH file to read.
     input: PathBuf,
+
+    #[command(flatten)]
+    pub(super) read: super::args::ReadArgs,
 
     /// Print JSON instead of text.
     #[arg(long)]
@@ -33,7 +35,7 @@ pub(crate) struct InfoArgs {
 }
 
 pub(crate) fn run(args: InfoArgs) -> Result<()> {
-    let clip = bvh::load(&args.input)?;
+    let clip = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
     // The warnings extract gives with its default preparation.
     let prepared = Prepared::new(&clip, &Preparation::default())?;
     let units = Units::resolve(args.units, &clip.skeleton);

@@ -10,7 +10,6 @@ use gwo_keys::Result;
 use gwo_keys::clip::Clip;
 use gwo_keys::clip::units::{UnitChoice, Units};
 use gwo_keys::export::plot::{Sheet, View};
-use gwo_keys::io::bvh;
 use gwo_keys::report::stored::StoredKeys;
 use gwo_keys::vocabulary::Interpolation;
 
@@ -18,6 +17,9 @@ use gwo_keys::vocabulary::Interpolation;
 pub(crate) struct PlotArgs {
     /// BVH file the keys belong to.
     input: PathBuf,
+
+    #[command(flatten)]
+    pub(super) read: super::args::ReadArgs,
 
     /// Keys: a JSON report from extract (its `keyframes`) or a JSON array of frame indices.
     #[arg(long, value_name = "FILE")]
@@ -48,7 +50,7 @@ pub(crate) fn run(args: PlotArgs) -> Result<()> {
         &[("the input clip", &args.input), ("--keys", &args.keys)],
         &[("-o", args.output.as_deref())],
     )?;
-    let file = bvh::load(&args.input)?;
+    let file = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
     // The error curve is of the rebuild from continuous angles, as extract measures it.
     let clip = gwo_keys::clip::euler::continuous_clip(&file);
     let stored = StoredKeys::read(&args.keys, &clip)?;

@@ -8,7 +8,6 @@ use super::args::choice;
 use super::{check_paths, emit};
 use gwo_keys::Result;
 use gwo_keys::cost::per_channel::rebuild_stored;
-use gwo_keys::io::bvh;
 use gwo_keys::report::stored::StoredKeys;
 use gwo_keys::vocabulary::Interpolation;
 
@@ -16,6 +15,9 @@ use gwo_keys::vocabulary::Interpolation;
 pub(crate) struct ReconstructArgs {
     /// BVH file the keys were extracted from.
     input: PathBuf,
+
+    #[command(flatten)]
+    pub(super) read: super::args::ReadArgs,
 
     /// Keys: a JSON report from extract (its `keyframes`, or with --per-channel its
     /// `channel_keys`) or a JSON array of frame indices.
@@ -41,7 +43,7 @@ pub(crate) fn run(args: ReconstructArgs) -> Result<()> {
         &[("the input clip", &args.input), ("--keys", &args.keys)],
         &[("-o", args.output.as_deref())],
     )?;
-    let file = bvh::load(&args.input)?;
+    let file = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
     let clip = if args.raw_angles {
         std::borrow::Cow::Borrowed(&file)
     } else {
@@ -57,7 +59,7 @@ pub(crate) fn run(args: ReconstructArgs) -> Result<()> {
         stored.channels.as_ref(),
         args.interp,
     );
-    let text = bvh::to_bvh_string(&clip.skeleton, &rebuilt, clip.frame_time);
+    let text = gwo_keys::io::bvh::to_bvh_string(&clip.skeleton, &rebuilt, clip.frame_time);
     emit(args.output.as_ref(), text.as_bytes())
 }
 

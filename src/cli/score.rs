@@ -8,7 +8,6 @@ use clap::Args;
 use super::args::ClipArgs;
 use super::{EXIT_OVER_THRESHOLD, check_paths, emit, json_line};
 use gwo_keys::clip::units::Length;
-use gwo_keys::io::bvh;
 use gwo_keys::method::MethodKind;
 use gwo_keys::pipeline::ExtractConfig;
 use gwo_keys::report::score::{Thresholds, score};
@@ -21,6 +20,9 @@ use gwo_keys::{Error, Result};
 pub(crate) struct ScoreArgs {
     /// BVH file the keys belong to.
     input: PathBuf,
+
+    #[command(flatten)]
+    pub(super) read: super::args::ReadArgs,
 
     /// Keys: a JSON report from extract (its `keyframes`) or a JSON array of frame indices.
     #[arg(long, value_name = "FILE")]
@@ -72,7 +74,7 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
         &[("the input clip", &args.input), ("--keys", &args.keys)],
         &[("-o", args.output.as_deref())],
     )?;
-    let clip = bvh::load(&args.input)?;
+    let clip = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
     let stored = StoredKeys::read(&args.keys, &clip)?;
     let interp = match (args.clip.interp, stored.interp) {
         (Some(asked), Some(made)) if asked != made => {

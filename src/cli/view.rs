@@ -9,7 +9,6 @@ use clap::Args;
 use super::select::SelectArgs;
 use super::{check_paths, clip_and_keys, emit};
 use gwo_keys::export::view::{Assets, page};
-use gwo_keys::io::bvh;
 use gwo_keys::report::extract;
 use gwo_keys::report::score::score;
 use gwo_keys::report::stored::StoredKeys;
@@ -19,6 +18,9 @@ use gwo_keys::{Error, Result};
 pub(crate) struct ViewArgs {
     /// BVH file to show.
     input: PathBuf,
+
+    #[command(flatten)]
+    pub(super) read: super::args::ReadArgs,
 
     /// Keys to show: a JSON report from extract or a JSON array of frame indices. Without it,
     /// the keys are extracted with the flags given (as extract would).
@@ -50,7 +52,7 @@ pub(crate) fn run(args: ViewArgs) -> Result<()> {
         &[("-o", args.output.as_deref())],
     )?;
     let config = args.select.config()?;
-    let clip = bvh::load(&args.input)?;
+    let clip = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
     let report = match &args.keys {
         Some(path) => {
             let stored = StoredKeys::read(path, &clip)?;
