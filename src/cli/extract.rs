@@ -81,7 +81,10 @@ impl ExtractArgs {
 
     /// The library config these flags give, validated.
     pub(super) fn config(&self) -> Result<ExtractConfig> {
-        self.select.config()
+        Ok(ExtractConfig {
+            read: self.read.options()?,
+            ..self.select.config()?
+        })
     }
 
     /// Whether these flags name one clip to extract (not a batch).

@@ -11,6 +11,7 @@ use super::{EXIT_INTERRUPTED, EXIT_SOME_FAILED};
 use gwo_keys::Result;
 use gwo_keys::batch;
 use gwo_keys::batch::gallery;
+use gwo_keys::pipeline::ExtractConfig;
 
 #[derive(Debug, Args)]
 pub(crate) struct GalleryArgs {
@@ -46,7 +47,10 @@ pub(crate) struct GalleryArgs {
 }
 
 pub(crate) fn run(args: GalleryArgs) -> Result<u8> {
-    let config = args.select.config()?;
+    let config = ExtractConfig {
+        read: args.read.options()?,
+        ..args.select.config()?
+    };
     let inputs = batch::discover(&args.inputs, args.recursive)?;
     let stop = super::batch::stop_on_signal();
     let terminal = std::io::stderr().is_terminal() && !args.quiet;

@@ -128,6 +128,7 @@ impl SelectArgs {
             levels: self.levels,
             stable: self.stable,
             units: self.clip.units,
+            read: Default::default(),
             storage: if self.per_channel {
                 Storage::PerChannel
             } else {

@@ -17,7 +17,6 @@ use serde::Serialize;
 use crate::batch::{self, Destination, Input, Progress, Summary};
 use crate::error::{Error, Result};
 use crate::export::view::{Assets, bundle, page, thumbnail};
-use crate::io::bvh;
 use crate::io::escape::{html, path_text, script_json, url_segment};
 use crate::io::output::write_atomic;
 use crate::pipeline::config::ExtractConfig;
@@ -105,7 +104,7 @@ pub fn build(
     let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
     let outcomes: Vec<Result<Either>> = lines
         .par_iter()
-        .map(|line| one(site, line, &inputs))
+        .map(|line| one(site, line, &inputs, &config.read))
         .collect();
     let (mut cards, mut failures) = (Vec::new(), Vec::new());
     for outcome in outcomes {
@@ -155,7 +154,7 @@ impl Lookup<'_> {
     }
 }
 
-fn one(site: &Path, line: &str, inputs: &Lookup) -> Result<Either> {
+fn one(site: &Path, line: &str, inputs: &Lookup, read: &crate::io::ReadOptions) -> Result<Either> {
     let value: serde_json::Value = serde_json::from_str(line).map_err(|e| {
         Error::format(
             &site.join("records.jsonl"),
@@ -188,7 +187,14 @@ fn one(site: &Path, line: &str, inputs: &Lookup) -> Result<Either> {
             format!("not a report ({e})"),
         )
     })?;
-    let clip = bvh::load(&file)?;
+    let input = inputs.get(&file);
+    let read = crate::io::ReadOptions {
+        skeleton: input
+            .and_then(|i| i.skeleton.clone())
+            .or_else(|| read.skeleton.clone()),
+        ..read.clone()
+    };
+    let clip = crate::io::load_clip(&file, &read)?;
     let page_path = site.join("clips").join(&relative).with_extension("html");
     let thumb_path = site.join("thumbs").join(&relative).with_extension("svg");
     // From clips/a/b.html the shared script is ../../assets/gwo-viewer.js.
@@ -299,6 +305,7 @@ mod tests {
         let input = |base: &str, path: &str| Input {
             path: PathBuf::from(path),
             base: PathBuf::from(base),
+            skeleton: None,
         };
         let fine = [input("a", "a/walk.bvh"), input("a", "a/sub/walk.bvh")];
         assert!(refuse_collisions(&fine).is_ok());

@@ -13,12 +13,21 @@ pub struct Input {
     pub path: PathBuf,
     /// Folder the path was found under (for mirroring into `--out-dir`).
     pub base: PathBuf,
+    /// The ASF skeleton named before an AMC motion (`extract S.asf M.amc`).
+    pub skeleton: Option<PathBuf>,
 }
 
-/// Every `.bvh` file named or found below the named folders (with `recursive`), sorted and deduplicated.
+/// Every `.bvh` file named or found below the named folders (with
+/// `recursive`), sorted and deduplicated. A named `.asf` is the skeleton of
+/// the `.amc` files named after it, up to the next `.asf`.
 pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
     let mut out = Vec::new();
+    let mut skeleton: Option<&PathBuf> = None;
     for path in paths {
+        if has_extension(path, "asf") {
+            skeleton = Some(path);
+            continue;
+        }
         if path.is_dir() {
             if !recursive {
                 return Err(Error::Config(format!(
@@ -42,6 +51,7 @@ pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
                         out.push(Input {
                             path: p,
                             base: path.clone(),
+                            skeleton: None,
                         });
                     }
                 }
@@ -51,12 +61,26 @@ pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
             out.push(Input {
                 path: path.clone(),
                 base,
+                skeleton: skeleton.filter(|_| has_extension(path, "amc")).cloned(),
             });
         }
+    }
+    if let Some(asf) = skeleton
+        && !out.iter().any(|i| i.skeleton.as_ref() == Some(asf))
+    {
+        return Err(Error::Config(format!(
+            "{}: an ASF skeleton is named, but no AMC motion after it",
+            asf.display()
+        )));
     }
     out.sort();
     out.dedup_by(|a, b| a.path == b.path);
     Ok(out)
+}
+
+/// Whether `path` ends in `.ext` (any case).
+fn has_extension(path: &Path, ext: &str) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext))
 }
 
 /// Whether a file found in a folder is one to read: a regular file, or a
@@ -148,6 +172,7 @@ mod tests {
             .map(|k| Input {
                 path: format!("c{k:02}.bvh").into(),
                 base: PathBuf::new(),
+                skeleton: None,
             })
             .collect()
     }
@@ -177,6 +202,7 @@ mod tests {
         let input = Input {
             path: "cmu/02/02_01.bvh".into(),
             base: "cmu".into(),
+            skeleton: None,
         };
         assert_eq!(
             folder_path(Path::new("keys"), &input),

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use super::inputs::Input;
 use crate::error::{Error, Result};
-use crate::io::bvh;
 use crate::pipeline::config::ExtractConfig;
 use crate::report::extract;
 
@@ -37,7 +36,11 @@ impl Record {
 /// so one clip cannot end the batch.
 pub fn record(input: &Input, config: &ExtractConfig) -> Record {
     let run = || {
-        bvh::load(&input.path).and_then(|clip| {
+        let read = crate::io::ReadOptions {
+            skeleton: input.skeleton.clone().or_else(|| config.read.skeleton.clone()),
+            ..config.read.clone()
+        };
+        crate::io::load_clip(&input.path, &read).and_then(|clip| {
             let frames = clip.motion.frames();
             extract(&clip, config).map(|r| (r, frames))
         })

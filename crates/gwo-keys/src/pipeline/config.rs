@@ -6,6 +6,7 @@
 use crate::clip::prepare::Preparation;
 use crate::clip::units::UnitChoice;
 use crate::error::{Error, Result};
+use crate::io::ReadOptions;
 use crate::method::{MethodKind, MethodSettings};
 use crate::vocabulary::{Interpolation, Metric, Storage, Target};
 
@@ -44,6 +45,9 @@ pub struct ExtractConfig {
     /// Whole poses, or each group of channels its own keys under one budget
     /// of key points (`--per-channel`).
     pub storage: Storage,
+    /// How clips are read (format, ASF skeleton, frame rate): a batch loads
+    /// each of its clips with these.
+    pub read: ReadOptions,
 }
 
 impl ExtractConfig {
@@ -65,6 +69,7 @@ impl ExtractConfig {
             stable: false,
             units: UnitChoice::Auto,
             storage: Storage::Poses,
+            read: ReadOptions::default(),
         }
     }
 
