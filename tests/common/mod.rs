@@ -48,6 +48,22 @@ pub fn shared_mocap(test: &str) -> Option<PathBuf> {
     }
 }
 
+/// `../shared/asfamc` (ASF/AMC pairs), or `None` (with a message saying the
+/// test is skipped).
+pub fn shared_asfamc(test: &str) -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/asfamc");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED {test}: ../shared/asfamc is absent (real-data checks need it)"
+        );
+        None
+    }
+}
+
 /// Every `.bvh` in `dir`, sorted.
 pub fn bvh_files(dir: &Path) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)

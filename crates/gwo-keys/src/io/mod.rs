@@ -1,7 +1,8 @@
-//! Files in and out: clip formats (BVH today, one folder each), the one
+//! Files in and out: clip formats (BVH and ASF/AMC, one folder each), the one
 //! reader every command reads through, the one writer every output goes
 //! through, and escaping names for where they are shown.
 
+pub mod asfamc;
 pub mod bvh;
 pub mod escape;
 pub mod input;

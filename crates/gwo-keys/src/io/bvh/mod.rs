@@ -18,7 +18,7 @@
 
 mod hierarchy;
 mod motion_section;
-mod tokens;
+pub(crate) mod tokens;
 mod write;
 
 pub use write::to_bvh_string;
