@@ -322,10 +322,15 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<Asf> {
                             return Ok(usize::MAX);
                         }
                         let name = String::from_utf8_lossy(token);
+                        let missing = if bonedata_line.is_none() {
+                            " (there is no ':bonedata' section)"
+                        } else {
+                            ""
+                        };
                         names.get(name.as_ref()).copied().ok_or_else(|| {
                             text.error(
                                 line,
-                                format!("unknown bone '{}' in :hierarchy", show(token)),
+                                format!("unknown bone '{}' in :hierarchy{missing}", show(token)),
                             )
                         })
                     };
