@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use common::{shared_asfamc, shared_mocap};
 use gwo_keys::clip::kinematics::{point_names, pose};
+use gwo_keys::clip::units::{Unit, UnitChoice, Units};
 use gwo_keys::io::{asfamc, bvh};
 
 type M3 = [[f64; 3]; 3];
@@ -44,11 +45,20 @@ fn about(axis: usize, degrees: f64) -> M3 {
 
 /// Rz(z) * Ry(y) * Rx(x): X applied first.
 fn xyz(angles: [f64; 3]) -> M3 {
+    compose(X_FIRST, angles)
+}
+
+/// Rotation by angles about X, Y and Z, applied in `order` (first listed first).
+fn compose(order: [usize; 3], angles: [f64; 3]) -> M3 {
+    let [a, b, c] = order;
     mul(
-        &about(2, angles[2]),
-        &mul(&about(1, angles[1]), &about(0, angles[0])),
+        &about(c, angles[c]),
+        &mul(&about(b, angles[b]), &about(a, angles[a])),
     )
 }
+
+const X_FIRST: [usize; 3] = [0, 1, 2];
+const Z_FIRST: [usize; 3] = [2, 1, 0];
 
 /// A bone as the naive reader keeps it.
 struct NaiveBone {
@@ -140,6 +150,16 @@ fn naive_pose(
     bones: &HashMap<String, NaiveBone>,
     frame: &HashMap<String, Vec<f64>>,
 ) -> HashMap<String, [f64; 3]> {
+    naive_pose_in(bones, frame, X_FIRST, X_FIRST)
+}
+
+/// [`naive_pose`] with the dof and the axis angles applied in other orders.
+fn naive_pose_in(
+    bones: &HashMap<String, NaiveBone>,
+    frame: &HashMap<String, Vec<f64>>,
+    dof_order: [usize; 3],
+    axis_order: [usize; 3],
+) -> HashMap<String, [f64; 3]> {
     let root = &frame["root"];
     let mut out = HashMap::new();
     let mut stack = vec![(
@@ -158,8 +178,9 @@ fn naive_pose(
                     angles[axis] = v;
                 }
             }
-            let c = xyz(bone.axis);
-            mul(&parent_w, &mul(&c, &mul(&xyz(angles), &transpose(&c))))
+            let c = compose(axis_order, bone.axis);
+            let m = compose(dof_order, angles);
+            mul(&parent_w, &mul(&c, &mul(&m, &transpose(&c))))
         };
         out.insert(name.clone(), start);
         let step = apply(&w, bone.vector);
@@ -280,4 +301,162 @@ fn forward_jumps_match_naive_kinematics_and_the_cgspeed_bvh() {
 #[test]
 fn walk_matches_naive_kinematics_and_the_cgspeed_bvh() {
     check_same_trial("cmu_02_01_walk");
+}
+
+/// The naive kinematics with the dof (or the axis angles) composed the other
+/// way round, Z applied first: more than 0.1 units (a thousand times the
+/// rounding) from the BVH, so the comparison above
+/// does tell the conventions apart.
+#[test]
+fn the_other_rotation_orders_do_not_match_the_bvh() {
+    let name = "cmu_02_01_walk";
+    let (Some(dir), Some(mocap)) = (shared_asfamc(name), shared_mocap(name)) else {
+        return;
+    };
+    let (asf_path, amc_path) = pair(&dir, name);
+    let reference = bvh::load(&mocap.join(format!("{name}.bvh"))).unwrap();
+    let theirs = point_names(&reference.skeleton);
+    let frames = naive_amc(&std::fs::read_to_string(&amc_path).unwrap());
+    let bones = naive_asf(&std::fs::read_to_string(&asf_path).unwrap());
+    for (what, dof, axis) in [
+        ("X first", X_FIRST, X_FIRST),
+        ("dof Z first", Z_FIRST, X_FIRST),
+        ("axis Z first", X_FIRST, Z_FIRST),
+    ] {
+        let mut worst = 0.0f64;
+        for (k, frame) in frames.iter().enumerate().step_by(10) {
+            let naive = naive_pose_in(&bones, frame, dof, axis);
+            let q = pose(&reference.skeleton, reference.motion.frame(k + 1));
+            for (b, a) in SAME_POINTS {
+                let at = theirs.iter().position(|x| x == b).unwrap();
+                worst = worst.max(distance(naive[a], q[at]));
+            }
+        }
+        if dof == X_FIRST && axis == X_FIRST {
+            assert!(worst < BVH_ROUNDING, "{what}: {worst}");
+        } else {
+            assert!(worst > 0.1, "{what} is within {worst} units of the BVH");
+        }
+    }
+}
+
+/// The first number in a MANIFEST cell ("2751 frames (120 fps)", "30 bones + root").
+fn leading_number(cell: &str) -> usize {
+    cell.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn every_shared_pair_loads_with_its_manifest_counts() {
+    let Some(dir) = shared_asfamc("every_shared_pair_loads_with_its_manifest_counts") else {
+        return;
+    };
+    let manifest = std::fs::read_to_string(dir.join("MANIFEST.tsv")).unwrap();
+    let mut rows: HashMap<String, Vec<String>> = HashMap::new();
+    for line in manifest.lines().skip(1) {
+        let cells: Vec<String> = line.split('\t').map(str::to_string).collect();
+        rows.insert(cells[0].clone(), cells);
+    }
+    let mut names: Vec<&str> = rows.keys().filter_map(|f| f.strip_suffix(".amc")).collect();
+    names.sort();
+    assert_eq!(names.len(), 6);
+    for name in names {
+        let (asf_path, amc_path) = pair(&dir, name);
+        assert_eq!(asfamc::skeleton_beside(&amc_path), Some(asf_path.clone()));
+        let clip = asfamc::load(&asf_path, &amc_path, asfamc::CMU_FPS)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let frames = leading_number(&rows[&format!("{name}.amc")][5]);
+        let bones = leading_number(&rows[&format!("{name}.asf")][6]);
+        assert_eq!(clip.motion.frames(), frames, "{name}");
+        assert_eq!(clip.header_frames, frames as u64, "{name}");
+        assert_eq!(
+            clip.skeleton.joints.len(),
+            bones + 1,
+            "{name}: bones + root"
+        );
+        assert!(clip.motion.values().iter().all(|v| v.is_finite()), "{name}");
+        let units = Units::resolve(UnitChoice::Auto, &clip.skeleton);
+        let units_warnings: Vec<&String> = clip
+            .warnings
+            .iter()
+            .filter(|w| w.starts_with("units:"))
+            .collect();
+        if name.starts_with("cmu_") {
+            // `length 0.45` and the standing height agree on the CMU unit.
+            assert_eq!((units.unit, &units.doubt), (Unit::Cmu, &None), "{name}");
+            assert!(units_warnings.is_empty(), "{name}: {units_warnings:?}");
+        } else {
+            // endorphin: `length 0.01`, data in metres.
+            assert_eq!((units.unit, &units.doubt), (Unit::Metre, &None), "{name}");
+            assert_eq!(units_warnings.len(), 1, "{name}: {:?}", clip.warnings);
+            assert!(units_warnings[0].contains("declares 'length 0.01'"));
+            assert!(
+                units_warnings[0].contains("takes m"),
+                "{}",
+                units_warnings[0]
+            );
+        }
+        assert!(clip.warnings[0].starts_with("frame rate: AMC files do not store one; 120 fps"));
+    }
+}
+
+/// The walk pair with one file changed: the error, which must be one line
+/// naming the changed file and a line.
+fn broken(asf: impl Fn(&str) -> String, amc: impl Fn(&str) -> String) -> Option<String> {
+    let dir = shared_asfamc("broken pairs")?;
+    let (asf_path, amc_path) = pair(&dir, "cmu_02_01_walk");
+    let asf_text = asf(&std::fs::read_to_string(&asf_path).unwrap());
+    let amc_text = amc(&std::fs::read_to_string(&amc_path).unwrap());
+    let e = asfamc::parse(
+        asf_text.as_bytes(),
+        Path::new("walk.asf"),
+        amc_text.as_bytes(),
+        Path::new("walk.amc"),
+        120.0,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(!e.contains('\n'), "{e}");
+    Some(e)
+}
+
+fn same(text: &str) -> String {
+    text.to_string()
+}
+
+#[test]
+fn broken_real_pairs_are_one_line_errors() {
+    let cases: [(Option<String>, &str); 8] = [
+        (broken(same, |t| t[..t.len() / 2].to_string()), "walk.amc:"),
+        (
+            broken(same, |t| t.replacen("lfemur", "lfemurr", 1)),
+            "walk.amc:30: unknown bone 'lfemurr' (not in the ASF)",
+        ),
+        (
+            broken(same, |t| t.replacen("-28.0191", "-28,0191", 1)),
+            "walk.amc:30: value '-28,0191' is not a number (lfemur rx)",
+        ),
+        (
+            broken(same, |t| t.replacen("\n2\n", "\n3\n", 1)),
+            "walk.amc:34: frame 3 follows frame 1 (frame numbers must count up by one)",
+        ),
+        (
+            broken(same, |t| t.replacen("ltoes -10.2227\n", "", 1)),
+            "walk.amc:4: frame 1 has no line for bone 'ltoes'",
+        ),
+        (broken(|t| t.replace(":root", ":base"), same), "walk.asf:"),
+        (
+            broken(|t| t.replace(":bonedata", ":bones"), same),
+            "walk.asf:",
+        ),
+        (broken(|t| t[..t.len() / 2].to_string(), same), "walk.asf:"),
+    ];
+    for (got, expected) in cases {
+        let Some(got) = got else { return };
+        assert!(got.starts_with(expected), "{got}");
+        let after = &got[got.find(':').unwrap() + 1..];
+        assert!(
+            after.split(':').next().unwrap().parse::<usize>().is_ok(),
+            "no line: {got}"
+        );
+    }
 }
