@@ -212,9 +212,9 @@ fn special_files_are_skipped_in_folders_and_fail_when_named_never_hanging() {
     assert_eq!(
         failures,
         [
-            "/dev/null: is a device, not a BVH file".to_string(),
-            format!("{root}/pipe.bvh: is a named pipe, not a BVH file"),
-            format!("{root}/socket.bvh: is a socket, not a BVH file"),
+            "/dev/null: is a device, not a clip file".to_string(),
+            format!("{root}/pipe.bvh: is a named pipe, not a clip file"),
+            format!("{root}/socket.bvh: is a socket, not a clip file"),
         ]
     );
     assert_eq!(recs.len(), 4);
@@ -226,7 +226,7 @@ fn special_files_are_skipped_in_folders_and_fail_when_named_never_hanging() {
         .assert()
         .code(2)
         .stderr(format!(
-            "error: {root}/pipe.bvh: is a named pipe, not a BVH file\n"
+            "error: {root}/pipe.bvh: is a named pipe, not a clip file\n"
         ));
 }
 

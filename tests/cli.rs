@@ -302,7 +302,7 @@ fn missing_file_and_directory_are_bad_input() {
         .args(["info", &shown])
         .assert()
         .code(2)
-        .stderr(format!("error: {shown}: is a directory, not a BVH file\n"));
+        .stderr(format!("error: {shown}: is a directory, not a clip file\n"));
 }
 
 #[test]

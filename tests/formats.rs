@@ -88,3 +88,96 @@ fn dash_reads_the_clip_from_standard_input() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.starts_with("error: -:"), "{err}");
 }
+
+/// An AMC motion is read with its skeleton: named before it, beside it, or
+/// by `--skeleton`, all alike; every output works on it; a folder finds its
+/// AMC files, and one without a skeleton is a failure record.
+#[test]
+fn amc_motions_are_read_with_their_skeleton_in_every_form() {
+    let Some(shared) =
+        common::shared_asfamc("amc_motions_are_read_with_their_skeleton_in_every_form")
+    else {
+        return;
+    };
+    let asf = shared.join("cmu_09_06_run.asf");
+    let amc = shared.join("cmu_09_06_run.amc");
+    let dir = tempfile::tempdir().unwrap();
+    let stable = |args: &[&std::ffi::OsStr]| {
+        let out = gwo_keys().args(args).arg("--stable").output().unwrap();
+        assert!(out.status.success(), "{args:?}: {out:?}");
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let beside = stable(&["extract".as_ref(), amc.as_os_str()]);
+    let pair = stable(&["extract".as_ref(), asf.as_os_str(), amc.as_os_str()]);
+    let lone = dir.path().join("motion.amc");
+    std::fs::copy(&amc, &lone).unwrap();
+    let flag = stable(&[
+        "extract".as_ref(),
+        lone.as_os_str(),
+        "--skeleton".as_ref(),
+        asf.as_os_str(),
+    ]);
+    assert_eq!(beside, pair);
+    let name = |path: &std::path::Path| format!("\"file\":\"{}\"", path.display());
+    assert_eq!(beside.replace(&name(&amc), &name(&lone)), flag);
+    let report: serde_json::Value = serde_json::from_str(&beside).unwrap();
+    assert_eq!(report["frames"], 141);
+    assert_eq!(report["units"], "cmu");
+    assert!((report["frame_time"].as_f64().unwrap() - 1.0 / 120.0).abs() < 1e-15);
+    // The outputs of a single clip, with the skeleton named first.
+    let out = gwo_keys()
+        .arg("extract")
+        .arg(&asf)
+        .arg(&amc)
+        .arg("--plot")
+        .arg(dir.path().join("p.svg"))
+        .arg("--gltf")
+        .arg(dir.path().join("k.glb"))
+        .arg("--write-keys")
+        .arg(dir.path().join("k.bvh"))
+        .arg("-o")
+        .arg(dir.path().join("r.json"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    for f in ["p.svg", "k.glb", "k.bvh", "r.json"] {
+        assert!(
+            std::fs::metadata(dir.path().join(f)).unwrap().len() > 100,
+            "{f}"
+        );
+    }
+    // An output onto the skeleton is refused before any work.
+    let out = gwo_keys()
+        .arg("extract")
+        .arg(&lone)
+        .arg("--skeleton")
+        .arg(dir.path().join("k.bvh"))
+        .arg("--write-keys")
+        .arg(dir.path().join("k.bvh"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    // A folder: the AMC beside its skeleton is a report, the lone one a failure record.
+    let folder = dir.path().join("takes");
+    std::fs::create_dir(&folder).unwrap();
+    std::fs::copy(&asf, folder.join("cmu_09_06_run.asf")).unwrap();
+    std::fs::copy(&amc, folder.join("cmu_09_06_run.amc")).unwrap();
+    std::fs::copy(&amc, folder.join("orphan.amc")).unwrap();
+    let out = gwo_keys()
+        .args(["extract", "-r", "--stable"])
+        .arg(&folder)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(3), "{out:?}");
+    let records = common::records(&String::from_utf8(out.stdout).unwrap());
+    assert_eq!(records.len(), 2);
+    assert_eq!(records[0]["frames"], 141);
+    assert!(
+        records[1]["failure"]
+            .as_str()
+            .unwrap()
+            .contains("orphan.amc: is an AMC motion with no skeleton beside it"),
+        "{:?}",
+        records[1]
+    );
+}

@@ -385,6 +385,18 @@ pub(crate) struct ReadArgs {
 }
 
 impl ReadArgs {
+    /// `inputs` and the `--skeleton` file, for the check that no output is an input.
+    pub(crate) fn with_skeleton<'a>(
+        &'a self,
+        inputs: &[(&'a str, &'a std::path::Path)],
+    ) -> Vec<(&'a str, &'a std::path::Path)> {
+        let mut all = inputs.to_vec();
+        if let Some(asf) = &self.skeleton {
+            all.push(("--skeleton", asf.as_path()));
+        }
+        all
+    }
+
     /// The reading options these flags ask for.
     pub(crate) fn options(&self) -> gwo_keys::Result<gwo_keys::io::ReadOptions> {
         if let Some(fps) = self.fps

@@ -84,7 +84,9 @@ struct Sizes {
 pub(crate) fn run(args: ExportArgs) -> Result<()> {
     let format = Format::of(&args.output, "-o")?;
     check_paths(
-        &clip_and_keys(&args.input, args.keys.as_deref()),
+        &args
+            .read
+            .with_skeleton(&clip_and_keys(&args.input, args.keys.as_deref())),
         &[("-o", Some(&args.output))],
     )?;
     let file = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;

@@ -25,7 +25,7 @@ pub(crate) struct ExtractArgs {
     #[command(flatten)]
     pub(super) read: super::args::ReadArgs,
 
-    /// Extract every .bvh below the folders given.
+    /// Extract every .bvh and .amc below the folders given.
     #[arg(short, long)]
     pub(super) recursive: bool,
 
@@ -81,20 +81,38 @@ impl ExtractArgs {
 
     /// The library config these flags give, validated.
     pub(super) fn config(&self) -> Result<ExtractConfig> {
+        let mut read = self.read.options()?;
+        if let Some((asf, _)) = self.skeleton_pair() {
+            read.skeleton = Some(asf.clone());
+        }
         Ok(ExtractConfig {
-            read: self.read.options()?,
+            read,
             ..self.select.config()?
         })
     }
 
     /// Whether these flags name one clip to extract (not a batch).
     pub(super) fn single(&self) -> bool {
-        self.inputs.len() == 1
-            && !self.inputs[0].is_dir()
+        (self.inputs.len() == 1 || self.skeleton_pair().is_some())
+            && !self.clip_path().is_dir()
             && !self.recursive
             && self.out_dir.is_none()
             && !self.resume
             && self.shard.is_none()
+    }
+
+    /// `S.asf M.amc`: one motion named after its skeleton.
+    fn skeleton_pair(&self) -> Option<(&PathBuf, &PathBuf)> {
+        use gwo_keys::io::asfamc::{is_amc, is_asf};
+        match self.inputs.as_slice() {
+            [asf, amc] if is_asf(asf) && is_amc(amc) => Some((asf, amc)),
+            _ => None,
+        }
+    }
+
+    /// The one clip of a single run (the motion of a skeleton pair).
+    fn clip_path(&self) -> &PathBuf {
+        self.skeleton_pair().map_or(&self.inputs[0], |(_, amc)| amc)
     }
 
     /// Refuses, for a batch, the outputs only a single clip has.
@@ -121,9 +139,13 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
         gwo_keys::export::gltf::Format::of(path, "--gltf")?;
     }
     let config = args.config()?;
-    let input = &args.inputs[0];
+    let input = args.clip_path();
+    let mut inputs = vec![("the input clip", input.as_path())];
+    if let Some(asf) = &config.read.skeleton {
+        inputs.push(("the skeleton", asf.as_path()));
+    }
     check_paths(
-        &[("the input clip", input)],
+        &inputs,
         &[
             ("-o", args.output.as_deref()),
             ("--write-keys", args.write_keys.as_deref()),
@@ -131,7 +153,7 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
             ("--plot", args.plot.as_deref()),
         ],
     )?;
-    let clip = gwo_keys::io::load_clip(input, &args.read.options()?)?;
+    let clip = gwo_keys::io::load_clip(input, &config.read)?;
     let extraction = gwo_keys::pipeline::run(&clip, &config)?;
     let keys = extraction.key_indices();
     // Every output is staged and only renamed into place once all are ready.

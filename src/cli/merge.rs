@@ -24,7 +24,7 @@ pub(crate) struct MergeArgs {
     #[arg(long, value_name = "PATH")]
     inputs: Vec<PathBuf>,
 
-    /// With --inputs: every .bvh below the folders given, as `extract -r` finds them.
+    /// With --inputs: every .bvh and .amc below the folders given, as `extract -r` finds them.
     #[arg(short, long)]
     recursive: bool,
 

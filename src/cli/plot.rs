@@ -47,7 +47,9 @@ pub(crate) fn run(args: PlotArgs) -> Result<()> {
         svg_path("-o", path)?;
     }
     check_paths(
-        &[("the input clip", &args.input), ("--keys", &args.keys)],
+        &args
+            .read
+            .with_skeleton(&[("the input clip", &args.input), ("--keys", &args.keys)]),
         &[("-o", args.output.as_deref())],
     )?;
     let file = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;

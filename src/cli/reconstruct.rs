@@ -40,7 +40,9 @@ pub(crate) struct ReconstructArgs {
 
 pub(crate) fn run(args: ReconstructArgs) -> Result<()> {
     check_paths(
-        &[("the input clip", &args.input), ("--keys", &args.keys)],
+        &args
+            .read
+            .with_skeleton(&[("the input clip", &args.input), ("--keys", &args.keys)]),
         &[("-o", args.output.as_deref())],
     )?;
     let file = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;

@@ -71,7 +71,9 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
         max_error: length(&args.max_error, "--max-error")?,
     };
     check_paths(
-        &[("the input clip", &args.input), ("--keys", &args.keys)],
+        &args
+            .read
+            .with_skeleton(&[("the input clip", &args.input), ("--keys", &args.keys)]),
         &[("-o", args.output.as_deref())],
     )?;
     let clip = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;

@@ -48,7 +48,9 @@ pub(crate) fn run(args: ViewArgs) -> Result<()> {
         )));
     }
     check_paths(
-        &clip_and_keys(&args.input, args.keys.as_deref()),
+        &args
+            .read
+            .with_skeleton(&clip_and_keys(&args.input, args.keys.as_deref())),
         &[("-o", args.output.as_deref())],
     )?;
     let config = args.select.config()?;

@@ -72,7 +72,7 @@ impl Error {
     pub fn read(path: &Path, err: &std::io::Error) -> Self {
         let message = match err.kind() {
             std::io::ErrorKind::NotFound => "no such file".to_string(),
-            std::io::ErrorKind::IsADirectory => "is a directory, not a BVH file".to_string(),
+            std::io::ErrorKind::IsADirectory => "is a directory, not a clip file".to_string(),
             std::io::ErrorKind::PermissionDenied => "permission denied".to_string(),
             _ => err.to_string(),
         };

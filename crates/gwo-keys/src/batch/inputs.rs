@@ -17,7 +17,11 @@ pub struct Input {
     pub skeleton: Option<PathBuf>,
 }
 
-/// Every `.bvh` file named or found below the named folders (with
+/// The clips a folder's discovery picks up: BVH, and AMC motions (each read
+/// with the ASF skeleton beside it).
+pub const CLIP_EXTENSIONS: [&str; 2] = ["bvh", "amc"];
+
+/// Every `.bvh` and `.amc` file named or found below the named folders (with
 /// `recursive`), sorted and deduplicated. A named `.asf` is the skeleton of
 /// the `.amc` files named after it, up to the next `.asf`.
 pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
@@ -31,7 +35,7 @@ pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
         if path.is_dir() {
             if !recursive {
                 return Err(Error::Config(format!(
-                    "{}: is a directory (use -r to extract every .bvh below it)",
+                    "{}: is a directory (use -r to extract every .bvh and .amc below it)",
                     path.display()
                 )));
             }
@@ -45,7 +49,7 @@ pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
                     if kind.is_dir() {
                         // Symbolic links to folders are not followed, so a loop cannot recur.
                         stack.push(p);
-                    } else if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("bvh"))
+                    } else if CLIP_EXTENSIONS.iter().any(|e| has_extension(&p, e))
                         && regular_or_link(&p, &kind)
                     {
                         out.push(Input {
@@ -80,7 +84,8 @@ pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
 
 /// Whether `path` ends in `.ext` (any case).
 fn has_extension(path: &Path, ext: &str) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext))
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
 }
 
 /// Whether a file found in a folder is one to read: a regular file, or a

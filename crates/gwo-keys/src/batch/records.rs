@@ -37,7 +37,10 @@ impl Record {
 pub fn record(input: &Input, config: &ExtractConfig) -> Record {
     let run = || {
         let read = crate::io::ReadOptions {
-            skeleton: input.skeleton.clone().or_else(|| config.read.skeleton.clone()),
+            skeleton: input
+                .skeleton
+                .clone()
+                .or_else(|| config.read.skeleton.clone()),
             ..config.read.clone()
         };
         crate::io::load_clip(&input.path, &read).and_then(|clip| {

@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 /// What a command expects a file to be, for its messages.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
-    /// A motion clip (BVH today).
+    /// A motion clip (BVH, ASF/AMC).
     Clip,
     /// Stored keys: an extract report or a JSON array of frames.
     Keys,
@@ -26,10 +26,10 @@ pub enum Kind {
 }
 
 impl Kind {
-    /// The words for it: "a BVH file", "a keys file", ...
+    /// The words for it: "a clip file", "a keys file", ...
     pub fn name(self) -> &'static str {
         match self {
-            Kind::Clip => "a BVH file",
+            Kind::Clip => "a clip file",
             Kind::Keys => "a keys file",
             Kind::Records => "a JSON Lines file of records",
         }

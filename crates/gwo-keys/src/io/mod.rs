@@ -1,9 +1,10 @@
-//! Files in and out: clip formats (one folder each: BVH today), format
-//! recognition, the one reader every command reads through, the one writer
-//! every output goes through, and escaping names for where they are shown.
-//! [`load_clip`] is where every command gets its clip: from a file of any
-//! format it reads, or from standard input.
+//! Files in and out: clip formats (BVH and ASF/AMC, one folder each),
+//! format recognition, the one reader every command reads through, the one
+//! writer every output goes through, and escaping names for where they are
+//! shown. [`load_clip`] is where every command gets its clip: from a file of
+//! any format it reads, or from standard input.
 
+pub mod asfamc;
 pub mod bvh;
 pub mod escape;
 pub mod format;
@@ -66,11 +67,23 @@ pub fn parse_clip(bytes: &[u8], path: &Path, options: &ReadOptions) -> Result<Cl
             "is an ASF skeleton, which holds no motion: give its AMC motion (gwo-keys extract \
              SKELETON.asf MOTION.amc, or --skeleton SKELETON.asf with the AMC)",
         )),
-        Recognised::Read(Format::Amc) => Err(Error::format(
-            path,
-            None,
-            "is an AMC motion; this build of gwo-keys reads BVH only so far",
-        )),
+        Recognised::Read(Format::Amc) => {
+            let skeleton = match &options.skeleton {
+                Some(asf) => asf.clone(),
+                None => asfamc::skeleton_beside(path).ok_or_else(|| {
+                    Error::format(
+                        path,
+                        None,
+                        "is an AMC motion with no skeleton beside it (neither its namesake .asf \
+                         nor its subject's NN.asf): name it first (gwo-keys extract S.asf M.amc) \
+                         or give --skeleton S.asf",
+                    )
+                })?,
+            };
+            let asf = input::read(&skeleton, input::Kind::Clip, None)?;
+            let fps = options.fps.unwrap_or(asfamc::CMU_FPS);
+            asfamc::parse(&asf, &skeleton, bytes, path, fps)
+        }
         Recognised::Read(Format::Gltf) => Err(Error::format(
             path,
             None,
