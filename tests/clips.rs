@@ -232,6 +232,7 @@ proptest! {
             frame_time: 0.1,
             header_frames: n as u64,
             warnings: Vec::new(),
+            unit: None,
         };
         let settings = MethodSettings {
             search: SearchSettings { population: 6, iterations: 10, seed, ..SearchSettings::default() },

@@ -82,6 +82,7 @@ fn gimbal_clip() -> Clip {
         frame_time: 1.0 / 30.0,
         header_frames: frames as u64,
         warnings: Vec::new(),
+        unit: None,
     }
 }
 

@@ -351,6 +351,7 @@ mod positions_consistency {
             frame_time: 0.1,
             header_frames: 9,
             warnings: vec![],
+            unit: None,
         }
     }
 

@@ -94,7 +94,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
         gwo_keys::clip::euler::continuous_clip(&file)
     };
     let n = clip.motion.frames();
-    let units = Units::resolve(args.units, &clip.skeleton);
+    let units = Units::resolve(args.units, &clip.skeleton, clip.unit);
     if let Some(doubt) = &units.doubt {
         super::say(&format!("warning: {}: {doubt}", args.input.display()));
     }

@@ -38,7 +38,7 @@ pub(crate) fn run(args: InfoArgs) -> Result<()> {
     let clip = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
     // The warnings extract gives with its default preparation.
     let prepared = Prepared::new(&clip, &Preparation::default())?;
-    let units = Units::resolve(args.units, &clip.skeleton);
+    let units = Units::resolve(args.units, &clip.skeleton, clip.unit);
     let mut warnings = clip.warnings.clone();
     warnings.extend(prepared.warnings.iter().cloned());
     warnings.extend(units.doubt.clone());

@@ -71,7 +71,7 @@ pub(super) fn sheet(
     let how = Sheet {
         interp,
         view,
-        units: Units::resolve(units, &clip.skeleton),
+        units: Units::resolve(units, &clip.skeleton, clip.unit),
         first_frame: start,
     };
     if start == 0 && end + 1 == clip.motion.frames() {

@@ -112,7 +112,7 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
     };
     let report = score(&clip, &stored, &config)?;
     emit(args.output.as_ref(), json_line(&report).as_bytes())?;
-    let units = gwo_keys::clip::units::Units::resolve(config.units, &clip.skeleton);
+    let units = gwo_keys::clip::units::Units::resolve(config.units, &clip.skeleton, clip.unit);
     Ok(match limits.broken(&report, &units) {
         Some(why) => {
             super::say(&format!("gwo-keys: over threshold: {why}"));

@@ -34,6 +34,9 @@ pub struct Clip {
     pub header_frames: u64,
     /// Things that loaded but deserve the user's attention.
     pub warnings: Vec<String>,
+    /// The unit of length the file declares (glTF: metres); `None` when the
+    /// format carries none (BVH), and `--units auto` guesses it.
+    pub unit: Option<units::Unit>,
 }
 
 impl Clip {
@@ -47,6 +50,7 @@ impl Clip {
             frame_time: self.frame_time,
             header_frames: self.header_frames,
             warnings: Vec::new(),
+            unit: self.unit,
         }
     }
 }

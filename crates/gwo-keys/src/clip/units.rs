@@ -109,17 +109,25 @@ pub struct Units {
 }
 
 impl Units {
-    /// Resolves `choice` for `skeleton`.
-    pub fn resolve(choice: UnitChoice, skeleton: &Skeleton) -> Units {
+    /// Resolves `choice` for `skeleton`, whose file may declare its unit
+    /// (`declared`, [`crate::clip::Clip::unit`]): `auto` takes a declared
+    /// unit as it is, and guesses only when there is none.
+    pub fn resolve(choice: UnitChoice, skeleton: &Skeleton, declared: Option<Unit>) -> Units {
         let height = standing_height(skeleton);
-        match choice {
-            UnitChoice::Fixed(unit) => Units {
+        match (choice, declared) {
+            (UnitChoice::Auto, Some(unit)) => Units {
                 unit,
                 guessed: false,
                 height,
                 doubt: None,
             },
-            UnitChoice::Auto => {
+            (UnitChoice::Fixed(unit), _) => Units {
+                unit,
+                guessed: false,
+                height,
+                doubt: None,
+            },
+            (UnitChoice::Auto, None) => {
                 let fit = |u: &Unit| (height * u.metres() / TYPICAL_HEIGHT).ln().abs();
                 let unit = *Unit::ALL
                     .iter()
@@ -300,24 +308,36 @@ mod tests {
             (68.0, Unit::Inch),
             (30.5, Unit::Cmu),
         ] {
-            let u = Units::resolve(UnitChoice::Auto, &standing(height));
+            let u = Units::resolve(UnitChoice::Auto, &standing(height), None);
             assert_eq!(u.unit, unit, "{height}");
             assert!((u.height - height).abs() < 1e-9);
             assert_eq!(u.doubt, None, "{height}");
         }
         // A doll of 20 cm, in cm: no unit makes it a person; the guess says so.
-        let doll = Units::resolve(UnitChoice::Auto, &standing(20.0));
+        let doll = Units::resolve(UnitChoice::Auto, &standing(20.0), None);
         assert!(doll.doubt.is_some());
-        let fixed = Units::resolve(UnitChoice::Fixed(Unit::Centimetre), &standing(20.0));
+        let fixed = Units::resolve(UnitChoice::Fixed(Unit::Centimetre), &standing(20.0), None);
         assert_eq!(
             (fixed.unit, fixed.guessed, fixed.doubt),
             (Unit::Centimetre, false, None)
         );
+        // A declared unit is taken by auto with no guess; a fixed one still wins.
+        let declared = Units::resolve(UnitChoice::Auto, &standing(20.0), Some(Unit::Metre));
+        assert_eq!(
+            (declared.unit, declared.guessed, declared.doubt),
+            (Unit::Metre, false, None)
+        );
+        let fixed = Units::resolve(
+            UnitChoice::Fixed(Unit::Inch),
+            &standing(20.0),
+            Some(Unit::Metre),
+        );
+        assert_eq!(fixed.unit, Unit::Inch);
     }
 
     #[test]
     fn lengths_parse_and_convert() {
-        let u = Units::resolve(UnitChoice::Fixed(Unit::Cmu), &standing(30.0));
+        let u = Units::resolve(UnitChoice::Fixed(Unit::Cmu), &standing(30.0), None);
         let l = |t: &str| Length::parse(t, "--tolerance").unwrap().in_file_units(&u);
         assert!((l("1cm") - 0.01 / (0.0254 / 0.45)).abs() < 1e-12);
         assert!((l("5mm") * 2.0 - l("1cm")).abs() < 1e-12);

@@ -98,7 +98,7 @@ impl<'a> Plan<'a> {
     pub fn resolve(clip: &'a Clip, config: &ExtractConfig) -> Result<Plan<'a>> {
         config.validate()?;
         let prepared = Prepared::new(clip, &config.prepare)?;
-        let units = Units::resolve(config.units, &clip.skeleton);
+        let units = Units::resolve(config.units, &clip.skeleton, clip.unit);
         let span = prepared.span;
         let n = span.frames();
         let mut locks: Vec<FileFrame> = config.locks.iter().map(|&f| FileFrame(f)).collect();

@@ -109,6 +109,7 @@ mod tests {
             frame_time: 0.5,
             header_frames: rows.len() as u64,
             warnings: Vec::new(),
+            unit: None,
         }
     }
 

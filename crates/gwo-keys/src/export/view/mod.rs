@@ -183,7 +183,7 @@ fn report_units(clip: &Clip, report: &Report) -> Units {
         .iter()
         .find(|u| u.name() == report.units)
         .map_or(UnitChoice::Auto, |&u| UnitChoice::Fixed(u));
-    let mut units = Units::resolve(choice, &clip.skeleton);
+    let mut units = Units::resolve(choice, &clip.skeleton, clip.unit);
     units.guessed = report.units_guessed;
     units
 }

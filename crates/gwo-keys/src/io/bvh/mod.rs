@@ -52,6 +52,7 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<Clip> {
         frame_time: section.frame_time,
         header_frames: section.header_frames,
         warnings: section.warnings,
+        unit: None,
     })
 }
 
