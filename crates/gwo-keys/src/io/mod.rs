@@ -7,6 +7,8 @@
 pub mod bvh;
 pub mod escape;
 pub mod format;
+#[cfg(feature = "gltf")]
+pub mod gltf;
 pub mod input;
 pub mod output;
 
