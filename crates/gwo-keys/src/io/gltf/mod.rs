@@ -30,6 +30,10 @@ use sample::{Interpolation, Track};
 
 /// Key spacings that differ by less than this (seconds) are the same step.
 const STEP_TOLERANCE: f64 = 1e-6;
+/// Scales within this (relative) of each other are one uniform scale, and a
+/// scale track within it of its first key is constant: exporters write 1 as
+/// f32 values a few ulps off.
+const SCALE_TOLERANCE: f64 = 1e-5;
 /// The frame rate when the keys do not give one.
 const DEFAULT_FPS: f64 = 30.0;
 /// At most this many frames, and this many values in the motion matrix.
@@ -135,12 +139,12 @@ pub fn parse(bytes: &[u8], path: &Path, animation: Option<&str>, fps: Option<f64
     for &j in &order {
         let rest = tree.rest[j].scale;
         let (scale, moves) = match &tracks.scale[j] {
-            Some(t) if t.is_constant(1e-9) => (DVec3::from_slice(t.key(0)), false),
+            Some(t) if t.is_constant(SCALE_TOLERANCE) => (DVec3::from_slice(t.key(0)), false),
             Some(_) => (rest, true),
             None => (rest, false),
         };
         let uniform = (scale.max_element() - scale.min_element()).abs()
-            <= 1e-9 * scale.abs().max_element().max(1.0);
+            <= SCALE_TOLERANCE * scale.abs().max_element().max(1.0);
         if moves {
             warnings.push(format!("node '{}' has an animated scale, which the clip leaves out (it has no scale channel)", tree.names[j]));
         } else if !uniform {
@@ -155,7 +159,7 @@ pub fn parse(bytes: &[u8], path: &Path, animation: Option<&str>, fps: Option<f64
                 tree.names[j], scale.x
             ));
         } else {
-            folded[j] = scale.x;
+            folded[j] = (scale.x + scale.y + scale.z) / 3.0;
         }
     }
     // What lengths below each joint are multiplied by: its ancestors' scales.
@@ -308,7 +312,12 @@ pub fn parse(bytes: &[u8], path: &Path, animation: Option<&str>, fps: Option<f64
     }
     for joint in &skeleton.joints {
         let e = joint.end_site.unwrap_or([0.0; 3]);
-        if joint.offset.iter().chain(&e).any(|v| !v.is_finite() || v.abs() > limit) {
+        if joint
+            .offset
+            .iter()
+            .chain(&e)
+            .any(|v| !v.is_finite() || v.abs() > limit)
+        {
             return Err(err(format!(
                 "joint '{}' has an offset above 1e12 in magnitude",
                 joint.name
@@ -332,10 +341,28 @@ enum Source<'a> {
     Fixed(DQuat),
 }
 
-/// The step every track with two keys or more is keyed at, or why there is none.
+/// The step every moving track is keyed at (every track, when none
+/// moves), or why there is none.
 fn common_step(tracks: &[&Track]) -> std::result::Result<f64, String> {
+    // A channel that never moves (Blender keys those as two STEP keys at the
+    // ends) says nothing about the spacing.
+    let moving: Vec<&Track> = tracks
+        .iter()
+        .copied()
+        .filter(|t| !t.is_constant(STEP_TOLERANCE))
+        .collect();
+    if moving.iter().any(|t| t.times.len() >= 2) {
+        step_of(&moving)
+    } else {
+        step_of(tracks)
+    }
+}
+
+fn step_of(tracks: &[&Track]) -> std::result::Result<f64, String> {
     let mut best: Option<(usize, f64)> = None; // keys, step of the longest track
     let mut first: Option<f64> = None;
+    // A channel that never moves (Blender keys those as two STEP keys at the
+    // ends) says nothing about the spacing.
     for t in tracks.iter().filter(|t| t.times.len() >= 2) {
         let gaps: Vec<f64> = t.times.windows(2).map(|w| w[1] - w[0]).collect();
         let step = gaps[0];
