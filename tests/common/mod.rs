@@ -48,6 +48,22 @@ pub fn shared_mocap(test: &str) -> Option<PathBuf> {
     }
 }
 
+/// `../shared/gltf` (real glTF animations), or `None` after saying on
+/// stderr that `test` is skipped because it is absent.
+pub fn shared_gltf(test: &str) -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED {test}: ../shared/gltf is absent (real glTF checks need it)"
+        );
+        None
+    }
+}
+
 /// Every `.bvh` in `dir`, sorted.
 pub fn bvh_files(dir: &Path) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
