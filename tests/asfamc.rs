@@ -374,7 +374,7 @@ fn every_shared_pair_loads_with_its_manifest_counts() {
             "{name}: bones + root"
         );
         assert!(clip.motion.values().iter().all(|v| v.is_finite()), "{name}");
-        let units = Units::resolve(UnitChoice::Auto, &clip.skeleton);
+        let units = Units::resolve(UnitChoice::Auto, &clip.skeleton, clip.unit);
         let units_warnings: Vec<&String> = clip
             .warnings
             .iter()

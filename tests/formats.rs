@@ -181,3 +181,52 @@ fn amc_motions_are_read_with_their_skeleton_in_every_form() {
         records[1]
     );
 }
+
+/// A glTF file is a clip: its first animation by default, another by name
+/// or index, listed by `info`; an unknown one is a one-line error.
+#[test]
+fn gltf_animations_are_clips() {
+    let Some(shared) = common::shared_gltf("gltf_animations_are_clips") else {
+        return;
+    };
+    let fox = shared.join("khronos_fox.glb");
+    let run = |extra: &[&str]| {
+        gwo_keys()
+            .arg("extract")
+            .arg(&fox)
+            .args(["--stable"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let report = |out: std::process::Output| -> serde_json::Value {
+        assert!(out.status.success(), "{out:?}");
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let survey = report(run(&[]));
+    assert_eq!(survey["frames"], 83);
+    assert_eq!(survey["units"], "m");
+    assert_eq!(survey["units_guessed"], false);
+    assert_eq!(report(run(&["--animation", "0"])), survey);
+    let walk = report(run(&["--animation", "Walk"]));
+    assert_eq!(report(run(&["--animation", "1"])), walk);
+    assert_ne!(walk["frames"], survey["frames"]);
+    let out = run(&["--animation", "Gallop"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("khronos_fox.glb"), "{err}");
+    let info = gwo_keys()
+        .args(["info", "--json"])
+        .arg(&fox)
+        .output()
+        .unwrap();
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    let names: Vec<&str> = info["animations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["Survey", "Walk", "Run"]);
+}

@@ -378,10 +378,15 @@ pub(crate) struct ReadArgs {
     #[arg(long, value_name = "ASF")]
     skeleton: Option<PathBuf>,
 
-    /// Frames per second of a motion that does not store its rate (AMC) [default: 120, the
-    /// CMU rate].
+    /// Frames per second: of a motion that does not store its rate (AMC) [default: 120, the
+    /// CMU rate], or to sample a glTF animation at [default: its own key spacing when even,
+    /// else 30].
     #[arg(long, value_name = "FPS")]
     fps: Option<f64>,
+
+    /// The glTF animation to read, by name or index [default: the first; `info` lists them].
+    #[arg(long, value_name = "NAME|INDEX")]
+    animation: Option<String>,
 }
 
 impl ReadArgs {
@@ -413,6 +418,7 @@ impl ReadArgs {
                 .and_then(gwo_keys::io::format::Format::parse),
             skeleton: self.skeleton.clone(),
             fps: self.fps,
+            animation: self.animation.clone(),
         })
     }
 }

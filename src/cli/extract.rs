@@ -25,7 +25,7 @@ pub(crate) struct ExtractArgs {
     #[command(flatten)]
     pub(super) read: super::args::ReadArgs,
 
-    /// Extract every .bvh and .amc below the folders given.
+    /// Extract every .bvh, .amc, .glb and .gltf below the folders given.
     #[arg(short, long)]
     pub(super) recursive: bool,
 

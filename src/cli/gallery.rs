@@ -22,7 +22,7 @@ pub(crate) struct GalleryArgs {
     #[command(flatten)]
     pub(super) read: super::args::ReadArgs,
 
-    /// Take every .bvh and .amc below the folders given.
+    /// Take every .bvh, .amc, .glb and .gltf below the folders given.
     #[arg(short, long)]
     recursive: bool,
 

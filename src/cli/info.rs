@@ -36,9 +36,10 @@ pub(crate) struct InfoArgs {
 
 pub(crate) fn run(args: InfoArgs) -> Result<()> {
     let clip = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
+    let animations = gwo_keys::io::animations(&args.input)?;
     // The warnings extract gives with its default preparation.
     let prepared = Prepared::new(&clip, &Preparation::default())?;
-    let units = Units::resolve(args.units, &clip.skeleton);
+    let units = Units::resolve(args.units, &clip.skeleton, clip.unit);
     let mut warnings = clip.warnings.clone();
     warnings.extend(prepared.warnings.iter().cloned());
     warnings.extend(units.doubt.clone());
@@ -62,6 +63,14 @@ pub(crate) fn run(args: InfoArgs) -> Result<()> {
         v["metres_per_unit"] = serde_json::json!(units.metres_per_unit());
         v["units_guessed"] = serde_json::json!(units.guessed);
         v["height_m"] = serde_json::json!(units.height_m());
+        if let Some(list) = &animations {
+            v["animations"] = list
+                .iter()
+                .map(|(name, seconds, channels)| {
+                    serde_json::json!({"name": name, "seconds": seconds, "channels": channels})
+                })
+                .collect();
+        }
         if let Some((frame, points)) = positions {
             let points: serde_json::Map<String, serde_json::Value> = points
                 .into_iter()
@@ -73,6 +82,14 @@ pub(crate) fn run(args: InfoArgs) -> Result<()> {
         super::json_line(&v)
     } else {
         let mut text = info_text(&clip, &warnings);
+        if let Some(list) = &animations {
+            let names: Vec<String> = list
+                .iter()
+                .enumerate()
+                .map(|(k, (name, seconds, _))| format!("{k}: {} ({seconds:.3} s)", terminal(name)))
+                .collect();
+            text.push_str(&format!("animations:  {}\n", names.join(", ")));
+        }
         text.push_str(&format!(
             "units:       {} ({}; standing height {:.2} m)\n",
             units.unit.name(),

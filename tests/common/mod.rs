@@ -51,14 +51,27 @@ pub fn shared_mocap(test: &str) -> Option<PathBuf> {
 /// `../shared/asfamc` (ASF/AMC pairs), or `None` (with a message saying the
 /// test is skipped).
 pub fn shared_asfamc(test: &str) -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/asfamc");
+    shared_folder("asfamc", test)
+}
+
+/// `../shared/gltf` (real glTF animations), or `None` (with a message
+/// saying the test is skipped).
+pub fn shared_gltf(test: &str) -> Option<PathBuf> {
+    shared_folder("gltf", test)
+}
+
+/// `../shared/NAME`, or `None` after saying on stderr that `test` is skipped.
+fn shared_folder(name: &str, test: &str) -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared")
+        .join(name);
     if dir.is_dir() {
         Some(dir)
     } else {
         use std::io::Write;
         let _ = writeln!(
             std::io::stderr(),
-            "SKIPPED {test}: ../shared/asfamc is absent (real-data checks need it)"
+            "SKIPPED {test}: ../shared/{name} is absent (real-data checks need it)"
         );
         None
     }

@@ -17,11 +17,11 @@ pub struct Input {
     pub skeleton: Option<PathBuf>,
 }
 
-/// The clips a folder's discovery picks up: BVH, and AMC motions (each read
-/// with the ASF skeleton beside it).
-pub const CLIP_EXTENSIONS: [&str; 2] = ["bvh", "amc"];
+/// The clips a folder's discovery picks up: BVH, AMC motions (each read
+/// with the ASF skeleton beside it) and glTF files.
+pub const CLIP_EXTENSIONS: [&str; 4] = ["bvh", "amc", "glb", "gltf"];
 
-/// Every `.bvh` and `.amc` file named or found below the named folders (with
+/// Every clip file (see [`CLIP_EXTENSIONS`]) named or found below the named folders (with
 /// `recursive`), sorted and deduplicated. A named `.asf` is the skeleton of
 /// the `.amc` files named after it, up to the next `.asf`.
 pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
@@ -35,7 +35,7 @@ pub fn discover(paths: &[PathBuf], recursive: bool) -> Result<Vec<Input>> {
         if path.is_dir() {
             if !recursive {
                 return Err(Error::Config(format!(
-                    "{}: is a directory (use -r to extract every .bvh and .amc below it)",
+                    "{}: is a directory (use -r to extract every clip below it)",
                     path.display()
                 )));
             }

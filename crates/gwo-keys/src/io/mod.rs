@@ -1,4 +1,4 @@
-//! Files in and out: clip formats (BVH and ASF/AMC, one folder each),
+//! Files in and out: clip formats (BVH, ASF/AMC and glTF, one folder each),
 //! format recognition, the one reader every command reads through, the one
 //! writer every output goes through, and escaping names for where they are
 //! shown. [`load_clip`] is where every command gets its clip: from a file of
@@ -8,6 +8,8 @@ pub mod asfamc;
 pub mod bvh;
 pub mod escape;
 pub mod format;
+#[cfg(feature = "gltf")]
+pub mod gltf;
 pub mod input;
 pub mod output;
 
@@ -27,9 +29,12 @@ pub struct ReadOptions {
     /// The ASF skeleton of an AMC motion (`--skeleton`), instead of the one
     /// found beside it.
     pub skeleton: Option<PathBuf>,
-    /// Frames per second of a format that does not store it (AMC; 120, the
-    /// CMU rate, when not given).
+    /// Frames per second: of a format that does not store it (AMC; 120,
+    /// the CMU rate, when not given), or to sample a glTF animation at (its
+    /// own key spacing, or 30, when not given).
     pub fps: Option<f64>,
+    /// The glTF animation to read, by name or index (the first when not given).
+    pub animation: Option<String>,
 }
 
 /// The path that names standard input.
@@ -50,6 +55,20 @@ pub fn load_clip(path: &Path, options: &ReadOptions) -> Result<Clip> {
         input::read(path, input::Kind::Clip, None)?
     };
     parse_clip(&bytes, path, options)
+}
+
+/// The animations of the glTF file at `path` (name, seconds, channels), or
+/// `None` when it is not one.
+pub fn animations(path: &Path) -> Result<Option<Vec<(String, f64, usize)>>> {
+    if is_stdin(path) {
+        return Ok(None);
+    }
+    let bytes = input::read(path, input::Kind::Clip, None)?;
+    match format::recognise(&bytes, path) {
+        #[cfg(feature = "gltf")]
+        Recognised::Read(Format::Gltf) => gltf::animations(&bytes, path).map(Some),
+        _ => Ok(None),
+    }
 }
 
 /// [`load_clip`] of bytes already read (`path` names them in messages).
@@ -84,10 +103,15 @@ pub fn parse_clip(bytes: &[u8], path: &Path, options: &ReadOptions) -> Result<Cl
             let fps = options.fps.unwrap_or(asfamc::CMU_FPS);
             asfamc::parse(&asf, &skeleton, bytes, path, fps)
         }
+        #[cfg(feature = "gltf")]
+        Recognised::Read(Format::Gltf) => {
+            gltf::parse(bytes, path, options.animation.as_deref(), options.fps)
+        }
+        #[cfg(not(feature = "gltf"))]
         Recognised::Read(Format::Gltf) => Err(Error::format(
             path,
             None,
-            "is a glTF file; this build of gwo-keys reads BVH only so far",
+            "is a glTF file, and this build of gwo-keys has no glTF (its gltf feature is off)",
         )),
     }
 }

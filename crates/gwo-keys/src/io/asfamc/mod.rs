@@ -106,6 +106,8 @@ pub fn parse(
         frame_time: 1.0 / fps,
         header_frames: amc.frames as u64,
         warnings,
+        // Decided by the standing height: the header's length is not always true.
+        unit: None,
     })
 }
 
@@ -216,7 +218,7 @@ fn declared_metres(length: f64) -> f64 {
 fn units_warning(asf: &Asf, skeleton: &Skeleton) -> Option<String> {
     let (length, line) = asf.length?;
     let metres = declared_metres(length);
-    let guess = Units::resolve(UnitChoice::Auto, skeleton);
+    let guess = Units::resolve(UnitChoice::Auto, skeleton, None);
     // A height no unit makes a person's is reported by Units itself.
     if guess.doubt.is_some() {
         return None;
