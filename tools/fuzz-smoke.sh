@@ -8,7 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${FUZZ_SECONDS:-15}
-targets=(load extract keys merge records)
+targets=(load extract keys merge records formats)
 bin=${CARGO_TARGET_DIR:-target}/release/gwo-keys
 [[ -x $bin ]] || cargo build --release --locked --quiet
 
@@ -34,6 +34,21 @@ echo '[0, 1]' >"$seeds/keys/array.json"
 head -c 300 "$seeds/records/batch.jsonl" >"$seeds/records/cut.jsonl"
 cp "$seeds/records/"*.jsonl "$seeds/merge/"
 { head -n 3 "$seeds/records/batch.jsonl"; printf '\xff'; tail -n +4 "$seeds/records/batch.jsonl"; } >"$seeds/merge/two_parts.jsonl"
+
+# ASF/AMC and glTF: a glTF of every kind this project writes, and, beside
+# ../shared, the shared pairs and files cut to a few kilobytes.
+for f in two_frames six_channels; do
+  "$bin" extract "fixtures/$f.bvh" --stable --gltf "$seeds/$f.glb" -o "$seeds/$f.json" 2>/dev/null || true
+  if [[ -f $seeds/$f.glb ]]; then { printf '\0'; cat "$seeds/$f.glb"; } >"$seeds/formats/$f.glb"; fi
+done
+if [[ -d ../shared/asfamc ]]; then
+  for a in ../shared/asfamc/*.asf; do
+    { printf '\1'; cat "$a"; printf '\0'; head -c 3000 "${a%.asf}.amc"; } >"$seeds/formats/$(basename "$a").seed"
+  done
+fi
+if [[ -d ../shared/gltf ]]; then
+  { printf '\0'; cat ../shared/gltf/khronos_box_animated.glb; } >"$seeds/formats/box.seed"
+fi
 
 log=$seeds/log
 start=$SECONDS

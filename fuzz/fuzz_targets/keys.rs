@@ -89,7 +89,7 @@ fuzz_target!(|data: &[u8]| {
             let how = Sheet {
                 interp,
                 view: View::Front,
-                units: Units::resolve(UnitChoice::Auto, &clip.skeleton),
+                units: Units::resolve(UnitChoice::Auto, &clip.skeleton, clip.unit),
                 first_frame: 0,
             };
             let _ = gwo_keys::export::plot::keyframe_sheet(&clip, &stored.keys, &how);

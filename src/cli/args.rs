@@ -373,6 +373,14 @@ pub(crate) struct ReadArgs {
     #[arg(long, value_name = "FORMAT", value_parser = gwo_keys::io::format::Format::NAMES)]
     format: Option<String>,
 
+    #[command(flatten)]
+    files: FileReadArgs,
+}
+
+/// How clip files are read (`compare`, whose `--format` is its output's,
+/// takes these alone: it reads named files, whose bytes tell their format).
+#[derive(Debug, Args, Default)]
+pub(crate) struct FileReadArgs {
     /// The ASF skeleton of an AMC motion, when it is not the AMC's namesake or its subject's
     /// NN.asf beside it.
     #[arg(long, value_name = "ASF")]
@@ -396,13 +404,26 @@ impl ReadArgs {
         inputs: &[(&'a str, &'a std::path::Path)],
     ) -> Vec<(&'a str, &'a std::path::Path)> {
         let mut all = inputs.to_vec();
-        if let Some(asf) = &self.skeleton {
+        if let Some(asf) = &self.files.skeleton {
             all.push(("--skeleton", asf.as_path()));
         }
         all
     }
 
     /// The reading options these flags ask for.
+    pub(crate) fn options(&self) -> gwo_keys::Result<gwo_keys::io::ReadOptions> {
+        Ok(gwo_keys::io::ReadOptions {
+            format: self
+                .format
+                .as_deref()
+                .and_then(gwo_keys::io::format::Format::parse),
+            ..self.files.options()?
+        })
+    }
+}
+
+impl FileReadArgs {
+    /// The reading options these flags ask for (the format told by each file).
     pub(crate) fn options(&self) -> gwo_keys::Result<gwo_keys::io::ReadOptions> {
         if let Some(fps) = self.fps
             && !(fps.is_finite() && fps > 0.0 && fps <= 100_000.0)
@@ -412,10 +433,7 @@ impl ReadArgs {
             )));
         }
         Ok(gwo_keys::io::ReadOptions {
-            format: self
-                .format
-                .as_deref()
-                .and_then(gwo_keys::io::format::Format::parse),
+            format: None,
             skeleton: self.skeleton.clone(),
             fps: self.fps,
             animation: self.animation.clone(),

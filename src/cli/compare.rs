@@ -31,7 +31,7 @@ pub(crate) struct CompareArgs {
     inputs: Vec<PathBuf>,
 
     #[command(flatten)]
-    pub(super) read: super::args::ReadArgs,
+    pub(super) read: super::args::FileReadArgs,
 
     /// Write the tables here (atomically) instead of stdout.
     #[arg(short, long, value_name = "FILE")]

@@ -211,3 +211,15 @@ fn svg_path(flag: &str, path: &Path) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    /// Every subcommand's flags pass clap's own checks (short forms,
+    /// groups, conflicts, defaults), made once here rather than when a
+    /// user first reaches the broken flag.
+    #[test]
+    fn the_command_line_is_consistent() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
+    }
+}
