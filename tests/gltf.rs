@@ -683,3 +683,111 @@ fn every_shared_clip_exports_its_keys_with_the_clips_poses() {
     }
     eprintln!("largest mismatch over the shared clips: {worst:.1e} of the height");
 }
+
+/// Per-channel keys with slerp, whose groups are glTF tracks, are written
+/// track by track: each sampler holds its own group's keys, at their times,
+/// with the joint's rotation (composed here from its Euler channels) at
+/// each; `sampler_keys` counts them, and whole-pose reports say nothing new.
+#[test]
+fn per_channel_slerp_keys_are_written_track_by_track() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip_path = fixture("wave.bvh");
+    let keys = dir.path().join("keys.json");
+    let glb = dir.path().join("k.glb");
+    run_ok(&[
+        "extract",
+        s(&clip_path),
+        "--per-channel",
+        "--interp",
+        "slerp",
+        "--ratio",
+        "0.1",
+        "--raw-angles",
+        "-o",
+        s(&keys),
+        "--gltf",
+        s(&glb),
+    ]);
+    let report: Value = serde_json::from_slice(&std::fs::read(&keys).unwrap()).unwrap();
+    assert_eq!(report["gltf"]["per_track"], true);
+    assert_eq!(report["gltf"]["resampled"], false);
+    let clip = gwo_keys::io::bvh::load(&clip_path).unwrap();
+    let g = read_glb(&glb);
+    let nodes = g.json["nodes"].as_array().unwrap();
+    let animation = &g.json["animations"][0];
+    let samplers = animation["samplers"].as_array().unwrap();
+    let groups = report["channel_keys"]["groups"].as_array().unwrap();
+    let mut sampler_keys = 0;
+    let mut rotations = 0;
+    for channel in animation["channels"].as_array().unwrap() {
+        let node = channel["target"]["node"].as_u64().unwrap() as usize;
+        let name = nodes[node]["name"].as_str().unwrap();
+        let j = clip
+            .skeleton
+            .joints
+            .iter()
+            .position(|joint| joint.name == name)
+            .unwrap();
+        let joint = &clip.skeleton.joints[j];
+        let path = channel["target"]["path"].as_str().unwrap();
+        let rotation = path == "rotation";
+        let group = groups
+            .iter()
+            .find(|group| {
+                group["joint"] == name
+                    && group["channels"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .all(|c| c.as_str().unwrap().ends_with("rotation") == rotation)
+            })
+            .unwrap_or_else(|| panic!("{name} {path}: no group"));
+        let frames: Vec<usize> = group["keys"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|k| k.as_u64().unwrap() as usize)
+            .collect();
+        let sampler = &samplers[channel["sampler"].as_u64().unwrap() as usize];
+        assert_eq!(sampler["interpolation"], "LINEAR");
+        let times = g.floats(sampler["input"].as_u64().unwrap() as usize);
+        let values = g.floats(sampler["output"].as_u64().unwrap() as usize);
+        assert_eq!(times.len(), frames.len(), "{name} {path}");
+        assert_eq!(values.len(), frames.len(), "{name} {path}");
+        sampler_keys += frames.len();
+        for ((t, v), &k) in times.iter().zip(&values).zip(&frames) {
+            assert!((t[0] - k as f64 * clip.frame_time).abs() < 1e-5, "{name}");
+            if !rotation {
+                continue;
+            }
+            // The joint's rotation at frame k, composed in its channel order.
+            let row = clip.motion.frame(k);
+            let mut q = DQuat::IDENTITY;
+            for (c, channel) in joint.channels.iter().enumerate() {
+                let axis = match channel.name() {
+                    "Xrotation" => DVec3::X,
+                    "Yrotation" => DVec3::Y,
+                    "Zrotation" => DVec3::Z,
+                    _ => continue,
+                };
+                let angle = row[joint.first_column + c].to_radians();
+                q *= DQuat::from_axis_angle(axis, angle);
+            }
+            let stored = DQuat::from_xyzw(v[0], v[1], v[2], v[3]);
+            assert!(
+                q.dot(stored).abs() > 1.0 - 1e-6,
+                "{name} at frame {k}: {stored:?}, want {q:?}"
+            );
+        }
+        rotations += usize::from(rotation);
+    }
+    assert_eq!(rotations, clip.skeleton.joints.len());
+    assert_eq!(
+        report["gltf"]["sampler_keys"].as_u64(),
+        Some(sampler_keys as u64)
+    );
+    // Whole-pose keys keep today's file: no per-track fields.
+    let plain = run_json(&["extract", s(&clip_path), "--gltf", s(&glb)]);
+    assert!(plain["gltf"].get("per_track").is_none());
+    assert!(plain["gltf"].get("sampler_keys").is_none());
+}

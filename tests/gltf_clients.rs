@@ -125,7 +125,11 @@ fn played_clips() -> Vec<PathBuf> {
     clips
 }
 
-/// A clip's keys exported with `extract --gltf`.
+/// The flags of a per-track export: per-channel keys whose groups are glTF
+/// tracks (a joint's rotation with slerp, its translation).
+const PER_TRACK: &[&str] = &["--per-channel", "--interp", "slerp", "--ratio", "0.1"];
+
+/// A clip's keys exported with `extract --gltf` (and `flags`).
 struct Exported {
     clip: PathBuf,
     keys_json: PathBuf,
@@ -138,13 +142,12 @@ struct Exported {
     frame_time: f64,
 }
 
-fn export_keys(clip: &Path, dir: &Path, stem: &str) -> Exported {
+fn export_keys(clip: &Path, dir: &Path, stem: &str, flags: &[&str]) -> Exported {
     let keys_json = dir.join(format!("{stem}.keys.json"));
     let glb = dir.join(format!("{stem}.keys.glb"));
-    run(
-        BIN,
-        &["extract", s(clip), "-o", s(&keys_json), "--gltf", s(&glb)],
-    );
+    let mut args = vec!["extract", s(clip), "-o", s(&keys_json), "--gltf", s(&glb)];
+    args.extend(flags);
+    run(BIN, &args);
     let report: Value = serde_json::from_slice(&std::fs::read(&keys_json).unwrap()).unwrap();
     let keys: Vec<usize> = report["keyframes"]
         .as_array()
@@ -216,7 +219,10 @@ fn the_khronos_validator_finds_nothing_in_any_export() {
     let mut files = Vec::new();
     for (i, clip) in all_clips().iter().enumerate() {
         let stem = format!("{i:02}_{}", clip.file_stem().unwrap().to_string_lossy());
-        files.push(export_keys(clip, dir.path(), &stem).glb);
+        files.push(export_keys(clip, dir.path(), &stem, &[]).glb);
+        // Per-channel slerp keys: each sampler keyed at its own group's keys.
+        let tracks = export_keys(clip, dir.path(), &format!("{stem}.tracks"), PER_TRACK);
+        files.push(tracks.glb);
         let full = dir.path().join(format!("{stem}.full.glb"));
         run(BIN, &["export", s(clip), "--all-frames", "-o", s(&full)]);
         files.push(full);
@@ -297,7 +303,7 @@ fn blender_imports_the_keys_at_the_clips_poses() {
     let (mut worst_keys, mut worst_between, mut worst_between_orig): (f64, f64, f64) =
         (0.0, 0.0, 0.0);
     for (i, clip) in played_clips().iter().enumerate() {
-        let e = export_keys(clip, dir.path(), &format!("b{i}"));
+        let e = export_keys(clip, dir.path(), &format!("b{i}"), &[]);
         let (first, last) = (e.keys[0], e.keys[e.keys.len() - 1]);
         let times: Vec<String> = (first..=last)
             .map(|n| format!("{}", (n - first) as f64 * e.frame_time))
@@ -395,10 +401,16 @@ fn three_js_plays_every_frame_as_reconstruct_slerp() {
     }
     let dir = tempfile::tempdir().unwrap();
     let clips = played_clips();
+    // Whole-pose keys, and per-channel slerp keys written track by track.
     let exports: Vec<Exported> = clips
         .iter()
         .enumerate()
-        .map(|(i, clip)| export_keys(clip, dir.path(), &format!("t{i}")))
+        .flat_map(|(i, clip)| {
+            [
+                export_keys(clip, dir.path(), &format!("t{i}"), &[]),
+                export_keys(clip, dir.path(), &format!("t{i}.tracks"), PER_TRACK),
+            ]
+        })
         .collect();
     let spec: Vec<Value> = exports
         .iter()

@@ -95,9 +95,9 @@ fuzz_target!(|data: &[u8]| {
             let _ = gwo_keys::export::plot::keyframe_sheet(&clip, &stored.keys, &how);
         }
         // export
-        let (played, frames) =
+        let played =
             gwo_keys::export::gltf::playback(&clip, &stored.keys, stored.channels.as_ref(), interp);
-        if let Ok(doc) = gwo_keys::export::gltf::build(&played, &frames, 0.01) {
+        if let Ok(doc) = gwo_keys::export::gltf::build_playback(&played, 0.01) {
             assert!(!gwo_keys::export::gltf::glb(&doc).is_empty());
         }
     }

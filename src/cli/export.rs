@@ -60,6 +60,12 @@ struct Summary {
     /// Whether those are every frame of a cubic or per-channel rebuild
     /// instead of the key poses.
     resampled: bool,
+    /// Whether each sampler holds its own keys (per-channel slerp keys).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    per_track: bool,
+    /// With `per_track`: the keys stored over every sampler.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sampler_keys: Option<usize>,
     /// Frames in the clip.
     clip_frames: usize,
     /// Seconds the animation plays.
@@ -109,18 +115,21 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
         }
         None => None,
     };
-    // A cubic or per-channel report plays as every frame of its rebuild.
-    let (played, frames) = match &stored {
+    // Whole-pose keys play as the key poses, per-channel slerp keys track by
+    // track, and any other cubic or per-channel report as every frame of its rebuild.
+    let played = match &stored {
         Some(s) => gltf::playback(
             &clip,
             &s.keys,
             s.channels.as_ref(),
             s.interp.unwrap_or(Interpolation::Slerp),
         ),
-        None => (std::borrow::Cow::Borrowed(&*clip), all.clone()),
+        None => gltf::playback(&clip, &all, None, Interpolation::Slerp),
     };
-    let resampled = stored.as_ref().is_some_and(|s| frames != s.keys);
-    let doc = gltf::build(&played, &frames, scale)?;
+    let frames = played.frames();
+    let resampled = stored.is_some() && played.form == gltf::Form::Resampled;
+    let per_track = played.form == gltf::Form::PerTrack;
+    let doc = gltf::build_playback(&played, scale)?;
     let bytes = gltf::write(&doc, &args.output, "-o")?;
     let glb_len = |d: &gltf::Document| gltf::glb(d).len() as u64;
     let (keys_glb, all_frames_glb) = if args.keys.is_some() {
@@ -143,6 +152,8 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
         },
         frames: frames.len(),
         resampled,
+        per_track,
+        sampler_keys: per_track.then(|| played.sampler_keys()),
         clip_frames: n,
         duration_s: (frames[frames.len() - 1] - frames[0]) as f64 * clip.frame_time,
         units: units.unit.name(),

@@ -195,23 +195,26 @@ fn gltf_of(
     path: &std::path::Path,
 ) -> Result<(gwo_keys::export::gltf::Written, Vec<u8>)> {
     let keys = extraction.key_indices();
-    let (played, frames) = gwo_keys::export::gltf::playback(
+    let played = gwo_keys::export::gltf::playback(
         angles,
         &keys,
         extraction.channel_keys.as_ref(),
         extraction.interp,
     );
     let metres_per_unit = extraction.units.metres_per_unit();
-    let doc = gwo_keys::export::gltf::build(&played, &frames, metres_per_unit)?;
+    let doc = gwo_keys::export::gltf::build_playback(&played, metres_per_unit)?;
     let bytes =
         gwo_keys::export::gltf::encode(&doc, gwo_keys::export::gltf::Format::of(path, "--gltf")?);
+    let per_track = played.form == gwo_keys::export::gltf::Form::PerTrack;
     let written = gwo_keys::export::gltf::Written {
         path: path.display().to_string(),
         bytes: bytes.len() as u64,
-        frames: frames.len(),
+        frames: played.frames().len(),
         units: extraction.units.unit.name().to_string(),
         metres_per_unit,
-        resampled: frames != keys,
+        resampled: played.form == gwo_keys::export::gltf::Form::Resampled,
+        per_track,
+        sampler_keys: per_track.then(|| played.sampler_keys()),
     };
     Ok((written, bytes))
 }

@@ -309,4 +309,11 @@ pub struct GltfWritten {
     /// poses (a cubic or per-channel rebuild, which glTF's LINEAR between
     /// key poses would not play; see `gltf::playback`).
     pub resampled: bool,
+    /// Whether each sampler holds its own keys: per-channel keys whose
+    /// groups are glTF tracks (with slerp); omitted (false) otherwise.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub per_track: bool,
+    /// With `per_track`: the keys stored over every sampler.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampler_keys: Option<usize>,
 }

@@ -352,19 +352,33 @@ pub(crate) fn assemble(parts: &Parts<'_>) -> Document {
     });
     w.root.scene = Some(json::Index::new(0));
 
-    // The animation: one input (the times) shared by every sampler.
+    // The animation: one input per distinct list of key times (one shared
+    // by every sampler when every track is keyed at the same frames).
     let s = parts.samples;
-    let animated =
-        s.rotations.iter().any(Option::is_some) || s.translations.iter().any(Option::is_some);
-    let times: Vec<[f32; 1]> = s.times.iter().map(|&t| [t]).collect();
-    let input = if animated {
-        w.vectors(&times, Type::Scalar, None, true)
-    } else {
-        json::Index::new(0)
+    let mut inputs: Vec<(&[f32], json::Index<json::Accessor>)> = Vec::new();
+    for (rotation, translation) in s.rotations.iter().zip(&s.translations) {
+        let times = [
+            translation.as_ref().map(|t| &t.times),
+            rotation.as_ref().map(|r| &r.times),
+        ];
+        for times in times.into_iter().flatten() {
+            if !inputs.iter().any(|(known, _)| *known == times.as_slice()) {
+                let scalars: Vec<[f32; 1]> = times.iter().map(|&t| [t]).collect();
+                let index = w.vectors(&scalars, Type::Scalar, None, true);
+                inputs.push((times, index));
+            }
+        }
+    }
+    let input_of = |times: &[f32]| {
+        inputs
+            .iter()
+            .find(|(known, _)| *known == times)
+            .map(|&(_, index)| index)
+            .expect("every track's times have an input")
     };
     let mut samplers = Vec::new();
     let mut channels = Vec::new();
-    let mut animate = |node: usize, output, property| {
+    let mut animate = |node: usize, input, output, property| {
         let sampler = json::Index::push(
             &mut samplers,
             json::animation::Sampler {
@@ -387,8 +401,8 @@ pub(crate) fn assemble(parts: &Parts<'_>) -> Document {
             extras: Default::default(),
         });
     };
-    // All translations in one view, all rotations in another, each joint's
-    // an accessor at its offset (one view per joint would cost more JSON
+    // All translations in one view, all rotations in another, each track
+    // an accessor at its offset (one view per track would cost more JSON
     // than its numbers).
     let mut moved = Vec::new();
     let mut turned = Vec::new();
@@ -396,27 +410,28 @@ pub(crate) fn assemble(parts: &Parts<'_>) -> Document {
     for (rotations, translations) in s.rotations.iter().zip(&s.translations) {
         let t = translations.as_ref().map(|t| {
             let offset = moved.len();
-            moved.extend(t.iter().flatten().flat_map(|v| v.to_le_bytes()));
-            offset
+            moved.extend(t.values.iter().flatten().flat_map(|v| v.to_le_bytes()));
+            (offset, t)
         });
         let r = rotations.as_ref().map(|r| {
             let offset = turned.len();
-            turned.extend(r.iter().flatten().flat_map(|v| v.to_le_bytes()));
-            offset
+            turned.extend(r.values.iter().flatten().flat_map(|v| v.to_le_bytes()));
+            (offset, r)
         });
         at.push((t, r));
     }
     let moved = (!moved.is_empty()).then(|| w.view(&moved, None));
     let turned = (!turned.is_empty()).then(|| w.view(&turned, None));
-    let count = s.times.len();
     for (j, &(t, r)) in at.iter().enumerate() {
-        if let (Some(offset), Some(view)) = (t, moved) {
-            let output = w.floats_at(view, offset, count, Type::Vec3);
-            animate(j, output, json::animation::Property::Translation);
+        if let (Some((offset, track)), Some(view)) = (t, moved) {
+            let output = w.floats_at(view, offset, track.values.len(), Type::Vec3);
+            let input = input_of(&track.times);
+            animate(j, input, output, json::animation::Property::Translation);
         }
-        if let (Some(offset), Some(view)) = (r, turned) {
-            let output = w.floats_at(view, offset, count, Type::Vec4);
-            animate(j, output, json::animation::Property::Rotation);
+        if let (Some((offset, track)), Some(view)) = (r, turned) {
+            let output = w.floats_at(view, offset, track.values.len(), Type::Vec4);
+            let input = input_of(&track.times);
+            animate(j, input, output, json::animation::Property::Rotation);
         }
     }
     if !channels.is_empty() {

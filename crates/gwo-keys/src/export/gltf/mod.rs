@@ -21,6 +21,7 @@ use glam::DVec3;
 
 pub use container::{CHUNK_BIN, CHUNK_JSON, MAGIC, glb, gltf};
 pub use document::Document;
+pub use sample::TrackKeys;
 
 use crate::clip::Clip;
 use crate::clip::kinematics;
@@ -68,14 +69,68 @@ impl Format {
 /// the report does not depend on this module).
 pub use crate::report::GltfWritten as Written;
 
-/// The clip and frames a glTF file must hold to play the rebuild of `keys`
-/// (file frames of `clip`) as the report measured it:
+/// How a glTF file plays a report's keys.
+#[derive(Debug, Clone)]
+pub struct Playback<'c> {
+    /// The clip whose poses are sampled (the rebuild, when resampled).
+    pub clip: std::borrow::Cow<'c, Clip>,
+    /// The frames each track is keyed at.
+    pub tracks: TrackKeys,
+    /// How the keys were turned into tracks.
+    pub form: Form,
+}
+
+/// How a file holds a report's keys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Form {
+    /// Whole-pose keys: every track keyed at the key poses.
+    KeyPoses,
+    /// Per-channel keys whose groups are glTF tracks (a joint's rotation
+    /// with slerp, its translation): each sampler keyed at its own group's keys.
+    PerTrack,
+    /// Every frame of the rebuild: a cubic or per-channel rebuild that no
+    /// set of glTF LINEAR samplers plays.
+    Resampled,
+}
+
+impl Playback<'_> {
+    /// Keys stored over every sampler (a track that never moves has none).
+    pub fn sampler_keys(&self) -> usize {
+        let samples = sample::sample_tracks(&self.clip, &self.tracks, 1.0);
+        let rotations = samples.rotations.iter().flatten();
+        let translations = samples.translations.iter().flatten();
+        rotations.map(|r| r.times.len()).sum::<usize>()
+            + translations.map(|t| t.times.len()).sum::<usize>()
+    }
+
+    /// The frames that hold a key of any track.
+    pub fn frames(&self) -> Vec<usize> {
+        let mut all: Vec<usize> = self
+            .tracks
+            .rotations
+            .iter()
+            .chain(&self.tracks.translations)
+            .flatten()
+            .flatten()
+            .copied()
+            .collect();
+        all.sort_unstable();
+        all.dedup();
+        all
+    }
+}
+
+/// How a glTF file plays the rebuild of `keys` (file frames of `clip`) as
+/// the report measured it:
 /// - whole-pose keys rebuilt by straight lines or slerp: the key poses
 ///   themselves (glTF's LINEAR is slerp between them; for `linear` that is
 ///   the nearest glTF has);
-/// - a cubic rebuild or per-channel keys: every frame of the rebuild
+/// - per-channel keys with slerp, whose groups are exactly glTF tracks (a
+///   joint's rotation, a joint's translation): each track keyed at its
+///   group's keys, which glTF's LINEAR plays as the rebuild;
+/// - any other cubic or per-channel rebuild: every frame of the rebuild
 ///   (resampled), since a rotation's Catmull-Rom curve in Euler angles, or
-///   one channel keyed apart from the others, is no quaternion curve.
+///   one Euler channel keyed apart from the others, is no quaternion curve.
 ///
 /// Frames outside the keys' span are kept as they are.
 pub fn playback<'c>(
@@ -83,11 +138,35 @@ pub fn playback<'c>(
     keys: &[usize],
     channel_keys: Option<&crate::cost::per_channel::ChannelKeys>,
     interp: crate::vocabulary::Interpolation,
-) -> (std::borrow::Cow<'c, Clip>, Vec<usize>) {
-    let n = clip.motion.frames();
-    if channel_keys.is_none() && interp != crate::vocabulary::Interpolation::Cubic {
-        return (std::borrow::Cow::Borrowed(clip), keys.to_vec());
+) -> Playback<'c> {
+    use crate::vocabulary::Interpolation;
+    let joints = clip.skeleton.joints.len();
+    let borrowed = std::borrow::Cow::Borrowed(clip);
+    match channel_keys {
+        None if interp != Interpolation::Cubic => Playback {
+            clip: borrowed,
+            tracks: TrackKeys::shared(joints, keys),
+            form: Form::KeyPoses,
+        },
+        Some(ck) if interp == Interpolation::Slerp => match tracks_of(clip, ck) {
+            Some(tracks) => Playback {
+                clip: borrowed,
+                tracks,
+                form: Form::PerTrack,
+            },
+            None => resampled(clip, keys, channel_keys, interp),
+        },
+        _ => resampled(clip, keys, channel_keys, interp),
     }
+}
+
+/// Every frame of the rebuild of `keys`.
+fn resampled<'c>(
+    clip: &'c Clip,
+    keys: &[usize],
+    channel_keys: Option<&crate::cost::per_channel::ChannelKeys>,
+    interp: crate::vocabulary::Interpolation,
+) -> Playback<'c> {
     let rebuilt = crate::cost::per_channel::rebuild_stored(
         &clip.motion,
         &clip.skeleton,
@@ -95,20 +174,68 @@ pub fn playback<'c>(
         channel_keys,
         interp,
     );
-    (
-        std::borrow::Cow::Owned(clip.with_motion(rebuilt)),
-        (0..n).collect(),
-    )
+    let all: Vec<usize> = (0..clip.motion.frames()).collect();
+    Playback {
+        clip: std::borrow::Cow::Owned(clip.with_motion(rebuilt)),
+        tracks: TrackKeys::shared(clip.skeleton.joints.len(), &all),
+        form: Form::Resampled,
+    }
 }
 
-/// The glTF document of `clip` at `frames` (sorted, distinct file frames;
-/// the first plays at time 0), lengths scaled by `metres_per_unit`.
-///
-/// `clip` should hold the angles the keys were chosen on (continuous by
-/// default); the poses, and so the file, are the same either way.
-pub fn build(clip: &Clip, frames: &[usize], metres_per_unit: f64) -> Result<Document> {
+/// The tracks of per-channel keys whose every group is all of one joint's
+/// rotation channels or all of its position channels, and whose every
+/// animated joint has its groups; `None` otherwise.
+fn tracks_of(clip: &Clip, ck: &crate::cost::per_channel::ChannelKeys) -> Option<TrackKeys> {
+    let joints = &clip.skeleton.joints;
+    let mut tracks = TrackKeys {
+        rotations: vec![None; joints.len()],
+        translations: vec![None; joints.len()],
+    };
+    for group in &ck.groups {
+        let first = *group.columns.first()?;
+        let j = joints.iter().position(|joint| {
+            (joint.first_column..joint.first_column + joint.channels.len()).contains(&first)
+        })?;
+        let joint = &joints[j];
+        let columns = |rotation: bool| -> Vec<usize> {
+            (0..joint.channels.len())
+                .filter(|&k| joint.channels[k].is_rotation() == rotation)
+                .map(|k| joint.first_column + k)
+                .collect()
+        };
+        let slot = if group.columns == columns(true) {
+            &mut tracks.rotations[j]
+        } else if group.columns == columns(false) {
+            &mut tracks.translations[j]
+        } else {
+            return None;
+        };
+        if slot.replace(group.keys.clone()).is_some() {
+            return None;
+        }
+    }
+    let covered = joints.iter().enumerate().all(|(j, joint)| {
+        let has = |rotation: bool| joint.channels.iter().any(|c| c.is_rotation() == rotation);
+        (!has(true) || tracks.rotations[j].is_some())
+            && (!has(false) || tracks.translations[j].is_some())
+    });
+    covered.then_some(tracks)
+}
+
+/// The glTF document that plays `playback`, lengths scaled by `metres_per_unit`.
+pub fn build_playback(playback: &Playback<'_>, metres_per_unit: f64) -> Result<Document> {
+    let clip = &playback.clip;
     let n = clip.motion.frames();
-    if frames.is_empty() || frames.windows(2).any(|w| w[0] >= w[1]) || frames[frames.len() - 1] >= n
+    let tracks = &playback.tracks;
+    let fine = |frames: &Vec<usize>| {
+        !frames.is_empty() && frames.windows(2).all(|w| w[0] < w[1]) && frames[frames.len() - 1] < n
+    };
+    if !tracks
+        .rotations
+        .iter()
+        .chain(&tracks.translations)
+        .flatten()
+        .all(fine)
     {
         return Err(Error::Config(format!(
             "{}: the frames to export must be increasing and below {n}",
@@ -120,6 +247,34 @@ pub fn build(clip: &Clip, frames: &[usize], metres_per_unit: f64) -> Result<Docu
             "the scale must be a positive number of metres per unit, got {metres_per_unit}"
         )));
     }
+    let samples = sample::sample_tracks(clip, tracks, metres_per_unit);
+    assemble(clip, &samples, metres_per_unit, playback.frames().len())
+}
+
+/// The glTF document of `clip` at `frames` (sorted, distinct file frames;
+/// the first plays at time 0), lengths scaled by `metres_per_unit`.
+///
+/// `clip` should hold the angles the keys were chosen on (continuous by
+/// default); the poses, and so the file, are the same either way.
+pub fn build(clip: &Clip, frames: &[usize], metres_per_unit: f64) -> Result<Document> {
+    build_playback(
+        &Playback {
+            clip: std::borrow::Cow::Borrowed(clip),
+            tracks: TrackKeys::shared(clip.skeleton.joints.len(), frames),
+            form: Form::KeyPoses,
+        },
+        metres_per_unit,
+    )
+}
+
+/// The document of `samples` of `clip` (`frames` of them, for the size
+/// error), lengths scaled by `metres_per_unit`.
+fn assemble(
+    clip: &Clip,
+    samples: &sample::Samples,
+    metres_per_unit: f64,
+    frames: usize,
+) -> Result<Document> {
     let skeleton = &clip.skeleton;
     let joints = &skeleton.joints;
     let mut names = names::Names::default();
@@ -163,7 +318,6 @@ pub fn build(clip: &Clip, frames: &[usize], metres_per_unit: f64) -> Result<Docu
             sticks::MOST_JOINTS
         ))
     })?;
-    let samples = sample::sample(clip, frames, metres_per_unit);
     let animation = clip
         .path
         .file_stem()
@@ -174,7 +328,7 @@ pub fn build(clip: &Clip, frames: &[usize], metres_per_unit: f64) -> Result<Docu
         parents,
         rest_local,
         rest_world,
-        samples: &samples,
+        samples,
         sticks: &sticks,
         animation,
     });
@@ -183,7 +337,7 @@ pub fn build(clip: &Clip, frames: &[usize], metres_per_unit: f64) -> Result<Docu
         return Err(Error::Config(format!(
             "{}: {} frames make a glTF buffer of {} bytes, over what a .glb can hold",
             clip.path.display(),
-            frames.len(),
+            frames,
             doc.bin.len()
         )));
     }
