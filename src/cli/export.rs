@@ -153,7 +153,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
         frames: frames.len(),
         resampled,
         per_track,
-        sampler_keys: per_track.then(|| played.sampler_keys()),
+        sampler_keys: per_track.then(|| doc.sampler_keys()),
         clip_frames: n,
         duration_s: (frames[frames.len() - 1] - frames[0]) as f64 * clip.frame_time,
         units: units.unit.name(),

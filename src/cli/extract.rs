@@ -214,7 +214,7 @@ fn gltf_of(
         metres_per_unit,
         resampled: played.form == gwo_keys::export::gltf::Form::Resampled,
         per_track,
-        sampler_keys: per_track.then(|| played.sampler_keys()),
+        sampler_keys: per_track.then(|| doc.sampler_keys()),
     };
     Ok((written, bytes))
 }

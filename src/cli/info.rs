@@ -35,8 +35,9 @@ pub(crate) struct InfoArgs {
 }
 
 pub(crate) fn run(args: InfoArgs) -> Result<()> {
-    let clip = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
-    let animations = gwo_keys::io::animations(&args.input)?;
+    let bytes = gwo_keys::io::read_clip_bytes(&args.input)?;
+    let clip = gwo_keys::io::parse_clip(&bytes, &args.input, &args.read.options()?)?;
+    let animations = gwo_keys::io::animations(&bytes, &args.input)?;
     // The warnings extract gives with its default preparation.
     let prepared = Prepared::new(&clip, &Preparation::default())?;
     let units = Units::resolve(args.units, &clip.skeleton, clip.unit);

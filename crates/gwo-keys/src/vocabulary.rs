@@ -25,13 +25,6 @@ impl Metric {
             Metric::Positions => "positions",
         }
     }
-
-    /// The metric named `name`, if it is one.
-    pub fn parse(name: &str) -> Option<Metric> {
-        [Metric::Channels, Metric::Positions]
-            .into_iter()
-            .find(|m| m.name() == name)
-    }
 }
 
 /// How frames between keys are rebuilt.

@@ -187,12 +187,9 @@ fn one(site: &Path, line: &str, inputs: &Lookup, read: &crate::io::ReadOptions) 
             format!("not a report ({e})"),
         )
     })?;
-    let input = inputs.get(&file);
-    let read = crate::io::ReadOptions {
-        skeleton: input
-            .and_then(|i| i.skeleton.clone())
-            .or_else(|| read.skeleton.clone()),
-        ..read.clone()
+    let read = match inputs.get(&file) {
+        Some(input) => input.read_options(read),
+        None => read.clone(),
     };
     let clip = crate::io::load_clip(&file, &read)?;
     let page_path = site.join("clips").join(&relative).with_extension("html");

@@ -17,6 +17,16 @@ pub struct Input {
     pub skeleton: Option<PathBuf>,
 }
 
+impl Input {
+    /// `read` with this input's own skeleton, when it was named before it.
+    pub fn read_options(&self, read: &crate::io::ReadOptions) -> crate::io::ReadOptions {
+        crate::io::ReadOptions {
+            skeleton: self.skeleton.clone().or_else(|| read.skeleton.clone()),
+            ..read.clone()
+        }
+    }
+}
+
 /// The clips a folder's discovery picks up: BVH, AMC motions (each read
 /// with the ASF skeleton beside it) and glTF files.
 pub const CLIP_EXTENSIONS: [&str; 4] = ["bvh", "amc", "glb", "gltf"];

@@ -36,14 +36,7 @@ impl Record {
 /// so one clip cannot end the batch.
 pub fn record(input: &Input, config: &ExtractConfig) -> Record {
     let run = || {
-        let read = crate::io::ReadOptions {
-            skeleton: input
-                .skeleton
-                .clone()
-                .or_else(|| config.read.skeleton.clone()),
-            ..config.read.clone()
-        };
-        crate::io::load_clip(&input.path, &read).and_then(|clip| {
+        crate::io::load_clip(&input.path, &input.read_options(&config.read)).and_then(|clip| {
             let frames = clip.motion.frames();
             extract(&clip, config).map(|r| (r, frames))
         })

@@ -19,16 +19,6 @@ pub enum Format {
 }
 
 impl Format {
-    /// The name `--format` takes and messages use.
-    pub fn name(self) -> &'static str {
-        match self {
-            Format::Bvh => "bvh",
-            Format::Asf => "asf",
-            Format::Amc => "amc",
-            Format::Gltf => "glb",
-        }
-    }
-
     /// The format `--format` names (`gltf` and `glb` are one format).
     pub fn parse(name: &str) -> Option<Format> {
         match name.to_ascii_lowercase().as_str() {

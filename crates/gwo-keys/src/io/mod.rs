@@ -44,29 +44,30 @@ pub fn is_stdin(path: &Path) -> bool {
 
 /// The clip at `path` (`-`: standard input), in whichever format it is.
 pub fn load_clip(path: &Path, options: &ReadOptions) -> Result<Clip> {
-    let bytes = if is_stdin(path) {
+    parse_clip(&read_clip_bytes(path)?, path, options)
+}
+
+/// The bytes of the clip file at `path` (`-`: standard input), read as
+/// [`input::read`] reads a clip.
+pub fn read_clip_bytes(path: &Path) -> Result<Vec<u8>> {
+    if is_stdin(path) {
         let mut bytes = Vec::new();
         std::io::stdin()
             .lock()
             .read_to_end(&mut bytes)
             .map_err(|e| Error::read(Path::new("standard input"), &e))?;
-        bytes
+        Ok(bytes)
     } else {
-        input::read(path, input::Kind::Clip, None)?
-    };
-    parse_clip(&bytes, path, options)
+        input::read(path, input::Kind::Clip, None)
+    }
 }
 
-/// The animations of the glTF file at `path` (name, seconds, channels), or
-/// `None` when it is not one.
-pub fn animations(path: &Path) -> Result<Option<Vec<(String, f64, usize)>>> {
-    if is_stdin(path) {
-        return Ok(None);
-    }
-    let bytes = input::read(path, input::Kind::Clip, None)?;
-    match format::recognise(&bytes, path) {
+/// The animations of a glTF file's `bytes` (name, seconds, channels), or
+/// `None` when they are not one (`path` names them in messages).
+pub fn animations(bytes: &[u8], path: &Path) -> Result<Option<Vec<(String, f64, usize)>>> {
+    match format::recognise(bytes, path) {
         #[cfg(feature = "gltf")]
-        Recognised::Read(Format::Gltf) => gltf::animations(&bytes, path).map(Some),
+        Recognised::Read(Format::Gltf) => gltf::animations(bytes, path).map(Some),
         _ => Ok(None),
     }
 }

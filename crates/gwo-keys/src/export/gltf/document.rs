@@ -26,6 +26,19 @@ pub struct Document {
     pub bin: Vec<u8>,
 }
 
+impl Document {
+    /// Keys stored over every sampler of the animation (a track that never
+    /// moves has none): the count of each sampler's input.
+    pub fn sampler_keys(&self) -> usize {
+        self.root
+            .animations
+            .iter()
+            .flat_map(|a| &a.samplers)
+            .map(|s| self.root.accessors[s.input.value()].count.0 as usize)
+            .sum()
+    }
+}
+
 /// What [`assemble`] puts in the document.
 pub(crate) struct Parts<'a> {
     /// Node names: joints, then End Sites, then the mesh, then the common root if any.

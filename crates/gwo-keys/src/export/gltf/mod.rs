@@ -94,15 +94,6 @@ pub enum Form {
 }
 
 impl Playback<'_> {
-    /// Keys stored over every sampler (a track that never moves has none).
-    pub fn sampler_keys(&self) -> usize {
-        let samples = sample::sample_tracks(&self.clip, &self.tracks, 1.0);
-        let rotations = samples.rotations.iter().flatten();
-        let translations = samples.translations.iter().flatten();
-        rotations.map(|r| r.times.len()).sum::<usize>()
-            + translations.map(|t| t.times.len()).sum::<usize>()
-    }
-
     /// The frames that hold a key of any track.
     pub fn frames(&self) -> Vec<usize> {
         let mut all: Vec<usize> = self
