@@ -230,3 +230,73 @@ fn gltf_animations_are_clips() {
         .collect();
     assert_eq!(names, ["Survey", "Walk", "Run"]);
 }
+
+/// Every command that takes a clip reads `-` as standard input.
+#[test]
+fn every_clip_command_reads_standard_input() {
+    let path = fixture("wave.bvh");
+    let dir = tempfile::tempdir().unwrap();
+    let keys = dir.path().join("keys.json");
+    let out = gwo_keys()
+        .arg("extract")
+        .arg(&path)
+        .arg("-o")
+        .arg(&keys)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let o = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let k = keys.to_str().unwrap();
+    let commands: [Vec<String>; 6] = [
+        vec!["view".into(), "-".into(), "-o".into(), o("v.html")],
+        vec![
+            "plot".into(),
+            "-".into(),
+            "--keys".into(),
+            k.into(),
+            "-o".into(),
+            o("p.svg"),
+        ],
+        vec!["score".into(), "-".into(), "--keys".into(), k.into()],
+        vec![
+            "reconstruct".into(),
+            "-".into(),
+            "--keys".into(),
+            k.into(),
+            "-o".into(),
+            o("r.bvh"),
+        ],
+        vec![
+            "export".into(),
+            "-".into(),
+            "--keys".into(),
+            k.into(),
+            "-o".into(),
+            o("e.glb"),
+        ],
+        vec!["info".into(), "-".into()],
+    ];
+    for args in commands {
+        let out = gwo_keys()
+            .args(&args)
+            .pipe_stdin(&path)
+            .unwrap()
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{args:?}: {out:?}");
+    }
+    let summary: serde_json::Value = serde_json::from_slice(
+        &gwo_keys()
+            .args(["export", "-", "--all-frames", "-o", &o("all.glb")])
+            .pipe_stdin(&path)
+            .unwrap()
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    assert_eq!(
+        summary["sizes"]["bvh"].as_u64(),
+        Some(std::fs::metadata(&path).unwrap().len())
+    );
+}

@@ -26,7 +26,7 @@ enum Format {
 
 #[derive(Debug, Args)]
 pub(crate) struct CompareArgs {
-    /// BVH files to compare on.
+    /// Clips to compare on (BVH, AMC with its ASF beside it, glTF).
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
 

@@ -9,16 +9,16 @@ use serde::Serialize;
 
 use super::args::choice;
 use super::{check_paths, clip_and_keys, json_line};
+use gwo_keys::Result;
 use gwo_keys::clip::units::{UnitChoice, Units};
 use gwo_keys::export::gltf::{self, Format};
 use gwo_keys::report::stored::StoredKeys;
 use gwo_keys::vocabulary::Interpolation;
-use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("frames").required(true).args(["keys", "all_frames"])))]
 pub(crate) struct ExportArgs {
-    /// BVH file to export.
+    /// Clip to export (BVH, ASF/AMC, glTF; - reads standard input).
     input: PathBuf,
 
     #[command(flatten)]
@@ -75,7 +75,7 @@ struct Summary {
     metres_per_unit: f64,
     /// Size of the file written.
     bytes: u64,
-    /// Sizes to compare: the keys as .glb, every frame as .glb, the BVH file.
+    /// Sizes to compare: the keys as .glb, every frame as .glb, the clip file.
     sizes: Sizes,
 }
 
@@ -95,7 +95,8 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
             .with_skeleton(&clip_and_keys(&args.input, args.keys.as_deref())),
         &[("-o", Some(&args.output))],
     )?;
-    let file = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
+    let clip_bytes = gwo_keys::io::read_clip_bytes(&args.input)?;
+    let file = gwo_keys::io::parse_clip(&clip_bytes, &args.input, &args.read.options()?)?;
     let clip = if args.raw_angles {
         std::borrow::Cow::Borrowed(&file)
     } else {
@@ -140,9 +141,8 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
     } else {
         (None, glb_len(&doc))
     };
-    let bvh_bytes = std::fs::metadata(&args.input)
-        .map_err(|e| Error::read(&args.input, &e))?
-        .len();
+    // The clip file's size, as read (standard input has no file to stat).
+    let bvh_bytes = clip_bytes.len() as u64;
     let summary = Summary {
         file: args.input.display().to_string(),
         output: args.output.display().to_string(),

@@ -18,7 +18,8 @@ use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
 pub(crate) struct ExtractArgs {
-    /// BVH files or, with -r, folders. One file prints one JSON object; more give JSON Lines.
+    /// Clips (BVH, AMC, glTF; an ASF names the skeleton of the AMC files after it; - reads
+    /// standard input) or, with -r, folders. One clip prints one JSON object; more give JSON Lines.
     #[arg(required = true)]
     pub(super) inputs: Vec<PathBuf>,
 

@@ -15,7 +15,7 @@ use gwo_keys::pipeline::ExtractConfig;
 
 #[derive(Debug, Args)]
 pub(crate) struct GalleryArgs {
-    /// BVH files or, with -r, folders.
+    /// Clips (BVH, AMC, glTF) or, with -r, folders.
     #[arg(required = true)]
     inputs: Vec<PathBuf>,
 

@@ -1,4 +1,4 @@
-//! `gwo-keys info`: what a BVH file holds, and what `extract` will warn about.
+//! `gwo-keys info`: what a clip file holds, and what `extract` will warn about.
 
 use std::path::PathBuf;
 
@@ -15,7 +15,7 @@ use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
 pub(crate) struct InfoArgs {
-    /// BVH file to read.
+    /// Clip to read (BVH, ASF/AMC, glTF; - reads standard input).
     input: PathBuf,
 
     #[command(flatten)]

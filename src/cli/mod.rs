@@ -40,7 +40,7 @@ const MAX_THREADS_PER_CORE: usize = 4;
 /// Exit status when a run was stopped by SIGINT or SIGTERM.
 pub const EXIT_INTERRUPTED: u8 = 130;
 
-/// Keyframe extraction for BVH motion capture (binary Grey Wolf Optimizer and the exact optimum).
+/// Keyframe extraction for motion capture, from BVH, ASF/AMC or glTF (binary Grey Wolf Optimizer and the exact optimum).
 #[derive(Debug, Parser)]
 #[command(name = "gwo-keys", version, about, long_about = None)]
 pub struct Cli {
@@ -54,15 +54,15 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Extract keyframes from BVH files: one file gives a JSON object, several (or -r folders) JSON Lines.
+    /// Extract keyframes from clips (BVH, ASF/AMC, glTF): one file gives a JSON object, several (or -r folders) JSON Lines.
     Extract(extract::ExtractArgs),
     /// Merge the JSON Lines parts of a sharded batch into one file in input order; refuses duplicates, names missing clips.
     Merge(merge::MergeArgs),
     /// Score stored keys on a clip (the extract report's figures); exit 4 when over a threshold.
     Score(score::ScoreArgs),
-    /// Show a BVH file's joints, channels, frames, frame time and warnings.
+    /// Show a clip's joints, channels, frames, frame time and warnings (and a glTF file's animations).
     Info(info::InfoArgs),
-    /// Run every method on BVH files and print the paper's Tables 1 and 2 and an optimizer fitness table.
+    /// Run every method on clips and print the paper's Tables 1 and 2 and an optimizer fitness table.
     Compare(compare::CompareArgs),
     /// Write a clip's key poses (or every frame) as a glTF 2.0 animation (.glb or .gltf).
     Export(export::ExportArgs),

@@ -15,7 +15,7 @@ use gwo_keys::vocabulary::Interpolation;
 
 #[derive(Debug, Args)]
 pub(crate) struct PlotArgs {
-    /// BVH file the keys belong to.
+    /// Clip the keys belong to (BVH, ASF/AMC, glTF; - reads standard input).
     input: PathBuf,
 
     #[command(flatten)]

@@ -13,7 +13,7 @@ use gwo_keys::vocabulary::Interpolation;
 
 #[derive(Debug, Args)]
 pub(crate) struct ReconstructArgs {
-    /// BVH file the keys were extracted from.
+    /// Clip the keys were extracted from (BVH, ASF/AMC, glTF; - reads standard input).
     input: PathBuf,
 
     #[command(flatten)]

@@ -18,7 +18,7 @@ use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
 pub(crate) struct ScoreArgs {
-    /// BVH file the keys belong to.
+    /// Clip the keys belong to (BVH, ASF/AMC, glTF; - reads standard input).
     input: PathBuf,
 
     #[command(flatten)]

@@ -16,7 +16,7 @@ use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
 pub(crate) struct ViewArgs {
-    /// BVH file to show.
+    /// Clip to show (BVH, ASF/AMC, glTF; - reads standard input).
     input: PathBuf,
 
     #[command(flatten)]
