@@ -416,3 +416,51 @@ fn groups_that_do_not_span_the_clip_keep_the_frames_outside_them() {
         assert!((11..30).any(|n| rebuilt.frame(n) != clip.motion.frame(n)));
     }
 }
+
+/// The per-channel prices start from the error of the end keys alone. An
+/// infinite price made the shortest path keep every frame, so `--tolerance`
+/// and the default fitness once kept every frame of every channel.
+#[test]
+fn tolerance_and_fitness_keep_far_fewer_points_than_every_frame() {
+    use gwo_keys::clip::units::Length;
+    let mut clips = vec![common::fixture("wave.bvh")];
+    if let Some(dir) =
+        common::shared_mocap("tolerance_and_fitness_keep_far_fewer_points_than_every_frame")
+    {
+        clips.push(dir.join("cmu_02_01_walk.bvh"));
+    }
+    for path in clips {
+        let clip = bvh::load(&path).unwrap();
+        let all = clip.motion.frames() * clip.motion.channels();
+        let tolerant = extract(
+            &clip,
+            &config(Metric::Positions, Target::Tolerance(Length::Metres(0.01))),
+        )
+        .unwrap();
+        let worst_cm = tolerant.position_max.distance_cm;
+        assert!(worst_cm <= 1.0 + 1e-9, "{}: {worst_cm} cm", path.display());
+        assert!(
+            tolerant.key_points * 4 < all,
+            "{}: {} of {all}",
+            path.display(),
+            tolerant.key_points
+        );
+        let fit = extract(&clip, &config(Metric::Positions, Target::Fitness)).unwrap();
+        // f of every frame kept is 1 - l, of the end keys alone l + (1 - l) 2 / N:
+        // the price set from the end keys' error is never worse than either.
+        let n = clip.motion.frames() as f64;
+        let ends = 0.3 + 0.7 * 2.0 / n;
+        assert!(
+            fit.fitness <= ends + 1e-12,
+            "{}: f = {}",
+            path.display(),
+            fit.fitness
+        );
+        assert!(
+            fit.key_points * 4 < all,
+            "{}: {} of {all}",
+            path.display(),
+            fit.key_points
+        );
+    }
+}

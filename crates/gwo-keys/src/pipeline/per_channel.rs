@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use crate::cost::interpolate::largest_frame_error;
-use crate::cost::per_channel::{Budget, ChannelKeys, choose, weights};
+use crate::cost::per_channel::{Budget, ChannelKeys, choose, ends_error, weights};
 use crate::error::Result;
 use crate::pipeline::outcome::{Chooser, Outcome};
 use crate::pipeline::plan::{Goal, Plan};
@@ -28,19 +28,10 @@ pub fn select(plan: &Plan<'_>, start: Instant) -> Result<Outcome> {
     let n = motion.frames();
     let channels = motion.channels();
     let cubic = plan.interp == Interpolation::Cubic;
-    // The weighted error of the two end keys alone (every group keyed at its ends).
-    let ends_error = || {
-        choose(
-            motion,
-            skeleton,
-            plan.interp,
-            &weights,
-            Budget::Price(f64::INFINITY),
-            locks,
-            max_gap,
-        )
-        .error
-    };
+    // The weighted error of the two end keys alone (every group keyed at
+    // its ends). An infinite price is no way to ask for it: the shortest
+    // path compares infinities and keeps every frame.
+    let ends_error = || ends_error(motion, skeleton, plan.interp, &weights);
     // The keys for one price or budget, polished per group for the cubic.
     let keys_for = |budget: Budget| -> (ChannelKeys, Option<f64>) {
         let chosen = choose(

@@ -60,6 +60,27 @@ fn shortest(
     (keys, best[n - 1])
 }
 
+/// The weighted error of every group keyed at its two ends alone (no
+/// locks): the Emax of per-channel keys, and the scale of their prices.
+pub fn ends_error(
+    motion: &Motion,
+    skeleton: &Skeleton,
+    interp: Interpolation,
+    weights: &[f64],
+) -> f64 {
+    let n = motion.frames();
+    if n < 2 {
+        return 0.0;
+    }
+    groups(skeleton, interp)
+        .iter()
+        .map(|g| {
+            let w: Vec<f64> = g.columns.iter().map(|&c| weights[c]).collect();
+            LineCosts::new(motion, &g.columns, &w).cost(0, n - 1)
+        })
+        .sum()
+}
+
 /// What [`choose`] is asked for.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Budget {

@@ -49,7 +49,7 @@ use crate::clip::skeleton::Skeleton;
 use crate::cost::interpolate::{reconstruct_with, spanning};
 use crate::vocabulary::Interpolation;
 use crate::vocabulary::Metric;
-pub use choose::{Budget, Chosen, choose};
+pub use choose::{Budget, Chosen, choose, ends_error};
 pub use group_costs::LineCosts;
 
 /// The channels of one group sharing a key set, and its keys.
