@@ -291,7 +291,7 @@ fn the_library_has_no_import_circle() {
 /// The library's layers, lowest first: a file's layer is its top folder (or,
 /// for a file at the top, the file itself). CONTRIBUTING and lib.rs list
 /// them in this order.
-const LAYERS: [&[&str]; 11] = [
+const LAYERS: [&[&str]; 12] = [
     &["error.rs", "cpu.rs", "random.rs"],
     &["clip"],
     &["vocabulary.rs"],
@@ -303,6 +303,7 @@ const LAYERS: [&[&str]; 11] = [
     &["report"],
     &["study"],
     &["export", "batch"],
+    &["reduce"],
 ];
 
 /// The layer of a library file, by [`LAYERS`].

@@ -15,6 +15,7 @@ mod info;
 mod merge;
 mod plot;
 mod reconstruct;
+mod reduce;
 mod score;
 mod select;
 mod view;
@@ -68,6 +69,8 @@ enum Command {
     Export(export::ExportArgs),
     /// Rebuild a full-length BVH from a clip and its keys (as written by extract).
     Reconstruct(reconstruct::ReconstructArgs),
+    /// Key-reduce every animation of a glTF file per track, keeping the rest of the file (or a folder of them).
+    Reduce(reduce::ReduceArgs),
     /// Draw the key poses as stick figures above a timeline of error and speed, as SVG.
     Plot(plot::PlotArgs),
     /// One HTML page that plays a clip in 3D with its rebuild from the keys as a ghost, offline.
@@ -105,6 +108,7 @@ pub fn run(cli: Cli) -> Result<u8> {
         Command::Compare(args) => compare::run(args).map(|()| 0),
         Command::Export(args) => export::run(args).map(|()| 0),
         Command::Reconstruct(args) => reconstruct::run(args).map(|()| 0),
+        Command::Reduce(args) => reduce::run(args),
         Command::Plot(args) => plot::run(args).map(|()| 0),
         Command::View(args) => view::run(args).map(|()| 0),
         Command::Gallery(args) => gallery::run(args),

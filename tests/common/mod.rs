@@ -5,6 +5,8 @@
 
 #![allow(dead_code)] // each test binary uses a different subset
 
+pub mod naive_gltf;
+
 use std::path::{Path, PathBuf};
 
 use gwo_keys::clip::Clip;

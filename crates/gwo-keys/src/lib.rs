@@ -15,7 +15,9 @@
 //! - [`study`]: the paper's comparisons over many clips and methods;
 //! - [`export`]: glTF, SVG and pages, each behind a cargo feature (`gltf`,
 //!   `svg`, `pages`, all on by default);
-//! - [`batch`]: many clips, resumable, and the gallery of a batch.
+//! - [`batch`]: many clips, resumable, and the gallery of a batch;
+//! - [`reduce`]: a glTF file's animations key-reduced per track, the rest
+//!   of the file kept (feature `gltf`).
 //!
 //! [`vocabulary`] holds the typed words every layer shares, [`error`] the
 //! one error type. The `gwo-keys` command (the `gwo-keys-cli` package at the
@@ -41,6 +43,9 @@ pub mod study;
 pub mod export;
 
 pub mod batch;
+
+#[cfg(feature = "gltf")]
+pub mod reduce;
 
 pub use error::{Error, Result};
 

@@ -20,11 +20,16 @@ pub const MAGIC: u32 = 0x4654_6C67;
 
 /// The document as a `.glb` file.
 pub fn glb(doc: &Document) -> Vec<u8> {
-    let mut json = serde_json::to_vec(&doc.root).expect("documents serialise");
+    let json = serde_json::to_vec(&doc.root).expect("documents serialise");
+    glb_of(json, &doc.bin)
+}
+
+/// A `.glb` file of a JSON chunk's text and a BIN chunk's bytes (none when empty).
+pub fn glb_of(mut json: Vec<u8>, bin: &[u8]) -> Vec<u8> {
     while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
-    let mut bin = doc.bin.clone();
+    let mut bin = bin.to_vec();
     while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }

@@ -19,7 +19,7 @@ use std::path::Path;
 
 use glam::DVec3;
 
-pub use container::{CHUNK_BIN, CHUNK_JSON, MAGIC, glb, gltf};
+pub use container::{CHUNK_BIN, CHUNK_JSON, MAGIC, glb, glb_of, gltf};
 pub use document::Document;
 pub use sample::TrackKeys;
 

@@ -102,12 +102,19 @@ impl<'a> Buffers<'a> {
         }
     }
 
+    /// Takes every buffer's bytes as given (in order), instead of reading them.
+    pub fn preload(&mut self, buffers: Vec<Vec<u8>>) {
+        for (slot, bytes) in self.loaded.iter_mut().zip(buffers) {
+            *slot = Some(bytes);
+        }
+    }
+
     fn err(&self, msg: String) -> Error {
         Error::format(self.path, None, msg)
     }
 
     /// The bytes of buffer `index`, at least its `byteLength`, and no more.
-    fn get(&mut self, root: &Root, index: usize) -> Result<&[u8]> {
+    pub fn get(&mut self, root: &Root, index: usize) -> Result<&[u8]> {
         let buffer = root.buffers.get(index).ok_or_else(|| {
             self.err(format!(
                 "buffer {index} does not exist ({} buffers)",
@@ -203,7 +210,7 @@ fn percent_decode(uri: &str) -> Option<String> {
 }
 
 /// Components per element of an accessor type.
-fn components(kind: &str) -> Option<usize> {
+pub(crate) fn components(kind: &str) -> Option<usize> {
     Some(match kind {
         "SCALAR" => 1,
         "VEC2" => 2,
@@ -217,7 +224,7 @@ fn components(kind: &str) -> Option<usize> {
 }
 
 /// Bytes per component of a component type.
-fn component_size(component_type: u32) -> Option<usize> {
+pub(crate) fn component_size(component_type: u32) -> Option<usize> {
     Some(match component_type {
         5120 | 5121 => 1,
         5122 | 5123 => 2,

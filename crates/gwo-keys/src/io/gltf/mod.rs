@@ -3,17 +3,18 @@
 //! The joints are the nodes of the skin the animation drives (else every
 //! node it drives, with their ancestors), parents first. A joint's offset is
 //! its node's rest translation; an animated translation becomes
-//! `Xposition Yposition Zposition` channels over a zero offset, and a
+//! `Xposition Yposition Zposition` channels (the offset stays the rest
+//! translation, which the channels replace), and a
 //! rotation that is animated or not the identity at rest becomes
 //! `Zrotation Yrotation Xrotation` (Rz * Ry * Rx, degrees). A constant
 //! uniform scale is folded into the offsets below it; any other scale is
 //! left out with a warning, as the clip has no scale channel. Lengths are
 //! metres, which the clip declares ([`Clip::unit`]).
 
-mod buffers;
-mod document;
+pub(crate) mod buffers;
+pub(crate) mod document;
 mod nodes;
-mod sample;
+pub(crate) mod sample;
 
 use std::path::Path;
 
@@ -29,7 +30,7 @@ use document::Root;
 use sample::{Interpolation, Track};
 
 /// Key spacings that differ by less than this (seconds) are the same step.
-const STEP_TOLERANCE: f64 = 1e-6;
+pub(crate) const STEP_TOLERANCE: f64 = 1e-6;
 /// Scales within this (relative) of each other are one uniform scale, and a
 /// scale track within it of its first key is constant: exporters write 1 as
 /// f32 values a few ulps off.
@@ -72,6 +73,41 @@ pub fn animations(bytes: &[u8], path: &Path) -> Result<Vec<(String, f64, usize)>
 /// at one common step, else 30). `path` names the file in messages and
 /// locates external buffers.
 pub fn parse(bytes: &[u8], path: &Path, animation: Option<&str>, fps: Option<f64>) -> Result<Clip> {
+    sample_animation(bytes, path, Pick::Named(animation), fps, None).map(|s| s.clip)
+}
+
+/// Which animation of a file to sample.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Pick<'a> {
+    /// By name or decimal index, as `--animation` takes it (the first when `None`).
+    Named(Option<&'a str>),
+    /// By index.
+    Index(usize),
+}
+
+/// One animation sampled as a clip, with where its joints and frames come
+/// from: what a key reducer needs to write keys back onto the file's nodes.
+pub(crate) struct Sampled {
+    /// The clip.
+    pub clip: Clip,
+    /// The node of each joint of the clip.
+    pub joint_nodes: Vec<usize>,
+    /// The time of frame 0, seconds.
+    pub start: f64,
+    /// Seconds between frames.
+    pub step: f64,
+}
+
+/// [`parse`], keeping the node of each joint and the frames' times;
+/// `loaded` gives every buffer's bytes instead of reading them (a file not
+/// yet written).
+pub(crate) fn sample_animation(
+    bytes: &[u8],
+    path: &Path,
+    pick: Pick<'_>,
+    fps: Option<f64>,
+    loaded: Option<Vec<Vec<u8>>>,
+) -> Result<Sampled> {
     let err = |msg: String| Error::format(path, None, msg);
     if let Some(f) = fps
         && !(f.is_finite() && f > 0.0)
@@ -83,7 +119,19 @@ pub fn parse(bytes: &[u8], path: &Path, animation: Option<&str>, fps: Option<f64
     let container = buffers::container(bytes, path)?;
     let root = document_root(container.json, path)?;
     let mut buffers = Buffers::new(&root, path, container.bin);
-    let index = choose_animation(&root, animation, path)?;
+    if let Some(loaded) = loaded {
+        buffers.preload(loaded);
+    }
+    let index = match pick {
+        Pick::Named(animation) => choose_animation(&root, animation, path)?,
+        Pick::Index(i) if i < root.animations.len() => i,
+        Pick::Index(i) => {
+            return Err(err(format!(
+                "has no animation {i} ({} animations)",
+                root.animations.len()
+            )));
+        }
+    };
     let name = animation_name(&root, index);
     let mut warnings = Vec::new();
     let tree = nodes::Tree::read(&root, path, &mut warnings)?;
@@ -191,9 +239,12 @@ pub fn parse(bytes: &[u8], path: &Path, animation: Option<&str>, fps: Option<f64
             None => None,
         };
         let mut channels = Vec::new();
+        // Position channels stand in for the offset, which stays the rest
+        // translation: the rest pose (the standing height, a picture of it)
+        // is the node tree's.
         let offset = if moving.is_some() {
             channels.extend([Channel::Xposition, Channel::Yposition, Channel::Zposition]);
-            [0.0; 3]
+            (rest.translation * above[j]).to_array()
         } else {
             (still * above[j]).to_array()
         };
@@ -324,7 +375,7 @@ pub fn parse(bytes: &[u8], path: &Path, animation: Option<&str>, fps: Option<f64
             )));
         }
     }
-    Ok(Clip {
+    let clip = Clip {
         path: path.to_path_buf(),
         skeleton,
         motion: Motion::from_rows(frames, width, values),
@@ -332,6 +383,12 @@ pub fn parse(bytes: &[u8], path: &Path, animation: Option<&str>, fps: Option<f64
         header_frames: frames as u64,
         warnings,
         unit: Some(Unit::Metre),
+    };
+    Ok(Sampled {
+        clip,
+        joint_nodes: order,
+        start,
+        step,
     })
 }
 
@@ -343,7 +400,7 @@ enum Source<'a> {
 
 /// The step every moving track is keyed at (every track, when none
 /// moves), or why there is none.
-fn common_step(tracks: &[&Track]) -> std::result::Result<f64, String> {
+pub(crate) fn common_step(tracks: &[&Track]) -> std::result::Result<f64, String> {
     // A channel that never moves (Blender keys those as two STEP keys at the
     // ends) says nothing about the spacing.
     let moving: Vec<&Track> = tracks
@@ -394,15 +451,15 @@ fn step_of(tracks: &[&Track]) -> std::result::Result<f64, String> {
     }
 }
 
-/// Every node's tracks, by property.
-struct Tracks {
-    translation: Vec<Option<Track>>,
-    rotation: Vec<Option<Track>>,
-    scale: Vec<Option<Track>>,
+/// Every node's tracks, by property (the first channel driving each).
+pub(crate) struct Tracks {
+    pub translation: Vec<Option<Track>>,
+    pub rotation: Vec<Option<Track>>,
+    pub scale: Vec<Option<Track>>,
 }
 
 impl Tracks {
-    fn all(&self) -> impl Iterator<Item = &Track> {
+    pub(crate) fn all(&self) -> impl Iterator<Item = &Track> {
         self.translation
             .iter()
             .chain(&self.rotation)
@@ -411,7 +468,7 @@ impl Tracks {
     }
 }
 
-fn read_tracks(
+pub(crate) fn read_tracks(
     root: &Root,
     buffers: &mut Buffers<'_>,
     index: usize,
@@ -559,12 +616,12 @@ fn key_times(
     Ok(values.data)
 }
 
-fn document_root(json: &[u8], path: &Path) -> Result<Root> {
+pub(crate) fn document_root(json: &[u8], path: &Path) -> Result<Root> {
     serde_json::from_slice(json)
         .map_err(|e| Error::format(path, None, format!("not a glTF JSON document: {e}")))
 }
 
-fn animation_name(root: &Root, index: usize) -> String {
+pub(crate) fn animation_name(root: &Root, index: usize) -> String {
     root.animations[index]
         .name
         .clone()
