@@ -478,3 +478,302 @@ fn three_js_plays_every_frame_as_reconstruct_slerp() {
         "three.js overall: every frame within {worst:.1e} of the height of reconstruct --interp slerp"
     );
 }
+
+/// A three-node chain whose root turns by a CUBICSPLINE rotation (tangents
+/// that bend it off the slerp), whose middle node moves by a CUBICSPLINE
+/// translation and whose tip by a STEP rotation, keyed unevenly.
+fn cubic_chain() -> Vec<u8> {
+    let times = [0.0f32, 0.3, 0.5, 1.1];
+    let norm = |q: [f32; 4]| {
+        let l = q.iter().map(|v| v * v).sum::<f32>().sqrt();
+        q.map(|v| v / l)
+    };
+    let rotations: Vec<[f32; 4]> = times
+        .iter()
+        .enumerate()
+        .flat_map(|(k, &t)| {
+            let value = norm([0.3 * t, (2.0 * t).sin() * 0.4, 0.1, 1.0]);
+            let tangent = [0.2, -0.3 * k as f32, 0.1, 0.05];
+            [tangent, value, tangent.map(|v| -v)]
+        })
+        .collect();
+    let translations: Vec<[f32; 3]> = times
+        .iter()
+        .flat_map(|&t| {
+            [
+                [0.5, 0.0, -0.2],
+                [0.1 * t, 1.0 + t * t, 0.2],
+                [-0.4, 0.3, 0.0],
+            ]
+        })
+        .collect();
+    let steps: Vec<[f32; 4]> = times
+        .iter()
+        .map(|&t| norm([0.0, 0.0, t.sin(), t.cos()]))
+        .collect();
+    let mut bin: Vec<u8> = times.iter().flat_map(|t| t.to_le_bytes()).collect();
+    let views = [
+        (0, 16),
+        (16, rotations.len() * 16),
+        (16 + rotations.len() * 16, translations.len() * 12),
+    ];
+    bin.extend(rotations.iter().flatten().flat_map(|v| v.to_le_bytes()));
+    bin.extend(translations.iter().flatten().flat_map(|v| v.to_le_bytes()));
+    let step_at = bin.len();
+    bin.extend(steps.iter().flatten().flat_map(|v| v.to_le_bytes()));
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [
+            {"name": "base", "children": [1], "translation": [0.0, 0.1, 0.0]},
+            {"name": "middle", "children": [2], "translation": [0.0, 1.0, 0.0]},
+            {"name": "tip", "children": [3], "translation": [0.0, 0.8, 0.0]},
+            {"name": "end", "translation": [0.0, 0.5, 0.0]}
+        ],
+        "buffers": [{"byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": views[0].0, "byteLength": views[0].1},
+            {"buffer": 0, "byteOffset": views[1].0, "byteLength": views[1].1},
+            {"buffer": 0, "byteOffset": views[2].0, "byteLength": views[2].1},
+            {"buffer": 0, "byteOffset": step_at, "byteLength": steps.len() * 16}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "SCALAR", "min": [0.0], "max": [1.1]},
+            {"bufferView": 1, "componentType": 5126, "count": 12, "type": "VEC4"},
+            {"bufferView": 2, "componentType": 5126, "count": 12, "type": "VEC3"},
+            {"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC4"}
+        ],
+        "animations": [{
+            "name": "cubic",
+            "samplers": [
+                {"input": 0, "output": 1, "interpolation": "CUBICSPLINE"},
+                {"input": 0, "output": 2, "interpolation": "CUBICSPLINE"},
+                {"input": 0, "output": 3, "interpolation": "STEP"}
+            ],
+            "channels": [
+                {"sampler": 0, "target": {"node": 0, "path": "rotation"}},
+                {"sampler": 1, "target": {"node": 1, "path": "translation"}},
+                {"sampler": 2, "target": {"node": 2, "path": "rotation"}}
+            ]
+        }]
+    });
+    gwo_keys::export::gltf::glb_of(serde_json::to_vec(&json).unwrap(), &bin)
+}
+
+/// The node index of a glTF clip's joint, from its name (`nodeN` for a
+/// node without one, `NAME.nodeN` for a second node of one name).
+fn node_of(json: &Value, joint: &str) -> usize {
+    if let Some(n) = joint.rsplit_once(".node").and_then(|(_, n)| n.parse().ok()) {
+        return n;
+    }
+    let nodes = json["nodes"].as_array().unwrap();
+    nodes
+        .iter()
+        .position(|n| n["name"] == joint)
+        .or_else(|| joint.strip_prefix("node").and_then(|n| n.parse().ok()))
+        .unwrap_or_else(|| panic!("no node for joint {joint}"))
+}
+
+/// The node a glTF clip's skeleton hangs from (the parent of its first
+/// joint), when it has one: the clip's positions are in its space.
+fn skeleton_space(json: &Value, root_node: usize) -> Option<usize> {
+    json["nodes"].as_array()?.iter().position(|n| {
+        n["children"]
+            .as_array()
+            .is_some_and(|c| c.iter().any(|v| v.as_u64() == Some(root_node as u64)))
+    })
+}
+
+#[test]
+#[ignore = "needs node, three.js and Chromium; run by .ci/run"]
+fn three_js_plays_the_shared_gltf_files_as_the_reader_reads_them() {
+    if !ready(
+        "three_js_plays_the_shared_gltf_files_as_the_reader_reads_them",
+        &["node", "playwright-core", "three", "chromium"],
+    ) {
+        return;
+    }
+    let Some(shared) =
+        common::shared_gltf("three_js_plays_the_shared_gltf_files_as_the_reader_reads_them")
+    else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    // Each shared file, every animation (the robot's first four), plus a
+    // CUBICSPLINE file of our own making: the reduce test's naive player has
+    // one, three.js has its own.
+    let mut cases: Vec<(PathBuf, usize)> = Vec::new();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&shared)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "glb"))
+        .collect();
+    files.sort();
+    let cubic = dir.path().join("cubic.glb");
+    std::fs::write(&cubic, cubic_chain()).unwrap();
+    files.push(cubic);
+    for file in &files {
+        let bytes = std::fs::read(file).unwrap();
+        let count = gwo_keys::io::gltf::animations(&bytes, file).unwrap().len();
+        cases.extend((0..count.min(4)).map(|a| (file.clone(), a)));
+    }
+    let mut clips = Vec::new();
+    let mut spec = Vec::new();
+    for (file, a) in &cases {
+        let bytes = std::fs::read(file).unwrap();
+        let clip = gwo_keys::io::gltf::parse(&bytes, file, Some(&a.to_string()), None).unwrap();
+        let json = glb_json(file);
+        // The first key time of the animation: frame k plays at start + k step.
+        let start = json["animations"][*a]["samplers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|sm| {
+                json["accessors"][sm["input"].as_u64().unwrap() as usize]["min"][0]
+                    .as_f64()
+                    .unwrap()
+            })
+            .fold(f64::INFINITY, f64::min);
+        let times: Vec<f64> = (0..clip.motion.frames())
+            .map(|k| start + k as f64 * clip.frame_time)
+            .collect();
+        let nodes: Vec<usize> = clip
+            .skeleton
+            .joints
+            .iter()
+            .map(|j| node_of(&json, &j.name))
+            .collect();
+        let names: Vec<String> = nodes.iter().map(|n| format!("#{n}")).collect();
+        let space = skeleton_space(&json, nodes[0]).map(|n| format!("#{n}"));
+        spec.push(serde_json::json!({
+            "glb": s(file), "names": names, "times": times, "animation": a, "space": space,
+        }));
+        clips.push(clip);
+    }
+    let spec_path = dir.path().join("spec.json");
+    std::fs::write(&spec_path, serde_json::to_vec(&spec).unwrap()).unwrap();
+    let out_path = dir.path().join("three.json");
+    let script = root().join("tests/js/three_gltf.mjs");
+    run("node", &[s(&script), s(&spec_path), s(&out_path)]);
+    let results: Vec<Value> = serde_json::from_slice(&std::fs::read(&out_path).unwrap()).unwrap();
+    for (((file, a), clip), r) in cases.iter().zip(&clips).zip(&results) {
+        let height = gwo_keys::clip::units::standing_height(&clip.skeleton).max(1e-9);
+        // A scale the clip has no channel for moves the figure apart from three.js.
+        let scaled = clip.warnings.iter().any(|w| w.contains("scale"));
+        let mut worst: f64 = 0.0;
+        // How far the joints move from their first pose: a check that plays nothing proves nothing.
+        let mut moves: f64 = 0.0;
+        let first = gwo_keys::clip::kinematics::pose(&clip.skeleton, clip.motion.frame(0));
+        for (k, row) in r["positions"].as_array().unwrap().iter().enumerate() {
+            let ours = gwo_keys::clip::kinematics::pose(&clip.skeleton, clip.motion.frame(k));
+            for (p, v) in row.as_array().unwrap().iter().enumerate() {
+                worst = worst.max((vec3(v) - ours[p]).length() / height);
+                moves = moves.max((ours[p] - first[p]).length() / height);
+            }
+        }
+        if file.ends_with("cubic.glb") {
+            assert!(moves > 0.1, "the cubic chain moves {moves} of its height");
+        }
+        eprintln!(
+            "three.js r{} {} animation {a}: {} frames of {} joints moving up to {moves:.2} of the height, largest mismatch {worst:.1e} of it{}",
+            r["three"].as_str().unwrap_or("?"),
+            file.file_name().unwrap().to_string_lossy(),
+            clip.motion.frames(),
+            clip.skeleton.joints.len(),
+            if scaled {
+                " (a scale the clip leaves out)"
+            } else {
+                ""
+            }
+        );
+        if !scaled {
+            assert!(
+                worst < 1e-5,
+                "{} animation {a}: {worst:e} of the height",
+                file.display()
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore = "needs node and the Khronos validator; run by .ci/run"]
+fn the_validator_finds_nothing_new_in_reduced_files() {
+    if !ready(
+        "the_validator_finds_nothing_new_in_reduced_files",
+        &["node", "gltf-validator"],
+    ) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut pairs: Vec<(PathBuf, PathBuf)> = Vec::new();
+    // An every-frame export of a fixture, 16-bit rotations too, and the shared files.
+    let wave = dir.path().join("wave.glb");
+    run(
+        BIN,
+        &[
+            "export",
+            s(&fixture("wave.bvh")),
+            "--all-frames",
+            "-o",
+            s(&wave),
+        ],
+    );
+    for (name, flags) in [
+        ("wave.r.glb", vec![]),
+        ("wave.r16.glb", vec!["--rotation-bits", "16"]),
+    ] {
+        let out = dir.path().join(name);
+        let mut args = vec!["reduce", s(&wave), "-o", s(&out)];
+        args.extend(flags);
+        run(BIN, &args);
+        pairs.push((wave.clone(), out));
+    }
+    if let Some(shared) = common::shared_gltf("the_validator_finds_nothing_new_in_reduced_files") {
+        let out = dir.path().join("shared");
+        run(
+            BIN,
+            &["reduce", s(&shared), "-o", s(&out), "--tolerance", "0.5%"],
+        );
+        for e in std::fs::read_dir(&shared).unwrap() {
+            let input = e.unwrap().path();
+            if input.extension().is_some_and(|x| x == "glb") {
+                let reduced = out.join(input.file_name().unwrap());
+                pairs.push((input, reduced));
+            }
+        }
+    }
+    let script = root().join("tests/js/validate_gltf.mjs");
+    let mut args = vec![s(&script)];
+    for (a, b) in &pairs {
+        args.extend([s(a), s(b)]);
+    }
+    let out = run("node", &args);
+    let lines: Vec<Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2 * pairs.len());
+    for pair in lines.chunks(2) {
+        let (before, after) = (&pair[0], &pair[1]);
+        eprintln!(
+            "validator: {}: {} errors, {} warnings, {} infos (the original: {} errors, {} warnings, {} infos)",
+            after["file"],
+            after["errors"],
+            after["warnings"],
+            after["infos"],
+            before["errors"],
+            before["warnings"],
+            before["infos"]
+        );
+        assert_eq!(after["errors"], 0, "{after}");
+        for field in ["warnings", "infos", "hints"] {
+            assert!(
+                after[field].as_u64() <= before[field].as_u64(),
+                "{}: more {field} than the original: {after}",
+                after["file"]
+            );
+        }
+    }
+}

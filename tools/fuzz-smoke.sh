@@ -8,7 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${FUZZ_SECONDS:-15}
-targets=(load extract keys merge records formats)
+targets=(load extract keys merge records formats reduce)
 bin=${CARGO_TARGET_DIR:-target}/release/gwo-keys
 [[ -x $bin ]] || cargo build --release --locked --quiet
 
@@ -39,7 +39,10 @@ cp "$seeds/records/"*.jsonl "$seeds/merge/"
 # ../shared, the shared pairs and files cut to a few kilobytes.
 for f in two_frames six_channels; do
   "$bin" extract "fixtures/$f.bvh" --stable --gltf "$seeds/$f.glb" -o "$seeds/$f.json" 2>/dev/null || true
-  if [[ -f $seeds/$f.glb ]]; then { printf '\0'; cat "$seeds/$f.glb"; } >"$seeds/formats/$f.glb"; fi
+  if [[ -f $seeds/$f.glb ]]; then
+    { printf '\0'; cat "$seeds/$f.glb"; } >"$seeds/formats/$f.glb"
+    cp "$seeds/$f.glb" "$seeds/reduce/$f.glb"
+  fi
 done
 if [[ -d ../shared/asfamc ]]; then
   for a in ../shared/asfamc/*.asf; do
@@ -48,6 +51,7 @@ if [[ -d ../shared/asfamc ]]; then
 fi
 if [[ -d ../shared/gltf ]]; then
   { printf '\0'; cat ../shared/gltf/khronos_box_animated.glb; } >"$seeds/formats/box.seed"
+  cp ../shared/gltf/khronos_box_animated.glb "$seeds/reduce/box.glb"
 fi
 
 log=$seeds/log

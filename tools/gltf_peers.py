@@ -37,10 +37,14 @@ BIN = os.path.join(ROOT, "target", "release", "gwo-keys")
 NODE_BIN = os.path.join(ROOT, "tests", "js", "node_modules", ".bin")
 
 
+class Failed(Exception):
+    pass
+
+
 def run(args):
     done = subprocess.run(args, capture_output=True, text=True)
     if done.returncode != 0:
-        sys.exit(f"{' '.join(args)}: {done.stderr.strip()}")
+        raise Failed(f"{' '.join(args)}: {done.stderr.strip()}")
     return done.stdout
 
 
@@ -89,34 +93,44 @@ def compare(src, work):
     # constant track), per animation: they do not depend on the target.
     base = lines([BIN, "reduce", src, "-o", ours_out])
     outside = [b["keys_after"] - b["rewritten_keys_after"] for b in base]
-    least = [
-        b["keys_after"] - b["rewritten_keys_after"] + 2 * b["tracks_rewritten"] for b in base
-    ]
+    least = [o + 2 * b["tracks_rewritten"] for o, b in zip(outside, base)]
     rows = []
     for name, path in peers(src, work).items():
         row_label = name
         capped = set()
-        theirs = measure(src, path)
+        try:
+            theirs = measure(src, path)
+        except Failed as e:
+            # gltfpack renames and merges nodes that have no name: nothing to match them by.
+            rows.append({"peer": name, "failed": str(e).split(": error: ")[-1]})
+            continue
         at_keys, at_worst, at_worst16 = [], [], []
         for a, m in enumerate(theirs):
             k = m["keys_after"] - outside[a]
+            tracks = base[a]["tracks_rewritten"]
             # A peer that resamples to more frames than the file has keys: ours keeps every frame.
-            most = base[a]["frames"] * base[a]["tracks_rewritten"]
-            if k > most:
+            most = base[a]["frames"] * tracks
+            if tracks > 0 and k > most:
                 k = most
-                capped.add(row_label)
-            if m["keys_after"] >= least[a] and base[a]["tracks_rewritten"] > 0:
+                capped.add("*")
+            # A peer that drops tracks (gltfpack leaves out those at the rest pose): ours keeps
+            # every track with at least two keys, so it stores more keys here.
+            if tracks > 0 and k < 2 * tracks:
+                k = 2 * tracks
+                capped.add("+")
+            if tracks > 0:
                 reduce_one(src, a, ours_out, ["--count", str(k)])
                 at_keys.append(measure(src, ours_out)[a])
             else:
-                at_keys.append(None)
+                # Nothing gwo-keys would rewrite: the animation as it is.
+                at_keys.append(measure(src, src)[a])
             t = f"{max(m['worst_cm'], 1e-6):.6f}cm"
             reduce_one(src, a, ours_out, ["--tolerance", t])
             at_worst.append(measure(src, ours_out)[a])
             reduce_one(src, a, ours_out, ["--tolerance", t, "--rotation-bits", "16"])
             at_worst16.append(measure(src, ours_out)[a])
-        row = {"peer": name + (" *" if capped else ""), "theirs": pooled(theirs)}
-        row["keys"] = None if None in at_keys else pooled(at_keys)
+        row = {"peer": name + "".join(f" {c}" for c in sorted(capped)), "theirs": pooled(theirs)}
+        row["keys"] = pooled(at_keys)
         row["worst"] = pooled(at_worst)
         row["worst16"] = pooled(at_worst16)
         rows.append(row)
@@ -127,6 +141,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--shared", default=os.path.join(ROOT, "..", "shared"))
     parser.add_argument("--quick", action="store_true", help="two files only")
+    parser.add_argument("--from", dest="start", help="begin at this input (a file name), to finish a run")
     args = parser.parse_args()
     if not os.path.exists(BIN):
         run(["cargo", "build", "--release", "--manifest-path", os.path.join(ROOT, "Cargo.toml")])
@@ -151,26 +166,36 @@ def main():
     with tempfile.TemporaryDirectory() as work:
         sources = []
         for c in clips:
+            if args.start and args.start in files:
+                break
             glb = os.path.join(work, c.replace(".bvh", ".glb"))
             run([BIN, "export", os.path.join(mocap, c), "--all-frames", "-o", glb])
             sources.append((c, glb))
         sources += [(f, os.path.join(gltf, f)) for f in files]
+        if args.start:
+            names = [label for label, _ in sources]
+            sources = sources[names.index(args.start):]
         for label, src in sources:
             for row in compare(src, work):
+                if "failed" in row:
+                    print(f"| {label} | {row['peer']} | not measured: {row['failed']} | | | | |")
+                    continue
                 t, k, w, w16 = row["theirs"], row["keys"], row["worst"], row["worst16"]
                 wins["rows"] += 1
-                if k is not None and k["rmse"] < t["rmse"] and k["worst"] < t["worst"]:
+                if k["rmse"] < t["rmse"] and k["worst"] < t["worst"]:
                     wins["keys"] += 1
                 if w["bytes"] < t["bytes"] or w16["bytes"] < t["bytes"]:
                     wins["bytes"] += 1
-                keys = "n/a" if k is None else f"{k['rmse']:.3f} / {k['worst']:.3f}"
+                keys = f"{k['rmse']:.3f} / {k['worst']:.3f}"
                 print(
                     f"| {label} | {row['peer']} | {t['keys']} | {t['rmse']:.3f} / {t['worst']:.3f} | {keys} |"
                     f" {t['bytes']} | {w['keys']}, {w['bytes']} ({w16['bytes']}) |"
                 )
                 sys.stdout.flush()
     print()
-    print("\* the peer stores more keys than the file has frames; gwo-keys keeps at most every frame.")
+    print(r"\* the peer stores more keys than the file has frames; gwo-keys keeps at most every frame.")
+    print()
+    print(r"\+ the peer drops tracks that hold the rest pose; gwo-keys keeps every track, so it stores more keys.")
     print()
     print(
         f"At equal keys gwo-keys has the lower RMSE and the lower worst error in {wins['keys']} of"

@@ -5,7 +5,10 @@
 //
 //   node tests/js/three_gltf.mjs SPEC.json OUT.json
 //
-// SPEC.json: [{ "glb": path, "names": [node names], "times": [seconds] }]
+// SPEC.json: [{ "glb": path, "names": [node names], "times": [seconds],
+//              "animation": index (optional; else the file must have one),
+//              "space": node name (optional; positions in that node's space, else the world's) }]
+//            A name "#N" is node N of the file (for nodes without names).
 // OUT.json:  [{ "glb", "three": revision, "positions": [[[x, y, z] per name] per time] }]
 //
 // The page and three.js are served to the browser from memory by request
@@ -27,25 +30,43 @@ const page_html = `<!doctype html><html><head><script type="importmap">
 </script></head><body><script type="module">
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
-window.poses = async (url, names, times) => {
+window.poses = async (url, names, times, animation, space) => {
   const gltf = await new GLTFLoader().loadAsync(url);
   const scene = gltf.scene;
+  const byIndex = new Map();
+  scene.traverse((o) => {
+    const a = gltf.parser.associations.get(o);
+    if (a && a.nodes !== undefined && !byIndex.has(a.nodes)) byIndex.set(a.nodes, o);
+  });
+  const find = (n) => n.startsWith('#')
+    ? byIndex.get(Number(n.slice(1)))
+    : scene.getObjectByName(n) ?? scene.getObjectByName(THREE.PropertyBinding.sanitizeNodeName(n));
   const nodes = names.map((n) => {
-    const node = scene.getObjectByName(n);
+    const node = find(n);
     if (!node) throw new Error('no node named ' + n);
     return node;
   });
   const mixer = new THREE.AnimationMixer(scene);
-  if (gltf.animations.length !== 1) throw new Error(gltf.animations.length + ' animations');
-  const action = mixer.clipAction(gltf.animations[0]);
+  if (animation == null && gltf.animations.length !== 1) throw new Error(gltf.animations.length + ' animations');
+  const clip = gltf.animations[animation ?? 0];
+  if (!clip) throw new Error('no animation ' + animation);
+  const action = mixer.clipAction(clip);
   action.setLoop(THREE.LoopOnce, 1);
   action.clampWhenFinished = true;
   action.play();
   const v = new THREE.Vector3();
+  const frame = space == null ? null : find(space);
+  if (space != null && !frame) throw new Error('no node named ' + space);
+  const inverse = new THREE.Matrix4();
   const positions = times.map((t) => {
     mixer.setTime(t);
     scene.updateMatrixWorld(true);
-    return nodes.map((n) => n.getWorldPosition(v).toArray());
+    if (frame) inverse.copy(frame.matrixWorld).invert();
+    return nodes.map((n) => {
+      n.getWorldPosition(v);
+      if (frame) v.applyMatrix4(inverse);
+      return v.toArray();
+    });
   });
   return { three: THREE.REVISION, positions };
 };
@@ -81,7 +102,10 @@ try {
   await page.waitForFunction(() => window.ready === true, null, { timeout: 30000 });
   const results = [];
   for (const [i, s] of spec.entries()) {
-    const r = await page.evaluate(([url, names, times]) => window.poses(url, names, times), [`/clip${i}.glb`, s.names, s.times]);
+    const r = await page.evaluate(
+      ([url, names, times, animation, space]) => window.poses(url, names, times, animation, space),
+      [`/clip${i}.glb`, s.names, s.times, s.animation ?? null, s.space ?? null],
+    );
     results.push({ glb: s.glb, ...r });
     console.log(`three_gltf: ${s.glb}: ${s.names.length} nodes at ${s.times.length} times (three r${r.three})`);
   }

@@ -8,9 +8,9 @@
 //! which is exactly one glTF track. The chosen frames of each track are then
 //! read off the file's own sampler at their times and written as a LINEAR
 //! sampler of their own ([`tracks`]). The file is written back around them
-//! ([`rewrite`]). Scale and morph-weight tracks are kept as they are, and so
-//! are STEP tracks of a constant value (a translation that never moves is an
-//! offset) and targets the clip has no place for. Meshes, skins, materials,
+//! ([`rewrite`]). A translation or scale track that holds one value is cut
+//! to one key. A moving scale, morph weights and targets the clip has no
+//! place for are kept as they are. Meshes, skins, materials,
 //! images and extensions keep their bytes.
 //!
 //! The error each animation is reported with is measured, not predicted.
@@ -93,8 +93,8 @@ pub struct AnimationFigures {
     pub fps: f64,
     /// Rotation and translation tracks rewritten.
     pub tracks_rewritten: usize,
-    /// Translation and scale tracks that hold one value, cut to their two end keys.
-    pub tracks_cut_to_ends: usize,
+    /// Translation and scale tracks that hold one value, cut to one key.
+    pub tracks_constant: usize,
     /// Tracks kept as they were (a moving scale, weights, or not a joint's).
     pub tracks_kept: usize,
     /// Sampler keys over every track, before and after.
@@ -302,7 +302,7 @@ pub fn reduce(bytes: &[u8], path: &Path, output: &Path, options: &Options) -> Re
             frames: basis[a].0,
             fps: basis[a].1,
             tracks_rewritten: 0,
-            tracks_cut_to_ends: 0,
+            tracks_constant: 0,
             tracks_kept: channels,
             keys_before,
             keys_after,
@@ -332,7 +332,7 @@ pub fn reduce(bytes: &[u8], path: &Path, output: &Path, options: &Options) -> Re
             )?;
             let error = measure::point_error(clip, &again.clip)?;
             figures.tracks_rewritten = c.tracks.iter().filter(|t| !t.constant).count();
-            figures.tracks_cut_to_ends = c.tracks.iter().filter(|t| t.constant).count();
+            figures.tracks_constant = c.tracks.iter().filter(|t| t.constant).count();
             figures.tracks_kept = channels - c.tracks.len();
             figures.rewritten_keys_after = c
                 .tracks
@@ -430,7 +430,7 @@ pub fn measure_against(
             frames: mine.clip.motion.frames(),
             fps: 1.0 / mine.step,
             tracks_rewritten: 0,
-            tracks_cut_to_ends: 0,
+            tracks_constant: 0,
             tracks_kept: 0,
             keys_before,
             keys_after,

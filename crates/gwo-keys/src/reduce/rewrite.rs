@@ -316,7 +316,11 @@ pub(crate) fn rewrite(
             .filter_map(|s| match s {
                 ViewSlot::Original(i) if root.buffer_views[*i].buffer == b => {
                     let v = &root.buffer_views[*i];
-                    Some((v.byte_offset, v.byte_offset + v.byte_length, *i))
+                    Some((
+                        v.byte_offset,
+                        v.byte_offset.saturating_add(v.byte_length),
+                        *i,
+                    ))
                 }
                 _ => None,
             })

@@ -17,6 +17,10 @@ use crate::vocabulary::{Interpolation, Metric, Storage, Target};
 
 use super::Goal;
 
+/// Keys a constant track must hold to be cut to one: below it, the new
+/// accessor's JSON (some 70 bytes) outweighs the key times and values saved.
+const MIN_CONSTANT_KEYS: usize = 8;
+
 /// The new keys of one animation channel (a LINEAR sampler of its own).
 #[derive(Debug, Clone)]
 pub(crate) struct NewTrack {
@@ -28,7 +32,8 @@ pub(crate) struct NewTrack {
     pub values: Vec<f32>,
     /// 4 for a rotation, 3 for a translation or a scale.
     pub width: usize,
-    /// A track that never moves, cut to its two end keys (exactly as it played).
+    /// A track that never moves, cut to one key (or its two end keys when
+    /// it outlasts the frames): exactly as it played.
     pub constant: bool,
 }
 
@@ -48,7 +53,8 @@ pub(crate) struct Chosen {
 enum Plan {
     /// A joint's rotation or translation track, rewritten from the keys of clip joint `joint`.
     Rewrite { joint: usize, rotation: bool },
-    /// A translation or scale track that holds one value: its two end keys.
+    /// A translation that holds one value, or a scale within
+    /// [`reader::SCALE_TOLERANCE`] of one: one key.
     Constant { rotation: bool, scale: bool },
     /// Left as it is (a moving scale, weights, a second channel on one
     /// property, a target the clip has no place for).
@@ -104,7 +110,13 @@ pub(crate) fn choose(
                     let first = !seen.contains(&(node, "scale"));
                     seen.insert((node, "scale"));
                     return match &tracks.scale[node] {
-                        Some(t) if first && t.times.len() > 2 && t.is_constant(0.0) => {
+                        // Within the reader's tolerance of one value (exporters
+                        // write 1 as floats a few ulps off): held at its first key.
+                        Some(t)
+                            if first
+                                && t.times.len() >= MIN_CONSTANT_KEYS
+                                && t.is_constant(reader::SCALE_TOLERANCE) =>
+                        {
                             Plan::Constant {
                                 rotation: false,
                                 scale: true,
@@ -132,10 +144,12 @@ pub(crate) fn choose(
             };
             match track {
                 Some(_) if has => Plan::Rewrite { joint, rotation },
-                Some(t) if t.times.len() > 2 && t.is_constant(0.0) => Plan::Constant {
-                    rotation,
-                    scale: false,
-                },
+                Some(t) if t.times.len() >= MIN_CONSTANT_KEYS && t.is_constant(0.0) => {
+                    Plan::Constant {
+                        rotation,
+                        scale: false,
+                    }
+                }
                 _ => Plan::Keep,
             }
         })
@@ -210,6 +224,8 @@ pub(crate) fn choose(
         )));
     }
 
+    let frames_end =
+        f64::from((sampled.start + (clip.motion.frames() - 1) as f64 * sampled.step) as f32);
     let mut out = Vec::new();
     for (channel, plan) in plans.iter().enumerate() {
         let (joint, rotation) = match *plan {
@@ -227,10 +243,21 @@ pub(crate) fn choose(
                 let track = track.as_ref().expect("planned on it");
                 let (first, last) = track.span();
                 let value: Vec<f32> = track.key(0).iter().map(|&v| v as f32).collect();
+                // One key holds its value at every time. A track that ends
+                // after the frames keeps its last key too, so the
+                // animation's length does not change.
+                let (times, values) = if last <= frames_end {
+                    (vec![first as f32], value)
+                } else {
+                    (
+                        vec![first as f32, last as f32],
+                        [value.clone(), value].concat(),
+                    )
+                };
                 out.push(NewTrack {
                     channel,
-                    times: vec![first as f32, last as f32],
-                    values: [value.clone(), value].concat(),
+                    times,
+                    values,
                     width: track.width,
                     constant: true,
                 });

@@ -34,7 +34,7 @@ pub(crate) const STEP_TOLERANCE: f64 = 1e-6;
 /// Scales within this (relative) of each other are one uniform scale, and a
 /// scale track within it of its first key is constant: exporters write 1 as
 /// f32 values a few ulps off.
-const SCALE_TOLERANCE: f64 = 1e-5;
+pub(crate) const SCALE_TOLERANCE: f64 = 1e-5;
 /// The frame rate when the keys do not give one.
 const DEFAULT_FPS: f64 = 30.0;
 /// At most this many frames, and this many values in the motion matrix.
