@@ -1,0 +1,184 @@
+"""Keyframe extraction for motion capture, from Python.
+
+The same library as the ``gwo-keys`` command, on numpy arrays: ``load`` reads
+any clip the command reads (BVH, ASF/AMC, glTF), ``extract`` gives the same
+report as ``gwo-keys extract --stable`` with the same defaults, and
+``extract_positions`` keys a ``[frames, joints, 3]`` array of joint positions
+from any source (SMPL joints from AMASS, a network's output, a retargeted
+skeleton).
+
+    >>> import gwo_keys
+    >>> clip = gwo_keys.load("walk.bvh")
+    >>> report = gwo_keys.extract(clip, tolerance="1cm")
+    >>> report.keyframes, report.position_rmse_cm
+
+Errors are ``gwo_keys.BadInput`` (a malformed clip or a bad argument: what
+the command exits 2 on) or ``gwo_keys.Error`` (anything else), with the
+command's one-line messages. The work runs with the GIL released.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+from ._native import BadInput, Clip, Error
+
+__all__ = ["BadInput", "Clip", "Error", "Report", "extract", "extract_positions", "load", "__version__"]
+
+__version__ = _native.version()
+
+
+class Report:
+    """One extraction's report: every field of the command's JSON report as
+    an attribute (``report.count``, ``report.position_rmse_cm``, ...), plus
+    ``keyframes`` as an int64 array and ``frame_error_cm``, the largest
+    joint displacement of each frame of the rebuild, in cm."""
+
+    __slots__ = ("_fields", "_json", "keyframes", "frame_error_cm")
+
+    def __init__(self, text: str, keyframes: np.ndarray, frame_error_cm: np.ndarray) -> None:
+        self._json = text
+        self._fields: Dict[str, Any] = json.loads(text)
+        self.keyframes = np.ascontiguousarray(keyframes, dtype=np.int64)
+        self.frame_error_cm = np.ascontiguousarray(frame_error_cm, dtype=np.float64)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self._fields[name]
+        except KeyError:
+            raise AttributeError(f"the report has no field {name!r}") from None
+
+    def __dir__(self):
+        return sorted(set(self._fields) | {"keyframes", "frame_error_cm", "to_dict", "to_json"})
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The report as the command writes it, parsed (a fresh copy)."""
+        return json.loads(self._json)
+
+    def to_json(self) -> str:
+        """The report's JSON text, byte for byte what ``gwo-keys extract --stable`` prints (without its newline)."""
+        return self._json
+
+    def __repr__(self) -> str:
+        f = self._fields
+        return (
+            f"Report({f.get('file')!r}, method={f.get('method')!r}, count={f.get('count')}, "
+            f"position_rmse_cm={f.get('position_rmse_cm')})"
+        )
+
+
+PathOrBytes = Union[str, "os.PathLike[str]", bytes, bytearray, memoryview]
+
+
+def load(
+    source: PathOrBytes,
+    format: Optional[str] = None,
+    *,
+    skeleton: Optional[Union[str, "os.PathLike[str]"]] = None,
+    fps: Optional[float] = None,
+    animation: Optional[str] = None,
+    units: Optional[str] = None,
+) -> Clip:
+    """Reads a clip from a path or from the file's bytes.
+
+    ``format`` (``bvh``, ``amc``, ``glb``, ``gltf``) names the format where the
+    bytes do not tell; ``skeleton`` is an AMC's ASF, ``fps`` an AMC's frame rate
+    (120 by default) or the rate a glTF animation is sampled at, ``animation``
+    a glTF animation's name or index, ``units`` the clip's unit (``auto``, the
+    default, guesses it from the standing height).
+    """
+    if isinstance(source, (bytearray, memoryview)):
+        source = bytes(source)
+    if isinstance(source, os.PathLike):
+        source = os.fspath(source)
+    if skeleton is not None:
+        skeleton = os.fspath(skeleton)
+    return _native.load(source, format, skeleton=skeleton, fps=fps, animation=animation, units=units)
+
+
+def extract(
+    clip: Union[Clip, str, "os.PathLike[str]"],
+    *,
+    method: str = "gwo",
+    metric: Optional[str] = None,
+    interp: Optional[str] = None,
+    count: Optional[int] = None,
+    ratio: Optional[float] = None,
+    tolerance: Optional[Union[str, float]] = None,
+    per_channel: bool = False,
+    weight: float = 0.3,
+    seed: int = 0,
+    max_gap: Optional[int] = None,
+    keep_tpose: bool = False,
+    raw_angles: bool = False,
+    units: Optional[str] = None,
+) -> Report:
+    """Extracts keys as ``gwo-keys extract --stable`` does, with its defaults:
+    the joint-position metric, straight lines between keys, continuous angles,
+    a T-pose lead-in left out, GWO with seed 0. ``count``, ``ratio`` and
+    ``tolerance`` (a length such as ``"1cm"`` or ``"0.5%"``, or a number in file
+    units) are the command's ``--count``, ``--ratio`` and ``--tolerance``."""
+    if isinstance(clip, os.PathLike):
+        clip = os.fspath(clip)
+    text, keys, errors = _native.extract(
+        clip,
+        method=method,
+        metric=metric,
+        interp=interp,
+        count=count,
+        ratio=ratio,
+        tolerance=tolerance,
+        per_channel=per_channel,
+        weight=weight,
+        seed=seed,
+        max_gap=max_gap,
+        keep_tpose=keep_tpose,
+        raw_angles=raw_angles,
+        units=units,
+    )
+    return Report(text, keys, errors)
+
+
+def extract_positions(
+    positions: np.ndarray,
+    *,
+    fps: float,
+    parents: Optional[Sequence[Optional[int]]] = None,
+    units: str = "m",
+    method: str = "gwo",
+    interp: Optional[str] = None,
+    count: Optional[int] = None,
+    ratio: Optional[float] = None,
+    tolerance: Optional[Union[str, float]] = None,
+    weight: float = 0.3,
+    seed: int = 0,
+    max_gap: Optional[int] = None,
+) -> Report:
+    """Keys for a ``[frames, joints, 3]`` array of joint positions from any
+    source: the joint-position metric on the points as given (each point
+    lerped between keys; no skeleton needed). ``units`` is the array's unit
+    of length (the report's cm follow from it); ``parents`` only names the
+    bones and does not change the keys."""
+    array = np.ascontiguousarray(positions, dtype=np.float64)
+    if array.ndim != 3:
+        raise BadInput(f"positions must be [frames, joints, 3], got an array of shape {array.shape}")
+    text, keys, errors = _native.extract_positions(
+        array,
+        fps=fps,
+        parents=None if parents is None else list(parents),
+        units=units,
+        method=method,
+        interp=interp,
+        count=count,
+        ratio=ratio,
+        tolerance=tolerance,
+        weight=weight,
+        seed=seed,
+        max_gap=max_gap,
+    )
+    return Report(text, keys, errors)
