@@ -7,6 +7,10 @@
 //! report's JSON as a `Report`.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
 
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray3};
@@ -24,6 +28,8 @@ use gwo_keys::io::format::Format;
 use gwo_keys::method::MethodKind;
 use gwo_keys::pipeline::ExtractConfig;
 use gwo_keys::report::Report;
+use gwo_keys::report::score::Thresholds;
+use gwo_keys::report::stored::StoredKeys;
 use gwo_keys::vocabulary::{Interpolation, Metric, Storage, Target};
 
 create_exception!(_native, Error, PyException, "Any gwo-keys failure.");
@@ -50,7 +56,7 @@ fn bad(message: impl Into<String>) -> PyErr {
 /// A motion clip: a skeleton and one row of channel values per frame.
 #[pyclass(module = "gwo_keys._native", frozen)]
 struct Clip {
-    clip: LibClip,
+    clip: Arc<LibClip>,
     units: Units,
 }
 
@@ -136,15 +142,7 @@ impl Clip {
         let scale = if units == "file" {
             1.0
         } else {
-            let unit = Unit::ALL
-                .into_iter()
-                .find(|u| u.name() == units)
-                .ok_or_else(|| {
-                    bad(format!(
-                        "units must be file, m, cm, mm, in or cmu, got '{units}'"
-                    ))
-                })?;
-            self.units.metres_per_unit() / unit.metres()
+            self.units.metres_per_unit() / unit_named(units)?.metres()
         };
         let skeleton = &self.clip.skeleton;
         let motion = &self.clip.motion;
@@ -180,10 +178,18 @@ impl Clip {
     fn new(clip: LibClip, units: UnitChoice) -> Clip {
         let resolved = Units::resolve(units, &clip.skeleton, clip.unit);
         Clip {
-            clip,
+            clip: Arc::new(clip),
             units: resolved,
         }
     }
+}
+
+/// The unit named `name` (`m`, `cm`, `mm`, `in`, `cmu`).
+fn unit_named(name: &str) -> PyResult<Unit> {
+    Unit::ALL
+        .into_iter()
+        .find(|u| u.name() == name)
+        .ok_or_else(|| bad(format!("units must be m, cm, mm, in or cmu, got '{name}'")))
 }
 
 fn unit_choice(units: Option<&str>) -> PyResult<UnitChoice> {
@@ -298,6 +304,9 @@ impl Asked {
     }
 }
 
+/// One extraction's report JSON, key frames and per-frame error in cm.
+type Outcome = (String, Vec<usize>, Vec<f64>);
+
 /// What `extract` hands to Python: the report's JSON, its key frames, and
 /// the largest joint displacement of each frame, in cm.
 type Extracted<'py> = (
@@ -306,44 +315,90 @@ type Extracted<'py> = (
     Bound<'py, PyArray1<f64>>,
 );
 
+/// Runs `work` on a thread of its own while this thread waits with the GIL
+/// released, looking for Ctrl-C (Python's signal handlers) every 50 ms: an
+/// interrupt raises `KeyboardInterrupt` at once and sets `cancel`, which
+/// `work` may watch. What `work` has not finished then is dropped.
+fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    cancel: Arc<AtomicBool>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(work());
+    });
+    let rx = std::sync::Mutex::new(rx);
+    loop {
+        match py.detach(|| wait(&rx)) {
+            Ok(value) => return Ok(value),
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if let Err(e) = py.check_signals() {
+                    cancel.store(true, Ordering::Relaxed);
+                    return Err(e);
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(Error::new_err("the worker thread stopped without a result"));
+            }
+        }
+    }
+}
+
+/// The next value of `rx`, or a timeout after 50 ms.
+fn wait<T>(rx: &std::sync::Mutex<mpsc::Receiver<T>>) -> Result<T, mpsc::RecvTimeoutError> {
+    rx.lock()
+        .expect("one waiter")
+        .recv_timeout(Duration::from_millis(50))
+}
+
 /// One extraction: the report's JSON (as the CLI's `--stable` writes it),
 /// the key frames, and the largest joint displacement of each frame, in cm.
-fn run(
+fn run(clip: &LibClip, config: &ExtractConfig) -> gwo_keys::Result<Outcome> {
+    let extraction = gwo_keys::pipeline::run(clip, config)?;
+    let json = serde_json::to_string(&Report::new(&extraction)).expect("reports serialise");
+    let keys = extraction.key_indices();
+    let angles = if config.prepare.raw_angles {
+        std::borrow::Cow::Borrowed(clip)
+    } else {
+        gwo_keys::clip::euler::continuous_clip(clip)
+    };
+    let rebuilt = gwo_keys::cost::per_channel::rebuild_stored(
+        &angles.motion,
+        &angles.skeleton,
+        &keys,
+        extraction.channel_keys.as_ref(),
+        config.interp,
+    );
+    let errors = frame_errors(&angles, &rebuilt, extraction.units.cm(1.0));
+    Ok((json, keys, errors))
+}
+
+/// The largest joint displacement of each frame of `rebuilt` against
+/// `clip`, times `cm` (centimetres per file unit).
+fn frame_errors(clip: &LibClip, rebuilt: &Motion, cm: f64) -> Vec<f64> {
+    (0..clip.motion.frames())
+        .map(|f| {
+            let a = kinematics::pose(&clip.skeleton, clip.motion.frame(f));
+            let b = kinematics::pose(&clip.skeleton, rebuilt.frame(f));
+            a.iter()
+                .zip(&b)
+                .map(|(x, y)| x.distance(*y))
+                .fold(0.0, f64::max)
+                * cm
+        })
+        .collect()
+}
+
+/// [`run`] on its own thread, Ctrl-C interrupting the wait.
+fn run_interruptible(
     py: Python<'_>,
-    clip: &LibClip,
-    config: &ExtractConfig,
-) -> PyResult<(String, Vec<usize>, Vec<f64>)> {
-    py.detach(|| {
-        let extraction = gwo_keys::pipeline::run(clip, config)?;
-        let report = Report::new(&extraction);
-        let json = serde_json::to_string(&report).expect("reports serialise");
-        let keys = extraction.key_indices();
-        let angles = if config.prepare.raw_angles {
-            std::borrow::Cow::Borrowed(clip)
-        } else {
-            gwo_keys::clip::euler::continuous_clip(clip)
-        };
-        let rebuilt = gwo_keys::cost::per_channel::rebuild_stored(
-            &angles.motion,
-            &angles.skeleton,
-            &keys,
-            extraction.channel_keys.as_ref(),
-            config.interp,
-        );
-        let cm = extraction.units.cm(1.0);
-        let errors = (0..angles.motion.frames())
-            .map(|f| {
-                let a = kinematics::pose(&angles.skeleton, angles.motion.frame(f));
-                let b = kinematics::pose(&angles.skeleton, rebuilt.frame(f));
-                a.iter()
-                    .zip(&b)
-                    .map(|(x, y)| x.distance(*y))
-                    .fold(0.0, f64::max)
-                    * cm
-            })
-            .collect();
-        Ok((json, keys, errors))
-    })
+    clip: Arc<LibClip>,
+    config: ExtractConfig,
+) -> PyResult<Outcome> {
+    interruptible(py, Arc::new(AtomicBool::new(false)), move || {
+        run(&clip, &config)
+    })?
     .map_err(raise)
 }
 
@@ -389,16 +444,275 @@ fn extract<'py>(
         units,
     };
     let config = asked.config()?;
-    let (json, keys, errors) = if let Ok(c) = clip.cast::<Clip>() {
-        run(py, &c.get().clip, &config)?
-    } else {
-        let path: PathBuf = clip.extract().map_err(|_| bad("give a Clip or a path"))?;
-        let loaded = py
-            .detach(|| gwo_keys::io::load_clip(&path, &config.read))
-            .map_err(raise)?;
-        run(py, &loaded, &config)?
-    };
+    let clip = clip_of(py, clip, &config.read)?;
+    let (json, keys, errors) = run_interruptible(py, clip, config)?;
     Ok((json, keys.into_pyarray(py), errors.into_pyarray(py)))
+}
+
+/// The clip a `Clip` holds, or the one at a path (read as `load` reads it).
+fn clip_of(py: Python<'_>, clip: &Bound<'_, PyAny>, read: &ReadOptions) -> PyResult<Arc<LibClip>> {
+    if let Ok(c) = clip.cast::<Clip>() {
+        return Ok(c.get().clip.clone());
+    }
+    let path: PathBuf = clip.extract().map_err(|_| bad("give a Clip or a path"))?;
+    py.detach(|| gwo_keys::io::load_clip(&path, read))
+        .map(Arc::new)
+        .map_err(raise)
+}
+
+/// Keys as stored: a report's JSON text (a `Report`'s `to_json()`) or a
+/// list of frames, checked against `clip` as the CLI checks a keys file.
+fn stored_keys(keys: &Bound<'_, PyAny>, clip: &LibClip) -> PyResult<StoredKeys> {
+    let text = if let Ok(text) = keys.extract::<String>() {
+        text
+    } else if let Ok(frames) = keys.extract::<Vec<usize>>() {
+        serde_json::to_string(&frames).expect("frames serialise")
+    } else {
+        return Err(bad("keys are a report's JSON text or a list of frames"));
+    };
+    let here = Path::new("<keys>");
+    let stored = StoredKeys::parse(text.as_bytes(), here, clip.motion.frames()).map_err(raise)?;
+    stored.check(here, clip).map_err(raise)?;
+    Ok(stored)
+}
+
+/// The clip rebuilt from stored keys, every frame (as `gwo-keys
+/// reconstruct` writes it): straight lines, slerp or the cubic between keys.
+#[pyfunction]
+#[pyo3(signature = (clip, keys, *, interp = None, raw_angles = false))]
+fn reconstruct(
+    py: Python<'_>,
+    clip: &Bound<'_, PyAny>,
+    keys: &Bound<'_, PyAny>,
+    interp: Option<String>,
+    raw_angles: bool,
+) -> PyResult<Clip> {
+    let file = clip_of(py, clip, &ReadOptions::default())?;
+    let units = Units::resolve(UnitChoice::Auto, &file.skeleton, file.unit);
+    let angles = if raw_angles {
+        std::borrow::Cow::Borrowed(file.as_ref())
+    } else {
+        gwo_keys::clip::euler::continuous_clip(&file)
+    };
+    let stored = stored_keys(keys, &angles)?;
+    let interp = match interp {
+        Some(i) => Interpolation::parse(&i)
+            .ok_or_else(|| bad(format!("interp must be linear, slerp or cubic, got '{i}'")))?,
+        None => stored.interp.unwrap_or(Interpolation::Linear),
+    };
+    let rebuilt = py.detach(|| {
+        gwo_keys::cost::per_channel::rebuild_stored(
+            &angles.motion,
+            &angles.skeleton,
+            &stored.keys,
+            stored.channels.as_ref(),
+            interp,
+        )
+    });
+    Ok(Clip {
+        clip: Arc::new(angles.with_motion(rebuilt)),
+        units,
+    })
+}
+
+/// Stored keys measured on a clip, as `gwo-keys score` does: its report's
+/// JSON, and why it is over `max_rmse` or `max_error` (`None` when within).
+#[pyfunction]
+#[pyo3(signature = (clip, keys, *, max_rmse = None, max_error = None, interp = None, metric = None, weight = 0.3, units = None))]
+#[allow(clippy::too_many_arguments)]
+fn score(
+    py: Python<'_>,
+    clip: &Bound<'_, PyAny>,
+    keys: &Bound<'_, PyAny>,
+    max_rmse: Option<&Bound<'_, PyAny>>,
+    max_error: Option<&Bound<'_, PyAny>>,
+    interp: Option<String>,
+    metric: Option<String>,
+    weight: f64,
+    units: Option<String>,
+) -> PyResult<(String, Option<String>)> {
+    let file = clip_of(py, clip, &ReadOptions::default())?;
+    let stored = stored_keys(keys, &file)?;
+    let made = stored.interp;
+    let interp = match (interp.as_deref().map(Interpolation::parse), made) {
+        (Some(None), _) => return Err(bad("interp must be linear, slerp or cubic")),
+        (Some(Some(asked)), Some(m)) if asked != m => {
+            return Err(bad(format!(
+                "interp {}: the keys were made with {}, and score measures keys as they were made",
+                asked.name(),
+                m.name()
+            )));
+        }
+        (Some(Some(asked)), _) => asked,
+        (None, m) => m.unwrap_or(Interpolation::Linear),
+    };
+    let limit = |v: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Option<Length>> {
+        v.map(|v| Length::parse(&tolerance_text(v)?, name).map_err(raise))
+            .transpose()
+    };
+    let limits = Thresholds {
+        rmse: limit(max_rmse, "max_rmse")?,
+        max_error: limit(max_error, "max_error")?,
+    };
+    let range = stored
+        .range
+        .map_or((None, None), |(a, b)| (Some(a), Some(b)));
+    let how = gwo_keys::clip::prepare::Preparation {
+        range,
+        raw_angles: true,
+        keep_tpose: false,
+    };
+    let span = gwo_keys::clip::prepare::Prepared::new(&file, &how)
+        .map_err(raise)?
+        .span;
+    stored
+        .check_span(Path::new("<keys>"), span.start.0, span.end.0)
+        .map_err(raise)?;
+    let mut config = ExtractConfig::new(MethodKind::Optimal);
+    config.interp = interp;
+    config.weight = weight;
+    config.stable = true;
+    config.units = unit_choice(units.as_deref())?;
+    if let Some(m) = metric {
+        config.metric = [Metric::Channels, Metric::Positions]
+            .into_iter()
+            .find(|x| x.name() == m)
+            .ok_or_else(|| bad(format!("metric must be channels or positions, got '{m}'")))?;
+    }
+    let report = py
+        .detach(|| gwo_keys::report::score::score(&file, &stored, &config))
+        .map_err(raise)?;
+    let resolved = Units::resolve(config.units, &file.skeleton, file.unit);
+    let over = limits.broken(&report, &resolved);
+    Ok((
+        serde_json::to_string(&report).expect("reports serialise"),
+        over,
+    ))
+}
+
+/// What `extract_many` hands to Python for one clip: its path, and its
+/// outcome or its failure.
+type ManyItem = (String, Option<Outcome>, Option<(String, bool)>);
+
+/// One clip of `extract_many`: its report (JSON, keys, per-frame error) or
+/// its failure (message, and whether it is bad input).
+type Item = Result<Outcome, (String, bool)>;
+
+/// Extracts keys from many clips in parallel (`jobs` threads, every core
+/// when `None`), in input order; `progress(done, total, path)` is called as
+/// each finishes. A clip that fails is a failure value, not an exception;
+/// Ctrl-C stops the run (clips not started are not started).
+#[pyfunction]
+#[pyo3(signature = (
+    paths, *, jobs = None, progress = None, method = "gwo".to_string(), metric = None,
+    interp = None, count = None, ratio = None, tolerance = None, per_channel = false,
+    weight = 0.3, seed = 0, max_gap = None, keep_tpose = false, raw_angles = false, units = None
+))]
+#[allow(clippy::too_many_arguments)]
+fn extract_many(
+    py: Python<'_>,
+    paths: Vec<PathBuf>,
+    jobs: Option<usize>,
+    progress: Option<Py<PyAny>>,
+    method: String,
+    metric: Option<String>,
+    interp: Option<String>,
+    count: Option<usize>,
+    ratio: Option<f64>,
+    tolerance: Option<&Bound<'_, PyAny>>,
+    per_channel: bool,
+    weight: f64,
+    seed: u64,
+    max_gap: Option<usize>,
+    keep_tpose: bool,
+    raw_angles: bool,
+    units: Option<String>,
+) -> PyResult<Vec<ManyItem>> {
+    let asked = Asked {
+        method,
+        metric,
+        interp,
+        count,
+        ratio,
+        tolerance: tolerance.map(tolerance_text).transpose()?,
+        per_channel,
+        weight,
+        seed,
+        max_gap,
+        keep_tpose,
+        raw_angles,
+        units,
+    };
+    let config = asked.config()?;
+    let total = paths.len();
+    let pool = Arc::new(rayon_pool(jobs.unwrap_or(0)).map_err(|e| bad(format!("jobs: {e}")))?);
+    let cancel = Arc::new(AtomicBool::new(false));
+    let (tx, rx) = mpsc::channel::<(usize, Item)>();
+    {
+        let (paths, cancel, pool) = (paths.clone(), cancel.clone(), pool.clone());
+        std::thread::spawn(move || {
+            use rayon::prelude::*;
+            pool.install(|| {
+                paths
+                    .par_iter()
+                    .enumerate()
+                    .for_each_with(tx, |tx, (i, path)| {
+                        if cancel.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let item = gwo_keys::io::load_clip(path, &config.read)
+                            .and_then(|clip| run(&clip, &config))
+                            .map_err(|e| (e.to_string(), e.is_bad_input()));
+                        let _ = tx.send((i, item));
+                    });
+            });
+        });
+    }
+    let mut results: Vec<Option<Item>> = (0..total).map(|_| None).collect();
+    let mut done = 0;
+    let rx = std::sync::Mutex::new(rx);
+    while done < total {
+        match py.detach(|| wait(&rx)) {
+            Ok((i, item)) => {
+                results[i] = Some(item);
+                done += 1;
+                if let Some(callback) = &progress
+                    && let Err(e) =
+                        callback.call1(py, (done, total, paths[i].display().to_string()))
+                {
+                    cancel.store(true, Ordering::Relaxed);
+                    return Err(e);
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if let Err(e) = py.check_signals() {
+                    cancel.store(true, Ordering::Relaxed);
+                    return Err(e);
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
+        }
+    }
+    Ok(paths
+        .iter()
+        .zip(results)
+        .map(|(p, r)| {
+            let p = p.display().to_string();
+            match r {
+                Some(Ok(outcome)) => (p, Some(outcome), None),
+                Some(Err(failure)) => (p, None, Some(failure)),
+                None => (
+                    p,
+                    None,
+                    Some(("the worker stopped before this clip".into(), false)),
+                ),
+            }
+        })
+        .collect())
+}
+
+fn rayon_pool(threads: usize) -> Result<rayon::ThreadPool, rayon::ThreadPoolBuildError> {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build()
 }
 
 /// A tolerance given as a length (`"1cm"`) or a number (file units).
@@ -500,10 +814,7 @@ fn extract_positions<'py>(
     seed: u64,
     max_gap: Option<usize>,
 ) -> PyResult<Extracted<'py>> {
-    let unit = Unit::ALL
-        .into_iter()
-        .find(|u| u.name() == units)
-        .ok_or_else(|| bad(format!("units must be m, cm, mm, in or cmu, got '{units}'")))?;
+    let unit = unit_named(&units)?;
     let clip = points_clip(&positions.as_array(), parents.as_deref(), fps, unit)?;
     let asked = Asked {
         method,
@@ -521,7 +832,7 @@ fn extract_positions<'py>(
         units: Some(units),
     };
     let config = asked.config()?;
-    let (json, keys, errors) = run(py, &clip, &config)?;
+    let (json, keys, errors) = run_interruptible(py, Arc::new(clip), config)?;
     Ok((json, keys.into_pyarray(py), errors.into_pyarray(py)))
 }
 
@@ -538,6 +849,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(extract, m)?)?;
     m.add_function(wrap_pyfunction!(extract_positions, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
+    m.add_function(wrap_pyfunction!(reconstruct, m)?)?;
+    m.add_function(wrap_pyfunction!(score, m)?)?;
+    m.add_function(wrap_pyfunction!(extract_many, m)?)?;
     m.add("Error", m.py().get_type::<Error>())?;
     m.add("BadInput", m.py().get_type::<BadInput>())?;
     Ok(())

@@ -188,3 +188,126 @@ def test_extract_positions_takes_a_count_a_tolerance_and_parents():
     assert r.frame_error_cm.max() <= 1.0 + 1e-9
     cm = gwo_keys.extract_positions(points * 100, fps=60, units="cm", method="optimal", tolerance="1cm")
     assert cm.count == r.count
+
+
+def test_reconstruct_is_the_commands_rebuild(tmp_path):
+    path = FIXTURES / "wave.bvh"
+    for kwargs, flags in [({}, []), ({"per_channel": True, "ratio": 0.2, "interp": "slerp"}, [])]:
+        report = gwo_keys.extract(path, **kwargs)
+        keys = tmp_path / "keys.json"
+        keys.write_text(report.to_json())
+        out = tmp_path / "rebuilt.bvh"
+        cli("reconstruct", path, "--keys", keys, "-o", out, *flags, *(["--interp", "slerp"] if kwargs else []))
+        want = gwo_keys.load(out)
+        got = gwo_keys.reconstruct(path, report)
+        assert got.channels.shape == want.channels.shape
+        # The command writes BVH text with six decimals.
+        assert np.abs(got.channels - want.channels).max() < 1e-5
+    # A list of frames is keys too; every frame as a key gives the clip back.
+    clip = gwo_keys.load(path)
+    every = gwo_keys.reconstruct(clip, list(range(clip.frames)))
+    assert np.allclose(every.positions(), clip.positions(), atol=1e-9)
+    with pytest.raises(gwo_keys.BadInput):
+        gwo_keys.reconstruct(clip, [0, clip.frames + 5])
+
+
+def test_score_is_the_commands(tmp_path):
+    path = FIXTURES / "wave.bvh"
+    report = gwo_keys.extract(path, count=9)
+    keys = tmp_path / "keys.json"
+    keys.write_text(report.to_json())
+    for limit, code in [("20cm", 0), ("1cm", 4)]:
+        done = run_cli("score", path, "--keys", keys, "--max-rmse", limit)
+        assert done.returncode == code, done.stderr
+        got = gwo_keys.score(path, report, max_rmse=limit)
+        assert got.to_json() == done.stdout.strip()
+        if code:
+            assert done.stderr.strip() == "gwo-keys: over threshold: " + got.over_threshold
+        else:
+            assert got.over_threshold is None
+    assert gwo_keys.score(path, report.keyframes).position_rmse == got.position_rmse
+
+
+def test_extract_many_is_extract_in_input_order_with_failures_as_values(tmp_path):
+    paths = [FIXTURES / n for n in VALID] + [FIXTURES / "bad" / "nan_value.bvh", tmp_path / "missing.bvh"]
+    seen = []
+    results = gwo_keys.extract_many(paths, jobs=2, progress=lambda done, total, p: seen.append((done, total)))
+    assert len(results) == len(paths)
+    assert [d for d, _ in seen] == list(range(1, len(paths) + 1)) and all(t == len(paths) for _, t in seen)
+    for path, result in zip(paths, results):
+        if path.parent.name == "bad" or not path.exists():
+            assert isinstance(result, gwo_keys.Failure) and not result
+            assert result.bad_input and str(path) in result.error
+            with pytest.raises(gwo_keys.BadInput) as err:
+                gwo_keys.extract(path)
+            assert str(err.value) == result.error
+        else:
+            assert result.to_json() == gwo_keys.extract(path).to_json()
+    # extract's keywords apply to every clip; a stray one is refused.
+    counted = gwo_keys.extract_many(paths[:2], count=4)
+    assert [r.count for r in counted] == [4, 4]
+    with pytest.raises(TypeError):
+        gwo_keys.extract_many(paths[:1], cout=4)
+
+
+def test_a_peer_loader_reads_the_same_joint_positions():
+    bvhio = pytest.importorskip("bvhio")
+    clips = [FIXTURES / "wave.bvh"] + [c for c in shared_clips() if c.name in ("cmu_02_01_walk.bvh", "bandai_walk_normal_001.bvh")]
+    for path in clips:
+        clip = gwo_keys.load(path)
+        positions = clip.positions("file")
+        # The standing height, as every report gives it (bvhio computes in float32).
+        height = gwo_keys.extract(clip, method="optimal", metric="channels").height_m / clip.metres_per_unit
+        index = {name: k for k, name in enumerate(clip.joints)}
+        hierarchy = bvhio.readAsHierarchy(str(path))
+        worst = 0.0
+        for frame in range(0, clip.frames, max(1, clip.frames // 40)):
+            hierarchy.loadPose(frame)
+            for joint, _, _ in hierarchy.layout():
+                p = joint.PositionWorld
+                worst = max(worst, float(np.linalg.norm(np.array([p.x, p.y, p.z]) - positions[frame, index[joint.Name]])))
+        print(f"bvhio: {path.name}: {worst / height:.1e} of the height")
+        assert worst < 1e-6 * height, (path.name, worst / height)
+
+
+def test_ctrl_c_interrupts_a_long_call(tmp_path):
+    # A clip the exact joint-position solver takes long over: the wave, 40 times over.
+    text = (FIXTURES / "wave.bvh").read_text()
+    head, motion = text.split("MOTION")
+    rows = [l for l in motion.splitlines()[3:] if l.strip()]
+    frames = 12000
+    body = "\n".join(rows[k % len(rows)] for k in range(frames))
+    long_clip = tmp_path / "long.bvh"
+    long_clip.write_text(f"{head}MOTION\nFrames: {frames}\nFrame Time: 0.0333333\n{body}\n")
+    script = (
+        "import sys, time, gwo_keys\n"
+        "print('start', flush=True)\n"
+        "try:\n"
+        f"    gwo_keys.extract({str(long_clip)!r}, method='optimal', max_gap=3000)\n"
+        "    print('finished')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', flush=True)\n"
+    )
+    import signal
+    import sys
+    import time
+
+    child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().strip() == "start"
+    time.sleep(1.0)
+    asked = time.monotonic()
+    child.send_signal(signal.SIGINT)
+    out, _ = child.communicate(timeout=60)
+    took = time.monotonic() - asked
+    assert out.strip() == "interrupted", out
+    assert took < 5, f"Ctrl-C took {took:.1f} s"
+
+
+def test_the_worked_example_runs():
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "docs" / "examples" / "python_example.py")], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert "keys keep both within" in done.stdout

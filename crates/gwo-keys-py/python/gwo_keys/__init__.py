@@ -21,14 +21,27 @@ from __future__ import annotations
 
 import json
 import os
-from typing import Any, Dict, Optional, Sequence, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 
 from . import _native
 from ._native import BadInput, Clip, Error
 
-__all__ = ["BadInput", "Clip", "Error", "Report", "extract", "extract_positions", "load", "__version__"]
+__all__ = [
+    "BadInput",
+    "Clip",
+    "Error",
+    "Failure",
+    "Report",
+    "extract",
+    "extract_many",
+    "extract_positions",
+    "load",
+    "reconstruct",
+    "score",
+    "__version__",
+]
 
 __version__ = _native.version()
 
@@ -39,13 +52,25 @@ class Report:
     ``keyframes`` as an int64 array and ``frame_error_cm``, the largest
     joint displacement of each frame of the rebuild, in cm."""
 
-    __slots__ = ("_fields", "_json", "keyframes", "frame_error_cm")
+    __slots__ = ("_fields", "_json", "keyframes", "frame_error_cm", "over_threshold")
 
-    def __init__(self, text: str, keyframes: np.ndarray, frame_error_cm: np.ndarray) -> None:
+    def __init__(
+        self,
+        text: str,
+        keyframes: Optional[np.ndarray] = None,
+        frame_error_cm: Optional[np.ndarray] = None,
+        over_threshold: Optional[str] = None,
+    ) -> None:
         self._json = text
         self._fields: Dict[str, Any] = json.loads(text)
+        if keyframes is None:
+            keyframes = self._fields["keyframes"]
         self.keyframes = np.ascontiguousarray(keyframes, dtype=np.int64)
-        self.frame_error_cm = np.ascontiguousarray(frame_error_cm, dtype=np.float64)
+        self.frame_error_cm = (
+            None if frame_error_cm is None else np.ascontiguousarray(frame_error_cm, dtype=np.float64)
+        )
+        # score(): why the keys break a threshold, in one line (None when they keep it).
+        self.over_threshold = over_threshold
 
     def __getattr__(self, name: str) -> Any:
         try:
@@ -54,7 +79,7 @@ class Report:
             raise AttributeError(f"the report has no field {name!r}") from None
 
     def __dir__(self):
-        return sorted(set(self._fields) | {"keyframes", "frame_error_cm", "to_dict", "to_json"})
+        return sorted(set(self._fields) | {"keyframes", "frame_error_cm", "over_threshold", "to_dict", "to_json"})
 
     def to_dict(self) -> Dict[str, Any]:
         """The report as the command writes it, parsed (a fresh copy)."""
@@ -182,3 +207,98 @@ def extract_positions(
         max_gap=max_gap,
     )
     return Report(text, keys, errors)
+
+
+Keys = Union[Report, str, Sequence[int], np.ndarray]
+
+
+def _keys_text(keys: Keys) -> Union[str, list]:
+    if isinstance(keys, Report):
+        return keys.to_json()
+    if isinstance(keys, str):
+        return keys
+    return [int(k) for k in np.asarray(keys).ravel()]
+
+
+def reconstruct(
+    clip: Union[Clip, str, "os.PathLike[str]"],
+    keys: Keys,
+    *,
+    interp: Optional[str] = None,
+    raw_angles: bool = False,
+) -> Clip:
+    """The clip rebuilt from keys at every frame, as ``gwo-keys reconstruct``
+    writes it. ``keys`` is a ``Report`` (per-channel keys too), a report's
+    JSON text, or a list of frames; ``interp`` defaults to the report's own,
+    else ``linear``."""
+    if isinstance(clip, os.PathLike):
+        clip = os.fspath(clip)
+    return _native.reconstruct(clip, _keys_text(keys), interp=interp, raw_angles=raw_angles)
+
+
+def score(
+    clip: Union[Clip, str, "os.PathLike[str]"],
+    keys: Keys,
+    *,
+    max_rmse: Optional[Union[str, float]] = None,
+    max_error: Optional[Union[str, float]] = None,
+    interp: Optional[str] = None,
+    metric: Optional[str] = None,
+    weight: float = 0.3,
+    units: Optional[str] = None,
+) -> Report:
+    """Stored keys measured on a clip, as ``gwo-keys score`` does: the report,
+    with ``over_threshold`` saying in one line why the keys break
+    ``max_rmse`` or ``max_error`` (lengths such as ``"0.5cm"``), or ``None``."""
+    if isinstance(clip, os.PathLike):
+        clip = os.fspath(clip)
+    text, over = _native.score(
+        clip,
+        _keys_text(keys),
+        max_rmse=max_rmse,
+        max_error=max_error,
+        interp=interp,
+        metric=metric,
+        weight=weight,
+        units=units,
+    )
+    return Report(text, over_threshold=over)
+
+
+class Failure:
+    """A clip ``extract_many`` could not extract: its path, the one-line
+    message, and whether it was bad input (what the command exits 2 on)."""
+
+    __slots__ = ("path", "error", "bad_input")
+
+    def __init__(self, path: str, error: str, bad_input: bool) -> None:
+        self.path, self.error, self.bad_input = path, error, bad_input
+
+    def __bool__(self) -> bool:
+        return False
+
+    def __repr__(self) -> str:
+        return f"Failure({self.path!r}, {self.error!r})"
+
+
+def extract_many(
+    paths: Sequence[Union[str, "os.PathLike[str]"]],
+    *,
+    jobs: Optional[int] = None,
+    progress: Optional[Callable[[int, int, str], Any]] = None,
+    **kwargs: Any,
+) -> List[Union[Report, Failure]]:
+    """Extracts many clips in parallel in Rust (``jobs`` threads, every core
+    by default), in input order: a ``Report`` per clip, or a ``Failure`` (a
+    value, not an exception). ``progress(done, total, path)`` is called as
+    each clip finishes; ``kwargs`` are ``extract``'s keywords. Ctrl-C stops
+    the run."""
+    results = _native.extract_many([os.fspath(p) for p in paths], jobs=jobs, progress=progress, **kwargs)
+    out: List[Union[Report, Failure]] = []
+    for path, outcome, failure in results:
+        if outcome is not None:
+            text, keys, errors = outcome
+            out.append(Report(text, np.asarray(keys), np.asarray(errors)))
+        else:
+            out.append(Failure(path, failure[0], failure[1]))
+    return out

@@ -1,5 +1,5 @@
 import os
-from typing import Any, Dict, List, Optional, Sequence, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -32,7 +32,8 @@ class Clip:
 
 class Report:
     keyframes: npt.NDArray[np.int64]
-    frame_error_cm: npt.NDArray[np.float64]
+    frame_error_cm: Optional[npt.NDArray[np.float64]]
+    over_threshold: Optional[str]
     def __getattr__(self, name: str) -> Any: ...
     def to_dict(self) -> Dict[str, Any]: ...
     def to_json(self) -> str: ...
@@ -80,3 +81,38 @@ def extract_positions(
     seed: int = 0,
     max_gap: Optional[int] = None,
 ) -> Report: ...
+
+Keys = Union[Report, str, Sequence[int], npt.NDArray[np.int64]]
+
+def reconstruct(
+    clip: Union[Clip, str, os.PathLike[str]],
+    keys: Keys,
+    *,
+    interp: Optional[str] = None,
+    raw_angles: bool = False,
+) -> Clip: ...
+def score(
+    clip: Union[Clip, str, os.PathLike[str]],
+    keys: Keys,
+    *,
+    max_rmse: Optional[Union[str, float]] = None,
+    max_error: Optional[Union[str, float]] = None,
+    interp: Optional[str] = None,
+    metric: Optional[str] = None,
+    weight: float = 0.3,
+    units: Optional[str] = None,
+) -> Report: ...
+
+class Failure:
+    path: str
+    error: str
+    bad_input: bool
+    def __bool__(self) -> bool: ...
+
+def extract_many(
+    paths: Sequence[Union[str, os.PathLike[str]]],
+    *,
+    jobs: Optional[int] = None,
+    progress: Optional[Callable[[int, int, str], Any]] = None,
+    **kwargs: Any,
+) -> List[Union[Report, Failure]]: ...

@@ -197,30 +197,11 @@ pub fn reduce(bytes: &[u8], path: &Path, output: &Path, options: &Options) -> Re
     }
     let only = match &options.animation {
         None => None,
-        Some(wanted) => Some(
-            (0..root.animations.len())
-                .find(|&i| crate::io::gltf::animation_name(&root, i) == *wanted)
-                .or_else(|| {
-                    wanted
-                        .parse::<usize>()
-                        .ok()
-                        .filter(|&i| i < root.animations.len())
-                })
-                .ok_or_else(|| {
-                    let names: Vec<String> = (0..root.animations.len())
-                        .map(|i| format!("{i}: {}", crate::io::gltf::animation_name(&root, i)))
-                        .collect();
-                    Error::format(
-                        path,
-                        None,
-                        format!(
-                            "has no animation '{}' (it has {})",
-                            wanted.escape_debug(),
-                            names.join(", ")
-                        ),
-                    )
-                })?,
-        ),
+        Some(wanted) => Some(crate::io::gltf::choose_animation(
+            &root,
+            Some(wanted),
+            path,
+        )?),
     };
     let mut chosen = Vec::with_capacity(root.animations.len());
     for a in 0..root.animations.len() {

@@ -629,7 +629,7 @@ pub(crate) fn animation_name(root: &Root, index: usize) -> String {
         .unwrap_or_else(|| format!("animation {index}"))
 }
 
-fn choose_animation(root: &Root, wanted: Option<&str>, path: &Path) -> Result<usize> {
+pub(crate) fn choose_animation(root: &Root, wanted: Option<&str>, path: &Path) -> Result<usize> {
     let count = root.animations.len();
     if count == 0 {
         return Err(Error::format(path, None, "has no animation"));
