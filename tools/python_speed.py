@@ -9,14 +9,15 @@ measurements:
    tried (bvhtoolbox needs a separate pass per joint). Best of 3 for
    gwo-keys, one run for bvhio.
 2. `gwo_keys.extract(path)` on the dance clip, against the command on the
-   same clip. Each side takes the best of 7; the command's time includes
-   its process start, as a script's call would.
+   same clip: 15 runs of each, interleaved, compared by their medians. The
+   command's time includes its process start, as a script's call would.
 3. `gwo_keys.extract_many` over ../shared/mocap, against the command's
    batch over the same folder, in frames per second.
 
     python tools/python_speed.py
 """
 
+import statistics
 import subprocess
 import sys
 import time
@@ -53,10 +54,17 @@ def main():
         print(f"| {clip.name} | {frames} | {ours * 1e3:.1f} | {theirs * 1e3:.0f} | {theirs / ours:.0f} |")
     print(f"\nload: at least {min(ratios):.0f} times faster than bvhio (median {sorted(ratios)[len(ratios) // 2]:.0f})")
 
+    # Interleaved, medians of 15: this machine's two cores are shared, and a
+    # best-of-N of each side apart drifts by tens of percent.
     dance = MOCAP / "cmu_05_02_dance_pirouette.bvh"
-    cli = best(lambda: subprocess.run([str(BIN), "extract", str(dance), "--stable"], capture_output=True, check=True), 7)
-    py = best(lambda: gwo_keys.extract(str(dance)), 7)
-    print(f"extract, dance clip: Python {py * 1e3:.0f} ms, the command {cli * 1e3:.0f} ms ({(py / cli - 1) * 100:+.1f}%)")
+    py_times, cli_times = [], []
+    for _ in range(15):
+        py_times.append(best(lambda: gwo_keys.extract(str(dance)), 1))
+        cli_times.append(
+            best(lambda: subprocess.run([str(BIN), "extract", str(dance), "--stable"], capture_output=True, check=True), 1)
+        )
+    py, cli = statistics.median(py_times), statistics.median(cli_times)
+    print(f"extract, dance clip (medians of 15): Python {py * 1e3:.0f} ms, the command {cli * 1e3:.0f} ms ({(py / cli - 1) * 100:+.1f}%)")
 
     frames = sum(gwo_keys.load(c).frames for c in clips)
     many = best(lambda: gwo_keys.extract_many(clips), 3)

@@ -355,9 +355,18 @@ fn wait<T>(rx: &std::sync::Mutex<mpsc::Receiver<T>>) -> Result<T, mpsc::RecvTime
 /// One extraction: the report's JSON (as the CLI's `--stable` writes it),
 /// the key frames, and the largest joint displacement of each frame, in cm.
 fn run(clip: &LibClip, config: &ExtractConfig) -> gwo_keys::Result<Outcome> {
+    run_with(clip, config, true)
+}
+
+/// [`run`], the per-frame errors left empty unless `errors` (they cost a
+/// rebuild and two poses a frame, a tenth of a batch's time).
+fn run_with(clip: &LibClip, config: &ExtractConfig, errors: bool) -> gwo_keys::Result<Outcome> {
     let extraction = gwo_keys::pipeline::run(clip, config)?;
     let json = serde_json::to_string(&Report::new(&extraction)).expect("reports serialise");
     let keys = extraction.key_indices();
+    if !errors {
+        return Ok((json, keys, Vec::new()));
+    }
     let angles = if config.prepare.raw_angles {
         std::borrow::Cow::Borrowed(clip)
     } else {
@@ -604,7 +613,7 @@ type Item = Result<Outcome, (String, bool)>;
 /// Ctrl-C stops the run (clips not started are not started).
 #[pyfunction]
 #[pyo3(signature = (
-    paths, *, jobs = None, progress = None, method = "gwo".to_string(), metric = None,
+    paths, *, jobs = None, progress = None, frame_errors = false, method = "gwo".to_string(), metric = None,
     interp = None, count = None, ratio = None, tolerance = None, per_channel = false,
     weight = 0.3, seed = 0, max_gap = None, keep_tpose = false, raw_angles = false, units = None
 ))]
@@ -614,6 +623,7 @@ fn extract_many(
     paths: Vec<PathBuf>,
     jobs: Option<usize>,
     progress: Option<Py<PyAny>>,
+    frame_errors: bool,
     method: String,
     metric: Option<String>,
     interp: Option<String>,
@@ -661,7 +671,7 @@ fn extract_many(
                             return;
                         }
                         let item = gwo_keys::io::load_clip(path, &config.read)
-                            .and_then(|clip| run(&clip, &config))
+                            .and_then(|clip| run_with(&clip, &config, frame_errors))
                             .map_err(|e| (e.to_string(), e.is_bad_input()));
                         let _ = tx.send((i, item));
                     });

@@ -231,7 +231,9 @@ def test_score_is_the_commands(tmp_path):
 def test_extract_many_is_extract_in_input_order_with_failures_as_values(tmp_path):
     paths = [FIXTURES / n for n in VALID] + [FIXTURES / "bad" / "nan_value.bvh", tmp_path / "missing.bvh"]
     seen = []
-    results = gwo_keys.extract_many(paths, jobs=2, progress=lambda done, total, p: seen.append((done, total)))
+    results = gwo_keys.extract_many(
+        paths, jobs=2, progress=lambda done, total, p: seen.append((done, total)), frame_errors=True
+    )
     assert len(results) == len(paths)
     assert [d for d, _ in seen] == list(range(1, len(paths) + 1)) and all(t == len(paths) for _, t in seen)
     for path, result in zip(paths, results):
@@ -242,10 +244,13 @@ def test_extract_many_is_extract_in_input_order_with_failures_as_values(tmp_path
                 gwo_keys.extract(path)
             assert str(err.value) == result.error
         else:
-            assert result.to_json() == gwo_keys.extract(path).to_json()
+            single = gwo_keys.extract(path)
+            assert result.to_json() == single.to_json()
+            assert np.array_equal(result.frame_error_cm, single.frame_error_cm)
     # extract's keywords apply to every clip; a stray one is refused.
     counted = gwo_keys.extract_many(paths[:2], count=4)
     assert [r.count for r in counted] == [4, 4]
+    assert all(r.frame_error_cm is None for r in counted)
     with pytest.raises(TypeError):
         gwo_keys.extract_many(paths[:1], cout=4)
 

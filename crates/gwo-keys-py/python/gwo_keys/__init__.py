@@ -286,19 +286,23 @@ def extract_many(
     *,
     jobs: Optional[int] = None,
     progress: Optional[Callable[[int, int, str], Any]] = None,
+    frame_errors: bool = False,
     **kwargs: Any,
 ) -> List[Union[Report, Failure]]:
     """Extracts many clips in parallel in Rust (``jobs`` threads, every core
     by default), in input order: a ``Report`` per clip, or a ``Failure`` (a
     value, not an exception). ``progress(done, total, path)`` is called as
-    each clip finishes; ``kwargs`` are ``extract``'s keywords. Ctrl-C stops
-    the run."""
-    results = _native.extract_many([os.fspath(p) for p in paths], jobs=jobs, progress=progress, **kwargs)
+    each clip finishes; ``kwargs`` are ``extract``'s keywords. Reports carry
+    ``frame_error_cm`` only with ``frame_errors=True`` (it costs a tenth of
+    the run). Ctrl-C stops the run."""
+    results = _native.extract_many(
+        [os.fspath(p) for p in paths], jobs=jobs, progress=progress, frame_errors=frame_errors, **kwargs
+    )
     out: List[Union[Report, Failure]] = []
     for path, outcome, failure in results:
         if outcome is not None:
             text, keys, errors = outcome
-            out.append(Report(text, np.asarray(keys), np.asarray(errors)))
+            out.append(Report(text, np.asarray(keys), np.asarray(errors) if frame_errors else None))
         else:
             out.append(Failure(path, failure[0], failure[1]))
     return out

@@ -114,5 +114,6 @@ def extract_many(
     *,
     jobs: Optional[int] = None,
     progress: Optional[Callable[[int, int, str], Any]] = None,
+    frame_errors: bool = False,
     **kwargs: Any,
 ) -> List[Union[Report, Failure]]: ...
