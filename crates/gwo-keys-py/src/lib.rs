@@ -846,6 +846,67 @@ fn extract_positions<'py>(
     Ok((json, keys.into_pyarray(py), errors.into_pyarray(py)))
 }
 
+/// Every method on clips, as `gwo-keys compare --stable` runs them: the
+/// comparison as JSON, as CSV rows and as the Markdown tables.
+#[pyfunction]
+#[pyo3(signature = (
+    clips, *, methods = None, seeds = 3, weight = 0.3, metric = None, interp = None,
+    keep_tpose = false, raw_angles = false, units = None
+))]
+#[allow(clippy::too_many_arguments)]
+fn compare(
+    py: Python<'_>,
+    clips: Vec<Bound<'_, PyAny>>,
+    methods: Option<Vec<String>>,
+    seeds: u64,
+    weight: f64,
+    metric: Option<String>,
+    interp: Option<String>,
+    keep_tpose: bool,
+    raw_angles: bool,
+    units: Option<String>,
+) -> PyResult<(String, String, String)> {
+    use gwo_keys::study::{compare as study, table};
+    let mut config = study::CompareConfig::new();
+    if let Some(names) = methods {
+        config.methods = names
+            .iter()
+            .map(|m| MethodKind::parse(m).map_err(|e| bad(format!("methods: {e}"))))
+            .collect::<PyResult<_>>()?;
+    }
+    config.seeds = seeds;
+    config.weight = weight;
+    if let Some(m) = metric {
+        config.metric = [Metric::Channels, Metric::Positions]
+            .into_iter()
+            .find(|x| x.name() == m)
+            .ok_or_else(|| bad(format!("metric must be channels or positions, got '{m}'")))?;
+    }
+    if let Some(i) = interp {
+        config.interp = Interpolation::parse(&i)
+            .ok_or_else(|| bad(format!("interp must be linear, slerp or cubic, got '{i}'")))?;
+    }
+    config.prepare.keep_tpose = keep_tpose;
+    config.prepare.raw_angles = raw_angles;
+    config.units = unit_choice(units.as_deref())?;
+    config.validate().map_err(raise)?;
+    let loaded: Vec<Arc<LibClip>> = clips
+        .iter()
+        .map(|c| clip_of(py, c, &ReadOptions::default()))
+        .collect::<PyResult<_>>()?;
+    interruptible(py, Arc::new(AtomicBool::new(false)), move || {
+        let owned: Vec<LibClip> = loaded.iter().map(|c| (**c).clone()).collect();
+        let mut comparison = study::compare(&owned, &config)?;
+        comparison.leave_out_timings();
+        Ok::<_, gwo_keys::Error>((
+            serde_json::to_string(&comparison).expect("comparisons serialise"),
+            table::csv(&comparison),
+            table::markdown_with(&comparison, false),
+        ))
+    })?
+    .map_err(raise)
+}
+
 /// The crate version, as reports record it.
 #[pyfunction]
 fn version() -> &'static str {
@@ -862,6 +923,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reconstruct, m)?)?;
     m.add_function(wrap_pyfunction!(score, m)?)?;
     m.add_function(wrap_pyfunction!(extract_many, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add("Error", m.py().get_type::<Error>())?;
     m.add("BadInput", m.py().get_type::<BadInput>())?;
     Ok(())

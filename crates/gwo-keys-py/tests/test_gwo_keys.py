@@ -316,3 +316,17 @@ def test_the_worked_example_runs():
     )
     assert done.returncode == 0, done.stderr
     assert "keys keep both within" in done.stdout
+
+
+def test_compare_is_the_commands():
+    paths = [FIXTURES / "wave.bvh", FIXTURES / "piecewise_linear.bvh"]
+    flags = ["--methods", "gwo,optimal,uniform", "--seeds", "2", "--stable"]
+    got = gwo_keys.compare(paths, methods=["gwo", "optimal", "uniform"], seeds=2)
+    assert got.to_json() == cli("compare", *paths, *flags, "--format", "json")
+    assert got.csv().strip() == cli("compare", *paths, *flags, "--format", "csv")
+    assert got.markdown().strip() == cli("compare", *paths, *flags)
+    assert len(got.rows) == 2 * 3
+    optimal = [r for r in got.rows if r["method"] == "optimal"]
+    assert all(isinstance(r["fitness_mean"], float) and r["gap_percent_mean"] == 0 for r in optimal)
+    with pytest.raises(gwo_keys.BadInput):
+        gwo_keys.compare(paths, methods=["nope"])

@@ -31,9 +31,11 @@ from ._native import BadInput, Clip, Error
 __all__ = [
     "BadInput",
     "Clip",
+    "Comparison",
     "Error",
     "Failure",
     "Report",
+    "compare",
     "extract",
     "extract_many",
     "extract_positions",
@@ -306,3 +308,71 @@ def extract_many(
         else:
             out.append(Failure(path, failure[0], failure[1]))
     return out
+
+
+class Comparison:
+    """Every method on clips, as ``gwo-keys compare --stable`` gives it:
+    ``rows`` (one dict per clip and method, the CSV's columns, numbers as
+    numbers), ``markdown()`` (the paper's tables), ``to_dict()`` and
+    ``to_json()`` (the command's ``--format json``)."""
+
+    __slots__ = ("_json", "_csv", "_markdown", "rows")
+
+    def __init__(self, text: str, csv_text: str, markdown: str) -> None:
+        import csv
+        import io
+
+        self._json, self._csv, self._markdown = text, csv_text, markdown
+
+        def number(v: str) -> Any:
+            for kind in (int, float):
+                try:
+                    return kind(v)
+                except ValueError:
+                    pass
+            return v
+
+        self.rows: List[Dict[str, Any]] = [
+            {k: number(v) for k, v in row.items()} for row in csv.DictReader(io.StringIO(csv_text))
+        ]
+
+    def markdown(self) -> str:
+        return self._markdown
+
+    def csv(self) -> str:
+        return self._csv
+
+    def to_dict(self) -> Dict[str, Any]:
+        return json.loads(self._json)
+
+    def to_json(self) -> str:
+        return self._json
+
+
+def compare(
+    clips: Sequence[Union[Clip, str, "os.PathLike[str]"]],
+    *,
+    methods: Optional[Sequence[str]] = None,
+    seeds: int = 3,
+    weight: float = 0.3,
+    metric: Optional[str] = None,
+    interp: Optional[str] = None,
+    keep_tpose: bool = False,
+    raw_angles: bool = False,
+    units: Optional[str] = None,
+) -> Comparison:
+    """Runs every method (or ``methods``) on the clips, as ``gwo-keys compare
+    --stable`` does with the same defaults (the channel metric, 3 seeds)."""
+    items = [os.fspath(c) if isinstance(c, os.PathLike) else c for c in clips]
+    text, csv_text, markdown = _native.compare(
+        items,
+        methods=None if methods is None else list(methods),
+        seeds=seeds,
+        weight=weight,
+        metric=metric,
+        interp=interp,
+        keep_tpose=keep_tpose,
+        raw_angles=raw_angles,
+        units=units,
+    )
+    return Comparison(text, csv_text, markdown)

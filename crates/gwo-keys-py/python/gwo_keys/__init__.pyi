@@ -117,3 +117,23 @@ def extract_many(
     frame_errors: bool = False,
     **kwargs: Any,
 ) -> List[Union[Report, Failure]]: ...
+
+class Comparison:
+    rows: List[Dict[str, Any]]
+    def markdown(self) -> str: ...
+    def csv(self) -> str: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+    def to_json(self) -> str: ...
+
+def compare(
+    clips: Sequence[Union[Clip, str, os.PathLike[str]]],
+    *,
+    methods: Optional[Sequence[str]] = None,
+    seeds: int = 3,
+    weight: float = 0.3,
+    metric: Optional[str] = None,
+    interp: Optional[str] = None,
+    keep_tpose: bool = False,
+    raw_angles: bool = False,
+    units: Optional[str] = None,
+) -> Comparison: ...
