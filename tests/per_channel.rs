@@ -464,3 +464,31 @@ fn tolerance_and_fitness_keep_far_fewer_points_than_every_frame() {
         );
     }
 }
+
+/// The pose strip's rule, worked by hand: the ends, then the most-keyed
+/// frames far enough from those taken.
+#[test]
+fn key_poses_take_the_ends_then_the_most_keyed_frames_spread_out() {
+    use gwo_keys::cost::per_channel::{ChannelKeys, Group};
+    let group = |keys: &[usize]| Group {
+        joint: "j".into(),
+        channels: vec!["Xrotation".into()],
+        columns: vec![0],
+        keys: keys.to_vec(),
+    };
+    let keys = ChannelKeys {
+        groups: vec![
+            group(&[0, 40, 41, 70, 100]),
+            group(&[0, 41, 70, 100]),
+            group(&[0, 20, 41, 100]),
+        ],
+    };
+    // span 100, max 4: spacing 12. Ranked: 0 (3), 41 (3), 100 (3), 70 (2), 20, 40 (1).
+    // Ends 0 and 100, then 41, then 70 (29 from 41): four.
+    assert_eq!(keys.key_poses(4), vec![0, 41, 70, 100]);
+    // max 5: then 20 (20 from 0 and 21 from 41); 40 is 1 from 41.
+    assert_eq!(keys.key_poses(5), vec![0, 20, 41, 70, 100]);
+    // At least the union's size (six): the whole union, 40 and 41 both.
+    assert_eq!(keys.key_poses(6), vec![0, 20, 40, 41, 70, 100]);
+    assert_eq!(keys.key_poses(2), vec![0, 100]);
+}

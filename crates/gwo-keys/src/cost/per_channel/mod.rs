@@ -101,6 +101,40 @@ impl ChannelKeys {
         all
     }
 
+    /// At most `max` frames that stand for the key set as whole poses (the
+    /// viewer's and the contact sheet's pose strip), sorted. The rule: the
+    /// union's first and last frames, then, most-keyed first, the frames
+    /// where the most groups have a key (ties to the earlier frame), each
+    /// more than `span / (2 max)` frames (rounded down) from every frame
+    /// already taken, where `span` runs from the union's first to last frame. A union of at most `max`
+    /// frames is returned whole.
+    pub fn key_poses(&self, max: usize) -> Vec<usize> {
+        let union = self.union();
+        if union.len() <= max {
+            return union;
+        }
+        let (first, last) = (union[0], union[union.len() - 1]);
+        let mut keyed: std::collections::BTreeMap<usize, usize> = Default::default();
+        for k in self.groups.iter().flat_map(|g| g.keys.iter()) {
+            *keyed.entry(*k).or_default() += 1;
+        }
+        let mut ranked: Vec<(usize, usize)> = keyed.into_iter().collect();
+        ranked.sort_by_key(|&(frame, groups)| (std::cmp::Reverse(groups), frame));
+        let spacing = (last - first) / (2 * max.max(1));
+        let mut taken: Vec<usize> = vec![first, last];
+        taken.truncate(max);
+        for (frame, _) in ranked {
+            if taken.len() >= max {
+                break;
+            }
+            if taken.iter().all(|&t| t.abs_diff(frame) > spacing) {
+                taken.push(frame);
+            }
+        }
+        taken.sort_unstable();
+        taken
+    }
+
     /// The same groups with every key shifted by `offset` (to file frames from range ones).
     pub fn shifted(&self, offset: usize) -> ChannelKeys {
         self.map_keys(|k| k + offset)
