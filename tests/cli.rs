@@ -331,14 +331,15 @@ fn bad_flags_name_themselves() {
         .assert()
         .code(2)
         .stderr("error: --count must be between 2 and 300 for a clip of 300 frames, got 1\n");
-    // With the joint-position metric the exact count searches a named band.
+    // With the joint-position metric a count searches a band it names.
     gwo_keys()
         .args(["extract", p, "--method", "optimal", "--count", "1"])
         .assert()
         .code(2)
         .stderr(
-            "error: --count must be between 6 and 300 for a clip of 300 frames \
-             (no gap may exceed the 64 frames searched with --metric positions), got 1\n",
+            "error: --count must be between 3 and 300 for a clip of 300 frames \
+             (with --metric positions a fixed count's keys are at most twice their even \
+             spacing apart, within 64 to 256 frames; --max-gap G allows wider gaps), got 1\n",
         );
     gwo_keys()
         .args(["extract", p, "--count", "5", "--ratio", "0.1"])

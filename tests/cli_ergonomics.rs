@@ -272,3 +272,86 @@ fn an_impossible_count_under_a_gap_limit_is_one_error_for_every_method() {
         );
     }
 }
+
+/// The count range an error gives is the range that works, for every method
+/// and metric, with and without locks: its lowest count runs, the one below
+/// is refused with the same message, and `--ratio` says the same.
+#[test]
+fn the_advertised_count_range_is_the_one_that_works_for_every_method() {
+    const METHODS: [&str; 13] = [
+        "gwo",
+        "pso",
+        "ga",
+        "qpso",
+        "uniform",
+        "saliency",
+        "quaternion",
+        "distance-curve",
+        "simplify",
+        "cluster",
+        "decimate",
+        "salient",
+        "optimal",
+    ];
+    let p = fixture("wave.bvh");
+    let p = p.to_str().unwrap();
+    let run = |method: &str, extra: &[&str], count: usize| {
+        gwo_keys()
+            .args(["extract", p, "--method", method, "--iterations", "10"])
+            .args(extra)
+            .args(["--count", &count.to_string()])
+            .output()
+            .unwrap()
+    };
+    let range_of = |stderr: &[u8]| -> (usize, usize) {
+        let text = String::from_utf8_lossy(stderr);
+        let after = text
+            .split("must be between ")
+            .nth(1)
+            .unwrap_or_else(|| panic!("no range in {text}"));
+        let mut words = after.split_whitespace();
+        let low = words.next().unwrap().parse().unwrap();
+        assert_eq!(words.next(), Some("and"));
+        (low, words.next().unwrap().parse().unwrap())
+    };
+    // 300 frames: with joint positions no band is wider than 256 frames, so
+    // 3 keys at the least; with channels any two; locks 10 and 11 leave a
+    // 288-frame gap that takes two keys' gaps, so five.
+    for (extra, low) in [
+        (&[][..], 3),
+        (&["--metric", "channels"][..], 2),
+        (&["--lock", "10,11"][..], 5),
+    ] {
+        for method in METHODS {
+            let refused = run(method, extra, 1);
+            assert_eq!(refused.status.code(), Some(2), "{method} {extra:?}");
+            assert_eq!(range_of(&refused.stderr), (low, 300), "{method} {extra:?}");
+            if low > 2 {
+                let below = run(method, extra, low - 1);
+                assert_eq!(below.status.code(), Some(2), "{method} {extra:?}");
+                assert_eq!(range_of(&below.stderr), (low, 300), "{method} {extra:?}");
+            }
+            let lowest = run(method, extra, low);
+            assert!(
+                lowest.status.success(),
+                "{method} {extra:?} at {low}: {}",
+                String::from_utf8_lossy(&lowest.stderr)
+            );
+            let v: serde_json::Value = serde_json::from_slice(&lowest.stdout).unwrap();
+            assert_eq!(v["count"], low, "{method} {extra:?}");
+        }
+    }
+    // --ratio gives the same message, with the count it came to.
+    let ratio = gwo_keys()
+        .args(["extract", p, "--ratio", "0.001"])
+        .output()
+        .unwrap();
+    assert_eq!(ratio.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&ratio.stderr).starts_with(
+            "error: --ratio 0.001 gives 2 keys, but the count must be between 3 and 300"
+        ),
+        "{}",
+        String::from_utf8_lossy(&ratio.stderr)
+    );
+}

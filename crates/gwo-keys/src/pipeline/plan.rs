@@ -156,10 +156,13 @@ impl<'a> Plan<'a> {
             check_table(config.metric, gap, n)?;
         }
         let fewest_keys = fewest_keys(n, gaps.search, &local);
-        if let Some(k) = count
-            && (k < fewest_keys || k > n)
-        {
-            return Err(count_error(config, &prepared, clip, k, fewest_keys, &gaps));
+        if let Some(k) = count {
+            // One rule for every method: a fixed count with joint positions is
+            // reached (or polished) by the exact solver within its band.
+            let fewest = fewest_count(config, n, &local);
+            if k < fewest || k > n {
+                return Err(count_error(config, &prepared, clip, k, fewest));
+            }
         }
         let work = &prepared.clip;
         let build = |gap: Option<usize>| {
@@ -351,6 +354,28 @@ fn fewest_keys(n: usize, gap: Option<usize>, locks: &[usize]) -> usize {
     keys
 }
 
+/// The fewest keys a fixed count may ask for, whatever the method: with
+/// joint positions and no `--max-gap`, every method's count goes through
+/// the exact solver within [`count_band`], so the count must keep every gap
+/// within its own band (the ends and locks keys too).
+fn fewest_count(config: &ExtractConfig, n: usize, locks: &[usize]) -> usize {
+    match (config.metric, config.max_gap) {
+        (_, Some(g)) => fewest_keys(n, Some(g), locks),
+        (Metric::Channels, None) => fewest_keys(n, None, locks),
+        (Metric::Positions, None) => {
+            // No band is wider than WIDEST_COUNT_BAND: start from the fewest
+            // keys within it, then take the first count its own band admits
+            // (every count from the fewest keys within the narrowest band on).
+            let widest = WIDEST_COUNT_BAND.min(n.saturating_sub(1).max(1));
+            let mut k = fewest_keys(n, Some(widest), locks).max(n.min(2));
+            while k < n && fewest_keys(n, Some(count_band(k, n)), locks) > k {
+                k += 1;
+            }
+            k
+        }
+    }
+}
+
 /// The error for a count no key set can have, naming what limits it.
 fn count_error(
     config: &ExtractConfig,
@@ -358,7 +383,6 @@ fn count_error(
     clip: &Clip,
     k: usize,
     fewest: usize,
-    gaps: &GapLimits,
 ) -> Error {
     let n = prepared.span.frames();
     let flag = match config.target {
@@ -374,14 +398,19 @@ fn count_error(
     if !config.locks.is_empty() {
         why.push("the first, last and locked frames are keys".to_string());
     }
-    if let Some(g) = gaps.search
-        && fewest > 2
-        && g + 1 < n
-    {
-        why.push(if gaps.from_user {
-            format!("no gap may exceed --max-gap {g}")
-        } else {
-            format!("no gap may exceed the {g} frames searched with --metric positions")
+    let local: Vec<usize> = config
+        .locks
+        .iter()
+        .filter_map(|&f| prepared.span.to_local(FileFrame(f)))
+        .collect();
+    if fewest > fewest_keys(n, None, &local) {
+        why.push(match config.max_gap {
+            Some(g) => format!("no gap may exceed --max-gap {g}"),
+            None => format!(
+                "with --metric positions a fixed count's keys are at most twice their even \
+                 spacing apart, within {DEFAULT_SEARCH_GAP} to {WIDEST_COUNT_BAND} frames; \
+                 --max-gap G allows wider gaps"
+            ),
         });
     }
     let because = if why.is_empty() {
