@@ -5,6 +5,10 @@ Install from the zip (Edit > Preferences > Add-ons > Install), set the path
 of the gwo-keys binary in the add-on's preferences unless it is on PATH,
 select an armature with an action and run Object > Animation > gwo-keys:
 Keep Keys (or the button in the 3D view's sidebar, tab Animation).
+docs/blender.md has the headless install and a script that runs it.
+
+While enabled, it makes Blender 3.4's own BVH and glTF importers work on
+Python 3.11 and numpy 1.24 where they do not (compat.py).
 """
 
 bl_info = {
@@ -22,7 +26,7 @@ import tempfile
 
 import bpy
 
-from . import bridge
+from . import bridge, compat
 
 
 class GwoKeysPreferences(bpy.types.AddonPreferences):
@@ -130,6 +134,11 @@ CLASSES = (GwoKeysPreferences, GWOKEYS_OT_keep_keys, GWOKEYS_PT_panel)
 
 
 def register():
+    # Blender 3.4's BVH and glTF importers on Python 3.11 and numpy 1.24
+    # (compat.py); nothing is changed where they already work.
+    fixed = compat.apply()
+    if fixed:
+        print("gwo-keys: fixed for Blender's importers: " + "; ".join(fixed))
     for c in CLASSES:
         bpy.utils.register_class(c)
     bpy.types.VIEW3D_MT_object_animation.append(menu)
@@ -139,3 +148,4 @@ def unregister():
     bpy.types.VIEW3D_MT_object_animation.remove(menu)
     for c in reversed(CLASSES):
         bpy.utils.unregister_class(c)
+    compat.undo()
