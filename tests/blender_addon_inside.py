@@ -1,11 +1,16 @@
 """Runs inside Blender: the add-on on one clip, checked against gwo-keys' rebuild.
 
 Usage: blender -b --factory-startup -noaudio --python tests/blender_addon_inside.py --
-       ADDON_ZIP BINARY CLIP WORKDIR MODE INTERP RATIO
+       ADDON_ZIP BINARY CLIP WORKDIR MODE INTERP RATIO GLB
 MODE is 'per-channel' or 'whole'. Prints one line 'GWO_KEYS_RESULT {json}' with the
 largest distance, over every frame and bone head (and leaf tail), between what Blender
 plays after the operator and the forward kinematics of `gwo-keys reconstruct` of the
 add-on's BVH with the report's keys, relative to the skeleton's height.
+
+Blender's importers are not patched here: the add-on must mend them itself. The
+result also says which fixes this Blender needs (found here, on its own), which the
+add-on applied, whether the BVH import failed before the add-on was enabled, whether
+the glTF file GLB imports once it is, and what is left after it is disabled.
 """
 import builtins
 import json
@@ -13,20 +18,51 @@ import math
 import os
 import subprocess
 import sys
+import warnings
 
 import bpy
 from mathutils import Matrix, Vector
 
-# Blender 3.4's BVH importer opens files with mode 'rU', which Python 3.11 rejects.
-_open = builtins.open
-builtins.open = lambda file, mode="r", *a, **k: _open(file, mode.replace("U", ""), *a, **k)
-
-zip_path, binary, clip, work, mode, interp, ratio = sys.argv[sys.argv.index("--") + 1:]
+zip_path, binary, clip, work, mode, interp, ratio, glb = sys.argv[sys.argv.index("--") + 1:]
 ratio = float(ratio)
+builtin_open = builtins.open
+
+
+def last_line(error):
+    """The exception line of an operator's error (Blender adds its location after it)."""
+    lines = str(error).strip().splitlines()
+    return next((l for l in reversed(lines) if l.split(":")[0].endswith(("Error", "Exception"))),
+                lines[-1])
+
+
+# What this Blender needs, found without the add-on's code.
+needed = []
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    try:
+        open(os.devnull, "rU").close()
+    except ValueError:
+        needed.append("io_anim_bvh.import_bvh.open without 'U'")
+    try:
+        import numpy
+    except ImportError:
+        numpy = None  # then the glTF importer cannot run, fix or not
+    if numpy is not None and not hasattr(numpy, "bool"):
+        needed.append("numpy.bool = numpy.bool_")
+numpy_bool_before = numpy is not None and "bool" in vars(numpy)
+try:
+    bvh_import_before = sorted(bpy.ops.import_anim.bvh(filepath=clip))[0]
+    for o in [o for o in bpy.context.scene.objects if o.type == "ARMATURE"]:
+        bpy.data.objects.remove(o)
+except RuntimeError as e:
+    bvh_import_before = last_line(e)
+
 bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
 bpy.ops.preferences.addon_enable(module="gwo_keys")
 bpy.context.preferences.addons["gwo_keys"].preferences.binary = binary
-from gwo_keys import bridge  # noqa: E402 (importable once the add-on is installed)
+from gwo_keys import bridge, compat  # noqa: E402 (importable once the add-on is installed)
+
+fixes = compat.applied()
 
 bpy.ops.import_anim.bvh(filepath=clip, axis_forward="Y", axis_up="Z", global_scale=1.0,
                         frame_start=1, update_scene_fps=True, update_scene_duration=True,
@@ -135,10 +171,25 @@ export_gap = largest(original, exported) / height
 rebuild_gap = largest(after, rebuilt) / height
 sq = [(p - o[n]).length_squared for a, o in zip(after, original) for n, p in a.items()]
 blender_rmse = math.sqrt(sum(sq) / len(sq))
+try:
+    gltf_import = sorted(bpy.ops.import_scene.gltf(filepath=glb))[0]
+except RuntimeError as e:
+    gltf_import = last_line(e)
+builtins_untouched = builtins.open is builtin_open
+bpy.ops.preferences.addon_disable(module="gwo_keys")
+import_bvh = sys.modules.get("io_anim_bvh.import_bvh")
+left_after_disable = compat.applied()
+if numpy is not None and ("bool" in vars(numpy)) != numpy_bool_before:
+    left_after_disable.append("numpy.bool")
+if import_bvh is not None and "open" in vars(import_bvh):
+    left_after_disable.append("io_anim_bvh.import_bvh.open")
 print("GWO_KEYS_RESULT " + json.dumps({
     "clip": os.path.basename(clip), "mode": mode, "interp": interp, "ratio": ratio,
     "frames": end - start + 1, "points_before": before, "points_after": stored,
     "report_key_points": report["key_points"], "export_gap": export_gap,
     "rebuild_gap": rebuild_gap, "blender_rmse": blender_rmse,
     "report_rmse": report["position_rmse"], "height": height,
+    "fixes_needed": needed, "fixes": fixes, "bvh_import_before": bvh_import_before,
+    "gltf_import": gltf_import, "builtins_untouched": builtins_untouched,
+    "left_after_disable": left_after_disable,
 }))
