@@ -13,7 +13,9 @@ on the F-curves must be the budget. Blender's importers are not patched by the
 test: the add-on must apply the fixes this Blender needs (found by the test on its
 own) and no others, the BVH import must fail before it is enabled when a fix is
 needed, a glTF import (`gwo-keys export` of the fixture) must work once it is, and
-disabling it must take the fixes back.
+disabling it must take the fixes back. On a Blender made by hand to need no fix
+(numpy.bool set, the BVH importer given an open of its own), enabling and disabling
+the add-on must change nothing.
 
 It also runs the stand-in checks of the fixes (tests/blender_compat.py, no Blender
 needed) and follows docs/blender.md's headless install and run as written: the
@@ -51,6 +53,58 @@ def blender_env(**extra):
     path = [p for p in os.environ.get("PATH", "").split(os.pathsep)
             if os.path.abspath(p) != here or os.path.isfile(os.path.join(p, "blender"))]
     return dict(os.environ, PATH=os.pathsep.join(path), **extra)
+
+
+# Run inside Blender: a Blender that needs no fix, made by hand (numpy.bool set as
+# numpy 2 has it, the BVH importer given an open of its own as a mended importer
+# would have), then the add-on enabled and disabled.
+NOTHING_NEEDED = """
+import importlib, json, sys
+import bpy, numpy
+numpy.bool = numpy.bool_
+bvh = importlib.import_module("io_anim_bvh.import_bvh")
+def own_open(file, mode="r", *args, **kwargs):
+    return open(file, mode.replace("U", ""), *args, **kwargs)
+bvh.open = own_open
+bpy.ops.preferences.addon_install(filepath=sys.argv[-1], overwrite=True)
+bpy.ops.preferences.addon_enable(module="gwo_keys")
+from gwo_keys import compat
+fixes = compat.applied()
+def kept():
+    return vars(numpy).get("bool") is numpy.bool_ and vars(bvh).get("open") is own_open
+kept_enabled = kept()
+bpy.ops.preferences.addon_disable(module="gwo_keys")
+print("GWO_KEYS_RESULT " + json.dumps({"fixes": fixes, "kept": kept_enabled,
+                                       "kept_after_disable": kept()}))
+"""
+
+
+def check_nothing_needed(work, zip_path, env):
+    """On a Blender that needs no fix, enabling and disabling the add-on changes nothing."""
+    script = os.path.join(work, "nothing_needed.py")
+    with open(script, "w") as f:
+        f.write(NOTHING_NEEDED)
+    out = subprocess.run(["blender", "-b", "--factory-startup", "-noaudio", "--python", script,
+                          "--", zip_path], capture_output=True, text=True, env=env)
+    line = next((l for l in out.stdout.splitlines() if l.startswith("GWO_KEYS_RESULT ")), None)
+    name = "a Blender that needs no importer fix"
+    if line is None:
+        print(f"FAILED {name}: no result: {error_line(out.stdout + out.stderr)}")
+        return 1
+    r = json.loads(line[len("GWO_KEYS_RESULT "):])
+    problems = []
+    if r["fixes"]:
+        problems.append(f"the add-on applied {r['fixes']}")
+    if not r["kept"]:
+        problems.append("enabling the add-on replaced numpy.bool or the importer's open")
+    if not r["kept_after_disable"]:
+        problems.append("disabling the add-on took away numpy.bool or the importer's open")
+    if problems:
+        print(f"FAILED {name}: " + "; ".join(problems))
+        return 1
+    print(f"ok {name}: the add-on applied nothing and left numpy.bool and the importer's "
+          "open as they were, enabled and disabled")
+    return 0
 
 
 def doc_blocks():
@@ -200,6 +254,7 @@ def main():
                        check=True, capture_output=True)
         env = blender_env(BLENDER_USER_SCRIPTS=os.path.join(work, "scripts"),
                           BLENDER_USER_CONFIG=os.path.join(work, "config"))
+        failures += check_nothing_needed(work, zip_path, env)
         for clip in clips:
             for mode in ("per-channel", "whole"):
                 for interp in ("linear", "cubic"):
