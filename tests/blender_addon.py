@@ -41,6 +41,7 @@ BIN = os.path.join(ROOT, "target", "release", "gwo-keys")
 DOCS = os.path.join(ROOT, "docs", "blender.md")
 RATIO = 0.1
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.dont_write_bytecode = True  # no __pycache__ left in tests/
 import blender_compat  # noqa: E402 (the stand-in checks, next to this file)
 
 

@@ -56,6 +56,9 @@ try:
         bpy.data.objects.remove(o)
 except RuntimeError as e:
     bvh_import_before = last_line(e)
+# The importer module is loaded by now (the import above), so its own names can be read.
+importer_before = sys.modules.get("io_anim_bvh.import_bvh")
+bvh_open_before = importer_before is not None and "open" in vars(importer_before)
 
 bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
 bpy.ops.preferences.addon_enable(module="gwo_keys")
@@ -181,7 +184,7 @@ import_bvh = sys.modules.get("io_anim_bvh.import_bvh")
 left_after_disable = compat.applied()
 if numpy is not None and ("bool" in vars(numpy)) != numpy_bool_before:
     left_after_disable.append("numpy.bool")
-if import_bvh is not None and "open" in vars(import_bvh):
+if import_bvh is not None and ("open" in vars(import_bvh)) != bvh_open_before:
     left_after_disable.append("io_anim_bvh.import_bvh.open")
 print("GWO_KEYS_RESULT " + json.dumps({
     "clip": os.path.basename(clip), "mode": mode, "interp": interp, "ratio": ratio,
