@@ -8,7 +8,7 @@ mod cli;
 use std::process::ExitCode;
 
 use clap::Parser;
-use clap::error::ErrorKind;
+use clap::error::{ContextKind, ContextValue, ErrorKind};
 
 fn main() -> ExitCode {
     let args = match cli::Cli::try_parse() {
@@ -30,7 +30,22 @@ fn main() -> ExitCode {
                 .take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:"))
                 .map(str::trim)
                 .collect();
-            cli::say(&format!("{} (see --help)", message.join(" ")));
+            // clap's "a similar argument exists" tip, kept on the same line
+            // (clap lists the likeliest last).
+            let suggested = [ContextKind::SuggestedArg, ContextKind::SuggestedSubcommand]
+                .into_iter()
+                .find_map(|kind| match err.get(kind) {
+                    Some(ContextValue::String(one)) => Some(vec![one.clone()]),
+                    Some(ContextValue::Strings(many)) if !many.is_empty() => {
+                        Some(many.iter().rev().cloned().collect())
+                    }
+                    _ => None,
+                })
+                .map_or(String::new(), |names: Vec<String>| {
+                    let quoted: Vec<String> = names.iter().map(|n| format!("'{n}'")).collect();
+                    format!("; did you mean {}?", quoted.join(" or "))
+                });
+            cli::say(&format!("{}{suggested} (see --help)", message.join(" ")));
             return ExitCode::from(cli::EXIT_BAD_INPUT);
         }
     };

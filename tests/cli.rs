@@ -394,8 +394,10 @@ fn bad_flags_name_themselves() {
         .assert()
         .code(2)
         .stderr(
-            "error: --count must be between 4 and 300 for a clip of 300 frames \
-             (the first, last and locked frames are keys), got 3\n",
+            "error: --count must be between 5 and 300 for a clip of 300 frames \
+             (the first, last and locked frames are keys; with --metric positions a fixed \
+             count's keys are at most twice their even spacing apart, within 64 to 256 \
+             frames; --max-gap G allows wider gaps), got 3\n",
         );
     gwo_keys()
         .args(["extract", p, "--method", "annealing"])

@@ -122,32 +122,50 @@ impl Choice for UnitChoice {
     }
 }
 
+/// Help headings, in the order `extract --help` shows them: what decides
+/// the count first, then how keys are chosen, the clip, what is written,
+/// and the batch flags last.
+pub(crate) mod heading {
+    pub(crate) const TARGET: &str = "Target: how many keys";
+    pub(crate) const METHOD: &str = "Method";
+    pub(crate) const CLIP: &str = "Clip: frames, angles, units and format";
+    pub(crate) const OUTPUT: &str = "Output";
+    pub(crate) const BATCH: &str = "Many clips";
+    pub(crate) const KNOBS: &str = "Optimizer knobs (GWO, PSO, GA, QPSO)";
+}
+
 /// How a clip is prepared and how its error is measured: the flags
-/// `extract`, `score` and `compare` share.
+/// `extract`, `score` and `compare` share, with one set of defaults.
 #[derive(Debug, Args)]
 pub(crate) struct ClipArgs {
-    /// Error to measure and minimise: joint positions after forward kinematics (default for
-    /// extract and score), or channel space (the paper's E; default for compare).
-    #[arg(long, value_parser = choice::<Metric>())]
+    /// Error to measure and minimise: joint positions after forward kinematics, or channel
+    /// space (the paper's E) [default: positions].
+    #[arg(long, value_parser = choice::<Metric>(), help_heading = heading::METHOD)]
     metric: Option<Metric>,
 
     /// How frames between keys are rebuilt: for the position figures, and for --metric positions
     /// [default: linear; score: the keys file's own].
-    #[arg(long, value_parser = choice::<Interpolation>())]
+    #[arg(long, value_parser = choice::<Interpolation>(), help_heading = heading::METHOD)]
     pub(crate) interp: Option<Interpolation>,
 
+    /// The paper's form: its channel error E on the Euler angles as the file writes them
+    /// (--metric channels --raw-angles). The T-pose lead-in stays left out: the paper's frame
+    /// counts are those without it; add --keep-tpose for it.
+    #[arg(long, conflicts_with_all = ["metric", "raw_angles"], help_heading = heading::METHOD)]
+    paper: bool,
+
     /// The file's unit of length, for the figures in centimetres and lengths such as 1cm.
-    #[arg(long, value_parser = choice::<UnitChoice>(), default_value = "auto")]
+    #[arg(long, value_parser = choice::<UnitChoice>(), default_value = "auto", help_heading = heading::CLIP)]
     pub(crate) units: UnitChoice,
 
     /// Keep the file's Euler angles as written. By default each joint's angles are made
     /// continuous along time (no 179 to -179 wraps, no gimbal flips), every pose unchanged.
-    #[arg(long, conflicts_with = "unwrap")]
+    #[arg(long, conflicts_with = "unwrap", help_heading = heading::CLIP)]
     raw_angles: bool,
 
     /// Keep a T-pose lead-in frame 0 (all rotations zero, a sharp jump into frame 1), which is
     /// left out by default.
-    #[arg(long, conflicts_with = "skip_tpose")]
+    #[arg(long, conflicts_with = "skip_tpose", help_heading = heading::CLIP)]
     keep_tpose: bool,
 
     /// Accepted for scripts written before continuous angles became the default; does nothing.
@@ -160,9 +178,14 @@ pub(crate) struct ClipArgs {
 }
 
 impl ClipArgs {
-    /// The metric asked for, or `default`.
-    pub(crate) fn metric_or(&self, default: Metric) -> Metric {
-        self.metric.unwrap_or(default)
+    /// The metric asked for: channels with `--paper`, else joint positions
+    /// unless `--metric` says otherwise (every command's default).
+    pub(crate) fn metric(&self) -> Metric {
+        if self.paper {
+            Metric::Channels
+        } else {
+            self.metric.unwrap_or(Metric::Positions)
+        }
     }
 
     /// The interpolation asked for, or linear.
@@ -175,7 +198,7 @@ impl ClipArgs {
         Preparation {
             range,
             keep_tpose: self.keep_tpose,
-            raw_angles: self.raw_angles,
+            raw_angles: self.raw_angles || self.paper,
         }
     }
 }
@@ -252,6 +275,7 @@ impl Choice for Crossover {
 
 /// Knobs of the optimizers (GWO, and PSO/GA where they apply).
 #[derive(Debug, Args)]
+#[command(next_help_heading = heading::KNOBS)]
 pub(crate) struct SearchArgs {
     /// GWO/PSO/GA: pack, swarm or population size.
     #[arg(long, default_value_t = 30, value_name = "K")]
@@ -310,7 +334,7 @@ pub(crate) struct SearchArgs {
     #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
     crossover_rate: f64,
 
-    /// GA: per-frame bit-flip probability (default 1/N).
+    /// GA: per-frame bit-flip probability [default: 1/N].
     #[arg(long, allow_negative_numbers = true)]
     mutation_rate: Option<f64>,
 
@@ -367,6 +391,7 @@ impl SearchArgs {
 
 /// How the input clip is read: the flags every command that takes a clip shares.
 #[derive(Debug, Args, Default)]
+#[command(next_help_heading = heading::CLIP)]
 pub(crate) struct ReadArgs {
     /// The input's format, where its bytes and name do not tell (standard input, `-`):
     /// bvh, amc, glb or gltf. Files are recognised by their content.
@@ -380,6 +405,7 @@ pub(crate) struct ReadArgs {
 /// How clip files are read (`compare`, whose `--format` is its output's,
 /// takes these alone: it reads named files, whose bytes tell their format).
 #[derive(Debug, Args, Default)]
+#[command(next_help_heading = heading::CLIP)]
 pub(crate) struct FileReadArgs {
     /// The ASF skeleton of an AMC motion, when it is not the AMC's namesake or its subject's
     /// NN.asf beside it.

@@ -11,7 +11,6 @@ use gwo_keys::io::output::Staged;
 use gwo_keys::method::MethodKind;
 use gwo_keys::study::compare::{self, CompareConfig};
 use gwo_keys::study::{consistency, speed, table};
-use gwo_keys::vocabulary::Metric;
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -98,7 +97,7 @@ pub(crate) fn run(args: CompareArgs) -> Result<()> {
         seeds: args.seeds,
         weight: args.weight,
         settings: args.search.settings(args.plain)?,
-        metric: args.clip.metric_or(Metric::Channels),
+        metric: args.clip.metric(),
         interp: args.clip.interp(),
         prepare: args.clip.preparation((None, None)),
         units: args.clip.units,

@@ -1,10 +1,11 @@
 //! `gwo-keys extract`: one clip to a JSON report (many clips are `batch.rs`'s).
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use clap::Args;
 
-use super::args::choice;
+use super::args::{SearchArgs, choice, heading};
 use super::select::SelectArgs;
 use super::{check_paths, json_line, svg_path};
 use gwo_keys::clip::motion::Motion;
@@ -24,54 +25,58 @@ pub(crate) struct ExtractArgs {
     pub(super) inputs: Vec<PathBuf>,
 
     #[command(flatten)]
+    pub(super) select: SelectArgs,
+
+    /// Write the JSON (Lines) here, atomically, instead of stdout.
+    #[arg(short, long, value_name = "FILE", help_heading = heading::OUTPUT)]
+    pub(super) output: Option<PathBuf>,
+
+    /// Also draw the key poses and a timeline to this SVG file (as `gwo-keys plot`).
+    #[arg(long, value_name = "FILE", help_heading = heading::OUTPUT)]
+    plot: Option<PathBuf>,
+
+    /// With --plot: the plane the stick figures are drawn in.
+    #[arg(long, alias = "view", value_parser = choice::<View>(), default_value = "auto", help_heading = heading::OUTPUT)]
+    plane: View,
+
+    /// Also write the key poses as a glTF 2.0 animation (.glb or .gltf, as `gwo-keys export`).
+    #[arg(long, value_name = "FILE", help_heading = heading::OUTPUT)]
+    gltf: Option<PathBuf>,
+
+    /// Also write a BVH holding only the key poses, in order (frame indices are in the JSON).
+    #[arg(long, value_name = "FILE", help_heading = heading::OUTPUT)]
+    write_keys: Option<PathBuf>,
+
+    /// Nothing on stderr but errors: no summary line of one clip, no progress bar or summary
+    /// of many.
+    #[arg(short, long, help_heading = heading::OUTPUT)]
+    pub(super) quiet: bool,
+
+    #[command(flatten)]
     pub(super) read: super::args::ReadArgs,
 
     /// Extract every .bvh, .amc, .glb and .gltf below the folders given.
-    #[arg(short, long)]
+    #[arg(short, long, help_heading = heading::BATCH)]
     pub(super) recursive: bool,
 
     /// Write one <name>.keys.json per clip below this folder, mirroring the input tree.
-    #[arg(long, value_name = "DIR", conflicts_with = "output")]
+    #[arg(long, value_name = "DIR", conflicts_with = "output", help_heading = heading::BATCH)]
     pub(super) out_dir: Option<PathBuf>,
 
     /// Skip clips already recorded in the output (-o file, or --out-dir files); failed clips are retried.
-    #[arg(long)]
+    #[arg(long, help_heading = heading::BATCH)]
     pub(super) resume: bool,
 
     /// Only shard I of N of the sorted clip list (every N-th clip from the I-th), for cluster array jobs.
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", help_heading = heading::BATCH)]
     pub(super) shard: Option<String>,
 
     /// Clips processed in parallel (0 = one per core).
-    #[arg(long, default_value_t = 0, value_name = "N")]
+    #[arg(long, default_value_t = 0, value_name = "N", help_heading = heading::BATCH)]
     jobs: usize,
 
-    /// No progress bar or summary; only errors on stderr.
-    #[arg(short, long)]
-    pub(super) quiet: bool,
-
-    /// Write the JSON (Lines) here, atomically, instead of stdout.
-    #[arg(short, long, value_name = "FILE")]
-    pub(super) output: Option<PathBuf>,
-
     #[command(flatten)]
-    pub(super) select: SelectArgs,
-
-    /// Also write a BVH holding only the key poses, in order (frame indices are in the JSON).
-    #[arg(long, value_name = "FILE")]
-    write_keys: Option<PathBuf>,
-
-    /// Also write the key poses as a glTF 2.0 animation (.glb or .gltf, as `gwo-keys export`).
-    #[arg(long, value_name = "FILE")]
-    gltf: Option<PathBuf>,
-
-    /// Also draw the key poses and a timeline to this SVG file (as `gwo-keys plot`).
-    #[arg(long, value_name = "FILE")]
-    plot: Option<PathBuf>,
-
-    /// With --plot: plane of the stick figures.
-    #[arg(long, value_parser = choice::<View>(), default_value = "auto")]
-    view: View,
+    pub(super) search: SearchArgs,
 }
 
 impl ExtractArgs {
@@ -88,7 +93,7 @@ impl ExtractArgs {
         }
         Ok(ExtractConfig {
             read,
-            ..self.select.config()?
+            ..self.select.config(&self.search)?
         })
     }
 
@@ -168,7 +173,7 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
         gwo_keys::clip::euler::continuous_clip(&clip)
     };
     if let Some(path) = &args.plot {
-        let svg = super::plot::sheet(&angles, &keys, config.interp, args.view, config.units)?;
+        let svg = super::plot::sheet(&angles, &keys, config.interp, args.plane, config.units)?;
         staged.add(Some(path), svg.into_bytes())?;
     }
     if let Some(path) = &args.write_keys {
@@ -185,7 +190,17 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     }
     let report = Report::new(&extraction).with_gltf(gltf);
     staged.add(args.output.as_deref(), json_line(&report).into_bytes())?;
-    staged.commit().map(|()| 0)
+    staged.commit()?;
+    if !args.quiet && std::io::stderr().is_terminal() {
+        super::say(&format!("gwo-keys: {}", super::summary::keys_line(&report)));
+        if let Some(advice) = gwo_keys::pipeline::advice::advise(&clip, &config, &report)? {
+            super::say(&format!(
+                "gwo-keys: {}",
+                super::summary::advice_line(&advice)
+            ));
+        }
+    }
+    Ok(0)
 }
 
 /// The report's key poses as glTF for `path` (its extension gives the

@@ -44,12 +44,15 @@ pub(crate) struct GalleryArgs {
 
     #[command(flatten)]
     select: SelectArgs,
+
+    #[command(flatten)]
+    search: super::args::SearchArgs,
 }
 
 pub(crate) fn run(args: GalleryArgs) -> Result<u8> {
     let config = ExtractConfig {
         read: args.read.options()?,
-        ..args.select.config()?
+        ..args.select.config(&args.search)?
     };
     let inputs = batch::discover(&args.inputs, args.recursive)?;
     let stop = super::batch::stop_on_signal();

@@ -18,6 +18,7 @@ mod reconstruct;
 mod reduce;
 mod score;
 mod select;
+mod summary;
 mod view;
 
 use std::path::{Path, PathBuf};

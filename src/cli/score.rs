@@ -13,7 +13,6 @@ use gwo_keys::pipeline::ExtractConfig;
 use gwo_keys::report::score::{Thresholds, score};
 use gwo_keys::report::stored::StoredKeys;
 use gwo_keys::vocabulary::Interpolation;
-use gwo_keys::vocabulary::Metric;
 use gwo_keys::{Error, Result};
 
 #[derive(Debug, Args)]
@@ -104,7 +103,7 @@ pub(crate) fn run(args: ScoreArgs) -> Result<u8> {
     let span = gwo_keys::clip::prepare::Prepared::new(&clip, &how)?.span;
     stored.check_span(&args.keys, span.start.0, span.end.0)?;
     let config = ExtractConfig {
-        metric: args.clip.metric_or(Metric::Positions),
+        metric: args.clip.metric(),
         interp,
         units: args.clip.units,
         prepare: args.clip.preparation((None, None)),

@@ -33,6 +33,9 @@ pub(crate) struct ViewArgs {
 
     #[command(flatten)]
     select: SelectArgs,
+
+    #[command(flatten)]
+    search: super::args::SearchArgs,
 }
 
 pub(crate) fn run(args: ViewArgs) -> Result<()> {
@@ -53,7 +56,7 @@ pub(crate) fn run(args: ViewArgs) -> Result<()> {
             .with_skeleton(&clip_and_keys(&args.input, args.keys.as_deref())),
         &[("-o", args.output.as_deref())],
     )?;
-    let config = args.select.config()?;
+    let config = args.select.config(&args.search)?;
     let clip = gwo_keys::io::load_clip(&args.input, &args.read.options()?)?;
     let report = match &args.keys {
         Some(path) => {

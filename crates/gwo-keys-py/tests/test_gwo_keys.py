@@ -330,3 +330,19 @@ def test_compare_is_the_commands():
     assert all(isinstance(r["fitness_mean"], float) and r["gap_percent_mean"] == 0 for r in optimal)
     with pytest.raises(gwo_keys.BadInput):
         gwo_keys.compare(paths, methods=["nope"])
+
+
+def test_paper_is_the_commands_paper_flag():
+    path = FIXTURES / "wave.bvh"
+    paper = gwo_keys.extract(path, paper=True)
+    assert paper.to_json() == cli("extract", path, "--paper", "--stable")
+    assert paper.to_dict()["metric"] == "channels" and paper.to_dict()["angles"] == "raw"
+    assert paper.to_json() != gwo_keys.extract(path).to_json()
+    [many] = gwo_keys.extract_many([path], paper=True)
+    assert many.to_json() == paper.to_json()
+    flags = ["--methods", "gwo,optimal", "--seeds", "1", "--stable", "--format", "json"]
+    got = gwo_keys.compare([path], methods=["gwo", "optimal"], seeds=1, paper=True)
+    assert got.to_json() == cli("compare", path, "--paper", *flags)
+    assert got.to_dict() == json.loads(cli("compare", path, "--metric", "channels", "--raw-angles", *flags))
+    with pytest.raises(gwo_keys.BadInput):
+        gwo_keys.extract(path, paper=True, metric="positions")

@@ -128,6 +128,16 @@ def load(
     return _native.load(source, format, skeleton=skeleton, fps=fps, animation=animation, units=units)
 
 
+def _paper_form(paper: bool, metric: Optional[str], raw_angles: bool) -> "tuple[Optional[str], bool]":
+    """``paper=True`` as the command's ``--paper``: the channel metric on the
+    Euler angles as written; it refuses a metric or raw_angles beside it."""
+    if not paper:
+        return metric, raw_angles
+    if metric is not None or raw_angles:
+        raise BadInput("paper=True is metric='channels' with raw_angles=True; give it alone")
+    return "channels", True
+
+
 def extract(
     clip: Union[Clip, str, "os.PathLike[str]"],
     *,
@@ -144,14 +154,17 @@ def extract(
     keep_tpose: bool = False,
     raw_angles: bool = False,
     units: Optional[str] = None,
+    paper: bool = False,
 ) -> Report:
     """Extracts keys as ``gwo-keys extract --stable`` does, with its defaults:
     the joint-position metric, straight lines between keys, continuous angles,
     a T-pose lead-in left out, GWO with seed 0. ``count``, ``ratio`` and
     ``tolerance`` (a length such as ``"1cm"`` or ``"0.5%"``, or a number in file
-    units) are the command's ``--count``, ``--ratio`` and ``--tolerance``."""
+    units) are the command's ``--count``, ``--ratio`` and ``--tolerance``;
+    ``paper=True`` is ``--paper`` (the channel metric on the angles as written)."""
     if isinstance(clip, os.PathLike):
         clip = os.fspath(clip)
+    metric, raw_angles = _paper_form(paper, metric, raw_angles)
     text, keys, errors = _native.extract(
         clip,
         method=method,
@@ -297,6 +310,10 @@ def extract_many(
     each clip finishes; ``kwargs`` are ``extract``'s keywords. Reports carry
     ``frame_error_cm`` only with ``frame_errors=True`` (it costs a tenth of
     the run). Ctrl-C stops the run."""
+    if kwargs.pop("paper", False):
+        kwargs["metric"], kwargs["raw_angles"] = _paper_form(
+            True, kwargs.get("metric"), kwargs.get("raw_angles", False)
+        )
     results = _native.extract_many(
         [os.fspath(p) for p in paths], jobs=jobs, progress=progress, frame_errors=frame_errors, **kwargs
     )
@@ -360,9 +377,12 @@ def compare(
     keep_tpose: bool = False,
     raw_angles: bool = False,
     units: Optional[str] = None,
+    paper: bool = False,
 ) -> Comparison:
     """Runs every method (or ``methods``) on the clips, as ``gwo-keys compare
-    --stable`` does with the same defaults (the channel metric, 3 seeds)."""
+    --stable`` does with the same defaults as ``extract`` (the joint-position
+    metric, continuous angles; 3 seeds); ``paper=True`` is ``--paper``."""
+    metric, raw_angles = _paper_form(paper, metric, raw_angles)
     items = [os.fspath(c) if isinstance(c, os.PathLike) else c for c in clips]
     text, csv_text, markdown = _native.compare(
         items,

@@ -65,6 +65,7 @@ def extract(
     keep_tpose: bool = False,
     raw_angles: bool = False,
     units: Optional[str] = None,
+    paper: bool = False,
 ) -> Report: ...
 def extract_positions(
     positions: npt.ArrayLike,
@@ -136,4 +137,5 @@ def compare(
     keep_tpose: bool = False,
     raw_angles: bool = False,
     units: Optional[str] = None,
+    paper: bool = False,
 ) -> Comparison: ...

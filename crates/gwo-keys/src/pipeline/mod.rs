@@ -6,6 +6,7 @@
 //! [`levels`]; [`measure`] measures them into the typed
 //! [`measure::Extraction`], which [`crate::report`] writes down.
 
+pub mod advice;
 pub mod config;
 pub mod finish;
 pub mod levels;

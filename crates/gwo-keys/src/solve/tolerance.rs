@@ -97,3 +97,51 @@ pub fn fewest_keys_within(objective: &Objective, tolerance: f64) -> Vec<usize> {
 fn lexically_below(a: (usize, f64), b: (usize, f64)) -> bool {
     a.0 < b.0 || (a.0 == b.0 && a.1 < b.1)
 }
+
+/// Keys within `tolerance` chosen greedily, as a quick upper bound on the
+/// count [`fewest_keys_within`] finds: from each key the next is the
+/// farthest frame found by doubling the step while the segment stays
+/// within, then bisecting between the last step within and the first
+/// beyond. Each key costs a logarithmic number of segment checks, so the
+/// whole is O(N log N) checks of at most the segment's length, where the
+/// exact answer considers every start of every frame.
+pub fn greedy_keys_within(objective: &Objective, tolerance: f64) -> Vec<usize> {
+    let costs = objective.costs();
+    let n = costs.frames();
+    if n <= 2 {
+        return (0..n).collect();
+    }
+    let tolerance = tolerance + costs.noise_floor();
+    let mut work = costs.scratch();
+    let mut within = |i: usize, j: usize| costs.cost_within(i, j, tolerance, &mut work).is_some();
+    let mut keys = vec![0];
+    let mut at = 0;
+    while at < n - 1 {
+        // A segment of one step has no interior frame: always within.
+        let (mut good, mut step) = (at + 1, 1);
+        let mut bad = None;
+        while good < n - 1 {
+            let probe = (at + 2 * step).min(n - 1);
+            if within(at, probe) {
+                good = probe;
+                step *= 2;
+            } else {
+                bad = Some(probe);
+                break;
+            }
+        }
+        if let Some(mut bad) = bad {
+            while bad - good > 1 {
+                let mid = good + (bad - good) / 2;
+                if within(at, mid) {
+                    good = mid;
+                } else {
+                    bad = mid;
+                }
+            }
+        }
+        keys.push(good);
+        at = good;
+    }
+    keys
+}

@@ -54,7 +54,7 @@ impl CompareConfig {
             seeds: 3,
             weight: 0.3,
             settings: MethodSettings::default(),
-            metric: Metric::Channels,
+            metric: Metric::Positions,
             interp: Interpolation::Linear,
             prepare: Preparation::default(),
             units: UnitChoice::Auto,
