@@ -418,3 +418,32 @@ fn positions_table() {
     );
     assert!(gaps[gaps.len() / 2] < 0.02 && gaps[gaps.len() - 1] < 0.05);
 }
+
+/// docs/paper.md's Table 1, exact column, with the one flag `--paper`: the
+/// exact optimum of the paper's fitness on its four clips has 17, 14, 17
+/// and 33 keys, over 343, 439, 802 and 1199 frames (the T-pose left out).
+#[test]
+fn paper_flag_reproduces_the_exact_column_of_table_1() {
+    let Some(mocap) = shared_mocap("paper_flag_reproduces_the_exact_column_of_table_1") else {
+        return;
+    };
+    let paper = mocap.join("../paper");
+    for (clip, frames, keys) in [
+        (mocap.join("cmu_02_01_walk.bvh"), 343, 17),
+        (paper.join("cmu_13_13_forward_jump.bvh"), 439, 14),
+        (mocap.join("cmu_10_01_kick_ball_daz.bvh"), 802, 17),
+        (paper.join("cmu_05_04_dance_arabesque.bvh"), 1199, 33),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_gwo-keys"))
+            .arg("extract")
+            .arg(&clip)
+            .args(["--paper", "--method", "optimal", "--stable"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(report["range_frames"], frames, "{}", clip.display());
+        assert_eq!(report["count"], keys, "{}", clip.display());
+        assert_eq!(report["metric"], "channels");
+    }
+}

@@ -140,9 +140,17 @@ pub fn markdown_with(c: &Comparison, timings: bool) -> String {
         .filter(|m| *m != "optimal")
         .cloned()
         .collect();
+    let unit = if c.metric == "channels" {
+        "E is eq. 12's mean over frames of the squared channel error summed over channels\n\
+         (degrees squared for rotations, the file's unit squared for positions)."
+    } else {
+        "E is the mean over frames of the squared joint displacement summed over joints and\n\
+         End Sites, in the file's unit squared (Table 3 names the unit)."
+    };
     let _ = writeln!(
         out,
         "\n## Table 2: reconstruction error E at GWO's key count\n\n\
+         {unit}\n\
          Count-driven methods run with K keys; the optimizers choose their own count\n\
          (Table 2b gives it when it is not K). Stochastic methods: mean over {} seeds.\n",
         c.seeds
@@ -224,7 +232,8 @@ pub fn markdown_with(c: &Comparison, timings: bool) -> String {
     let _ = writeln!(
         out,
         "\n## Fitness of the optimizers (eq. 9, lower is better)\n\n\
-         Each optimizer's cell: the gap of its fitness to the exact minimum fitness.\n"
+         f has no unit (E over Emax, keys over frames). Each optimizer's cell: the gap of\n\
+         its fitness to the exact minimum fitness, in percent.\n"
     );
     let gaps: Vec<String> = optimizers.iter().map(|m| format!("{m} gap")).collect();
     header(&mut out, &["file", "exact min f"], &gaps);
