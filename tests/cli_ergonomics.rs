@@ -364,27 +364,58 @@ fn paper_is_the_channel_metric_on_raw_angles_for_extract_and_compare() {
     let p = p.to_str().unwrap();
     let out = |args: &[&str]| {
         let o = gwo_keys().args(args).output().unwrap();
-        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         o.stdout
     };
     let paper = out(&["extract", p, "--paper", "--stable"]);
     assert_eq!(
         paper,
-        out(&["extract", p, "--metric", "channels", "--raw-angles", "--stable"])
+        out(&[
+            "extract",
+            p,
+            "--metric",
+            "channels",
+            "--raw-angles",
+            "--stable"
+        ])
     );
     let v: serde_json::Value = serde_json::from_slice(&paper).unwrap();
-    assert_eq!((v["metric"].as_str(), v["angles"].as_str()), (Some("channels"), Some("raw")));
+    assert_eq!(
+        (v["metric"].as_str(), v["angles"].as_str()),
+        (Some("channels"), Some("raw"))
+    );
     // The default differs: joint positions on continuous angles.
-    let default: serde_json::Value = serde_json::from_slice(&out(&["extract", p, "--stable"])).unwrap();
+    let default: serde_json::Value =
+        serde_json::from_slice(&out(&["extract", p, "--stable"])).unwrap();
     assert_eq!(default["metric"], "positions");
     assert_ne!(default["keyframes"], v["keyframes"]);
     // compare: the same defaults as extract, and --paper the same flag.
-    let methods = ["--methods", "gwo,optimal", "--seeds", "1", "--stable", "--format", "json"];
+    let methods = [
+        "--methods",
+        "gwo,optimal",
+        "--seeds",
+        "1",
+        "--stable",
+        "--format",
+        "json",
+    ];
     let compared = |extra: &[&str]| -> serde_json::Value {
-        let args: Vec<&str> = ["compare", p].iter().chain(extra).chain(&methods).copied().collect();
+        let args: Vec<&str> = ["compare", p]
+            .iter()
+            .chain(extra)
+            .chain(&methods)
+            .copied()
+            .collect();
         serde_json::from_slice(&out(&args)).unwrap()
     };
-    assert_eq!(compared(&["--paper"]), compared(&["--metric", "channels", "--raw-angles"]));
+    assert_eq!(
+        compared(&["--paper"]),
+        compared(&["--metric", "channels", "--raw-angles"])
+    );
     let plain = compared(&[]);
     assert_eq!(plain["metric"], "positions");
     // GWO's count in compare is extract's, by default and with --paper.

@@ -440,7 +440,11 @@ fn paper_flag_reproduces_the_exact_column_of_table_1() {
             .args(["--paper", "--method", "optimal", "--stable"])
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(report["range_frames"], frames, "{}", clip.display());
         assert_eq!(report["count"], keys, "{}", clip.display());

@@ -275,22 +275,21 @@ impl Choice for Crossover {
 
 /// Knobs of the optimizers (GWO, and PSO/GA where they apply).
 #[derive(Debug, Args)]
-#[command(next_help_heading = heading::KNOBS)]
 pub(crate) struct SearchArgs {
     /// GWO/PSO/GA: pack, swarm or population size.
-    #[arg(long, default_value_t = 30, value_name = "K")]
+    #[arg(long, default_value_t = 30, value_name = "K", help_heading = heading::KNOBS)]
     wolves: usize,
 
     /// GWO/PSO/GA: iterations or generations M (GWO: a falls linearly from 2 to 0 over them).
-    #[arg(long, default_value_t = 100, value_name = "M")]
+    #[arg(long, default_value_t = 100, value_name = "M", help_heading = heading::KNOBS)]
     iterations: usize,
 
     /// GWO/PSO/GA: seed of the ChaCha8 random generator.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, help_heading = heading::KNOBS)]
     seed: u64,
 
     /// GWO: binary form of the position update.
-    #[arg(long, value_parser = choice::<Variant>(), default_value = "bgwo2")]
+    #[arg(long, value_parser = choice::<Variant>(), default_value = "bgwo2", help_heading = heading::KNOBS)]
     variant: Variant,
 
     /// GWO/PSO/GA: key density of the initial population, in (0, 1], or 'auto' (wolves spread from 1/2 to 1/64).
@@ -299,51 +298,51 @@ pub(crate) struct SearchArgs {
         default_value = "auto",
         value_name = "D|auto",
         allow_negative_numbers = true
-    )]
+    , help_heading = heading::KNOBS)]
     init_density: String,
 
     /// GWO/PSO/GA: local refinement of the best key set.
-    #[arg(long, value_parser = choice::<Refine>(), default_value = "alpha")]
+    #[arg(long, value_parser = choice::<Refine>(), default_value = "alpha", help_heading = heading::KNOBS)]
     refine: Refine,
 
     /// GWO/PSO/GA: segments per window of the final exact re-solve of the best (0 or 1: single-key moves only).
-    #[arg(long, default_value_t = 4, value_name = "W")]
+    #[arg(long, default_value_t = 4, value_name = "W", help_heading = heading::KNOBS)]
     refine_window: usize,
 
     /// PSO: inertia w.
-    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true, help_heading = heading::KNOBS)]
     inertia: f64,
 
     /// PSO: cognitive coefficient c1.
-    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true, help_heading = heading::KNOBS)]
     c1: f64,
 
     /// PSO: social coefficient c2.
-    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true, help_heading = heading::KNOBS)]
     c2: f64,
 
     /// PSO: velocity clamp vmax.
-    #[arg(long, default_value_t = 6.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 6.0, allow_negative_numbers = true, help_heading = heading::KNOBS)]
     vmax: f64,
 
     /// GA: crossover operator.
-    #[arg(long, value_parser = choice::<Crossover>(), default_value = "uniform")]
+    #[arg(long, value_parser = choice::<Crossover>(), default_value = "uniform", help_heading = heading::KNOBS)]
     crossover: Crossover,
 
     /// GA: probability that a child is a crossover rather than a copy.
-    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true, help_heading = heading::KNOBS)]
     crossover_rate: f64,
 
     /// GA: per-frame bit-flip probability [default: 1/N].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, help_heading = heading::KNOBS)]
     mutation_rate: Option<f64>,
 
     /// GA: tournament size.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, help_heading = heading::KNOBS)]
     tournament: usize,
 
     /// GA: individuals copied unchanged into the next generation.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, help_heading = heading::KNOBS)]
     elitism: usize,
 }
 
@@ -391,11 +390,10 @@ impl SearchArgs {
 
 /// How the input clip is read: the flags every command that takes a clip shares.
 #[derive(Debug, Args, Default)]
-#[command(next_help_heading = heading::CLIP)]
 pub(crate) struct ReadArgs {
     /// The input's format, where its bytes and name do not tell (standard input, `-`):
     /// bvh, amc, glb or gltf. Files are recognised by their content.
-    #[arg(long, value_name = "FORMAT", value_parser = gwo_keys::io::format::Format::NAMES)]
+    #[arg(long, value_name = "FORMAT", value_parser = gwo_keys::io::format::Format::NAMES, help_heading = heading::CLIP)]
     format: Option<String>,
 
     #[command(flatten)]
@@ -405,21 +403,20 @@ pub(crate) struct ReadArgs {
 /// How clip files are read (`compare`, whose `--format` is its output's,
 /// takes these alone: it reads named files, whose bytes tell their format).
 #[derive(Debug, Args, Default)]
-#[command(next_help_heading = heading::CLIP)]
 pub(crate) struct FileReadArgs {
     /// The ASF skeleton of an AMC motion, when it is not the AMC's namesake or its subject's
     /// NN.asf beside it.
-    #[arg(long, value_name = "ASF")]
+    #[arg(long, value_name = "ASF", help_heading = heading::CLIP)]
     skeleton: Option<PathBuf>,
 
     /// Frames per second: of a motion that does not store its rate (AMC) [default: 120, the
     /// CMU rate], or to sample a glTF animation at [default: its own key spacing when even,
     /// else 30].
-    #[arg(long, value_name = "FPS")]
+    #[arg(long, value_name = "FPS", help_heading = heading::CLIP)]
     fps: Option<f64>,
 
     /// The glTF animation to read, by name or index [default: the first; `info` lists them].
-    #[arg(long, value_name = "NAME|INDEX")]
+    #[arg(long, value_name = "NAME|INDEX", help_heading = heading::CLIP)]
     animation: Option<String>,
 }
 

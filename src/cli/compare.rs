@@ -40,7 +40,7 @@ pub(crate) struct CompareArgs {
     #[arg(long, value_enum, default_value_t = Format::Markdown)]
     format: Format,
 
-    /// Methods to run, comma-separated, in column order (default: all).
+    /// Methods to run, comma-separated, in column order [default: all].
     #[arg(long, value_delimiter = ',', value_name = "M,M,...")]
     methods: Vec<String>,
 

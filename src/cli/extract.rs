@@ -193,7 +193,7 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     staged.commit()?;
     if !args.quiet && std::io::stderr().is_terminal() {
         super::say(&format!("gwo-keys: {}", super::summary::keys_line(&report)));
-        if let Some(advice) = gwo_keys::pipeline::advice::advise(&clip, &config, &report)? {
+        if let Some(advice) = gwo_keys::report::advice::advise(&clip, &config, &report)? {
             super::say(&format!(
                 "gwo-keys: {}",
                 super::summary::advice_line(&advice)

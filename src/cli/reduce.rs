@@ -51,8 +51,8 @@ pub(crate) struct ReduceArgs {
     #[arg(long, value_name = "NAME|INDEX")]
     animation: Option<String>,
 
-    /// Sample and key each animation at this frame rate (default: its own key spacing when
-    /// uniform, else 30).
+    /// Sample and key each animation at this frame rate [default: its own key spacing when
+    /// uniform, else its finest key spacing].
     #[arg(long, value_name = "FPS", allow_negative_numbers = true)]
     fps: Option<f64>,
 

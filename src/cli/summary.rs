@@ -4,8 +4,8 @@
 //! that would bound it. Only on a terminal, never with `--quiet`; stdout
 //! keeps the JSON.
 
-use gwo_keys::pipeline::advice::{Advice, LOOSE_SHARE, SUGGESTED_SHARE};
 use gwo_keys::report::Report;
+use gwo_keys::report::advice::{Advice, LOOSE_SHARE, SUGGESTED_SHARE};
 
 /// One line: the keys and how well they hold, with the scale stated.
 pub(crate) fn keys_line(report: &Report) -> String {

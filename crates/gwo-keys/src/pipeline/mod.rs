@@ -6,7 +6,6 @@
 //! [`levels`]; [`measure`] measures them into the typed
 //! [`measure::Extraction`], which [`crate::report`] writes down.
 
-pub mod advice;
 pub mod config;
 pub mod finish;
 pub mod levels;

@@ -8,6 +8,7 @@
 //! Every name and unit a person reads is spelled here: the pipeline's
 //! result is typed.
 
+pub mod advice;
 pub mod score;
 pub mod stored;
 
