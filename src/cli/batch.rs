@@ -15,10 +15,12 @@ use gwo_keys::io::output::{Target, check_distinct};
 /// Failed clips named in the summary; the rest are counted.
 const NAMED_FAILURES: usize = 10;
 
-/// Shows a progress bar on a terminal.
+/// Shows a progress bar on a terminal: `0/31 clips` until a clip is done,
+/// then `3/31 clips, 1905 frames/s, 0 failed, ETA 9s`.
 pub(super) struct Bar {
     bar: indicatif::ProgressBar,
     frames: AtomicUsize,
+    done: AtomicUsize,
     start: Instant,
 }
 
@@ -28,17 +30,19 @@ impl Bar {
         Bar {
             bar: if terminal {
                 let b = indicatif::ProgressBar::new(clips as u64);
+                // The text is all in the message, so that one draw changes
+                // all of it: the count, then the rate and ETA once known.
                 b.set_style(
-                    indicatif::ProgressStyle::with_template(
-                        "{bar:30} {pos}/{len} clips, {msg}, ETA {eta}",
-                    )
-                    .expect("valid template"),
+                    indicatif::ProgressStyle::with_template("{bar:30} {msg}")
+                        .expect("valid template"),
                 );
+                b.set_message(format!("0/{clips} clips"));
                 b
             } else {
                 indicatif::ProgressBar::hidden()
             },
             frames: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
             start: Instant::now(),
         }
     }
@@ -52,14 +56,37 @@ impl Bar {
 impl batch::Progress for Bar {
     fn start(&self, clips: usize) {
         self.bar.set_length(clips as u64);
+        self.bar.set_message(format!("0/{clips} clips"));
     }
 
     fn clip_done(&self, frames: usize, failed: usize) {
         let total = self.frames.fetch_add(frames, Ordering::SeqCst) + frames;
-        let rate = total as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
-        self.bar
-            .set_message(format!("{rate:.0} frames/s, {failed} failed"));
+        let done = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+        let elapsed = self.start.elapsed().as_secs_f64().max(1e-9);
+        let rate = total as f64 / elapsed;
+        let clips = self.bar.length().unwrap_or(0);
+        let left = clips.saturating_sub(done as u64);
+        let eta = elapsed / done as f64 * left as f64;
+        self.bar.set_message(format!(
+            "{done}/{clips} clips, {rate:.0} frames/s, {failed} failed, ETA {}",
+            duration_text(eta, left > 0)
+        ));
         self.bar.inc(1);
+    }
+}
+
+/// `seconds` as `9s`, `4m 05s` or `2h 03m`; rounded up when `more` clips are
+/// left, so that an ETA never reads 0s before the end.
+fn duration_text(seconds: f64, more: bool) -> String {
+    let s = if more {
+        seconds.ceil().max(1.0)
+    } else {
+        seconds.round()
+    } as u64;
+    match s {
+        0..60 => format!("{s}s"),
+        60..3600 => format!("{}m {:02}s", s / 60, s % 60),
+        _ => format!("{}h {:02}m", s / 3600, s % 3600 / 60),
     }
 }
 

@@ -1,12 +1,14 @@
 //! Extracting keys from many clips: input discovery, shards, parallel runs
 //! with output in input order, failure records, resumable JSON Lines.
 //!
-//! Clips run in parallel; a writer puts their records out in the sorted input
-//! order, one flushed line at a time, into `<output>.partial`, which is
-//! renamed to `<output>` when the batch completes. An interrupted run thus
-//! keeps every finished record and never half a line, and `--resume` carries
-//! on from the partial (or finished) file, skipping the clips it records
-//! as done and retrying the ones it records as failed.
+//! Clips run in parallel; one writer puts each record out as its clip
+//! finishes, a whole line in one write, into `<output>.partial`, which is put
+//! in the sorted input order and renamed to `<output>` when the batch
+//! completes. A killed run thus keeps every finished record and never half a
+//! line, and `--resume` carries on from the partial (or finished) file,
+//! whatever its order, skipping the clips it records as done and retrying
+//! the ones it records as failed. Standard output and streams, which cannot
+//! be reordered afterwards, get the records in input order as they go.
 //! A clip that fails becomes `{"file": ..., "failure": ...}` (a record no
 //! report has a `failure` field in) and the batch goes on; with `--out-dir`
 //! its record is `<name>.failed.json`, never a `.keys.json`.
@@ -21,7 +23,7 @@ mod records;
 use std::collections::{BTreeMap, HashSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::Instant;
 
@@ -80,7 +82,8 @@ pub struct Summary {
 pub trait Progress: Sync {
     /// The batch is about to run `clips` clips.
     fn start(&self, clips: usize);
-    /// One clip finished; `failed` counts failures so far.
+    /// One clip finished (with a file output, its record is written);
+    /// `failed` counts failures so far.
     fn clip_done(&self, frames: usize, failed: usize);
 }
 
@@ -120,7 +123,8 @@ impl Sink {
     }
 }
 
-/// Runs `inputs`, writing records to `destination` in input order, until done or `stop` is set.
+/// Runs `inputs`, writing records to `destination` (in input order once
+/// done), until done or `stop` is set.
 pub fn run(
     inputs: &[Input],
     config: &ExtractConfig,
@@ -169,6 +173,8 @@ fn run_locked(
     };
     let mut done: HashSet<PathBuf> = HashSet::new();
     let mut finish: Option<(PathBuf, PathBuf)> = None;
+    // Lines an earlier run left in the `.partial` file, kept ahead of the new ones.
+    let mut earlier_lines = 0;
     let mut sink = match destination {
         Destination::Stdout => {
             if resume {
@@ -225,6 +231,7 @@ fn run_locked(
                 }
                 None => Vec::new(),
             };
+            earlier_lines = kept.iter().filter(|&&b| b == b'\n').count();
             write_atomic(&partial, &kept)?;
             let file = {
                 use std::os::unix::fs::OpenOptionsExt;
@@ -238,58 +245,74 @@ fn run_locked(
             Sink::File(file, partial)
         }
     };
-    let todo: Vec<&Input> = inputs
+    // Each clip to run, with its place in `inputs`.
+    let todo: Vec<(usize, &Input)> = inputs
         .iter()
-        .filter(|i| !done.contains(&identity(&i.path)))
+        .enumerate()
+        .filter(|(_, i)| !done.contains(&identity(&i.path)))
         .collect();
     let skipped = inputs.len() - todo.len();
     progress.start(todo.len());
-    let failed = AtomicUsize::new(0);
+    // A file is put in input order when the batch completes, so its records
+    // go out as their clips finish and a kill loses only the clips in
+    // flight; standard output and streams cannot be reordered afterwards.
+    let in_order = matches!(sink, Sink::Stdout(_) | Sink::Stream(..));
     let abort = AtomicBool::new(false);
     let write_errors = std::sync::Mutex::new(Vec::<String>::new());
     let fatal = std::sync::Mutex::new(None::<Error>);
-    let (send, receive) = mpsc::channel::<(usize, Option<(Record, &Input)>)>();
-    let outcome: Result<Summary> = std::thread::scope(|scope| {
+    let (send, receive) = mpsc::channel::<(usize, Option<Record>)>();
+    let outcome: Result<Written> = std::thread::scope(|scope| {
         let sink = &mut sink;
         let abort = &abort;
-        let writer = scope.spawn(move || -> Result<Summary> {
+        let todo = &todo;
+        let writer = scope.spawn(move || -> Result<Written> {
+            let mut w = Written::default();
+            let mut put = |w: &mut Written, k: usize, rec: Record| {
+                sink.put(&rec.line)
+                    .inspect_err(|_| abort.store(true, Ordering::SeqCst))?;
+                w.note(k, todo[k].1, rec);
+                Ok::<(), Error>(())
+            };
+            if !in_order {
+                for (k, item) in receive {
+                    match item {
+                        Some(rec) => {
+                            let frames = rec.frames;
+                            put(&mut w, k, rec)?;
+                            // Told once the record is out: a clip shown done is on disk.
+                            progress.clip_done(frames.unwrap_or(0), w.summary.failed);
+                        }
+                        None => w.summary.interrupted = true,
+                    }
+                }
+                return Ok(w);
+            }
             let mut pending = BTreeMap::new();
             let mut next = 0;
-            let mut s = Summary::default();
+            let mut failed = 0;
             for (k, item) in receive {
+                if let Some(rec) = &item {
+                    failed += usize::from(rec.frames.is_none());
+                    progress.clip_done(rec.frames.unwrap_or(0), failed);
+                }
                 pending.insert(k, item);
                 while let Some(item) = pending.remove(&next) {
-                    let Some((rec, input)) = item else {
-                        s.interrupted = true;
-                        return Ok(s);
+                    let Some(rec) = item else {
+                        w.summary.interrupted = true;
+                        return Ok(w);
                     };
-                    if let Err(e) = sink.put(&rec.line) {
-                        abort.store(true, Ordering::SeqCst);
-                        return Err(e);
-                    }
-                    match (rec.frames, rec.failure) {
-                        (Some(f), _) => {
-                            s.ok += 1;
-                            s.frames += f;
-                        }
-                        (None, failure) => {
-                            s.failed += 1;
-                            s.failures.push((
-                                crate::io::escape::path_text(input.path.as_os_str())
-                                    .0
-                                    .into_owned(),
-                                failure.unwrap_or_default(),
-                            ));
-                        }
-                    }
+                    put(&mut w, next, rec)?;
                     next += 1;
                 }
             }
-            Ok(s)
+            Ok(w)
         });
+        // One clip per task, so that no clip waits behind a slow one in a
+        // worker's share while another worker is idle.
         todo.par_iter()
+            .with_max_len(1)
             .enumerate()
-            .for_each_with(send, |send, (k, input)| {
+            .for_each_with(send, |send, (k, (_, input))| {
                 if stop.load(Ordering::SeqCst) || abort.load(Ordering::SeqCst) {
                     let _ = send.send((k, None));
                     return;
@@ -313,18 +336,21 @@ fn run_locked(
                         .push(e.to_string());
                     rec = Record::failed(&input.path, e.to_string());
                 }
-                if rec.frames.is_none() {
-                    failed.fetch_add(1, Ordering::SeqCst);
-                }
-                progress.clip_done(rec.frames.unwrap_or(0), failed.load(Ordering::SeqCst));
-                let _ = send.send((k, Some((rec, *input))));
+                let _ = send.send((k, Some(rec)));
             });
         writer.join().expect("the writer thread does not panic")
     });
     if let Some(e) = fatal.into_inner().expect("no panics while locked") {
         return Err(e);
     }
-    let mut summary = outcome?;
+    let mut written = outcome?;
+    written.failures.sort_by_key(|f| f.0);
+    let mut summary = written.summary;
+    summary.failures = written
+        .failures
+        .into_iter()
+        .map(|(_, file, why)| (file, why))
+        .collect();
     let complete = summary.ok + summary.failed == todo.len();
     if let Sink::File(file, partial) = &sink {
         file.sync_all().map_err(|e| Error::write(partial, &e))?;
@@ -333,15 +359,50 @@ fn run_locked(
         && complete
         && !summary.interrupted
     {
-        if skipped > 0 {
-            // Resumed: earlier records came first; put all in input order.
-            records::reorder(&partial, inputs)?;
+        // Earlier records (resumed) came first and the new ones as they
+        // finished: put all in input order, as one uninterrupted run writes.
+        let placed: Vec<usize> = written.order.iter().map(|&k| todo[k].0).collect();
+        if earlier_lines > 0 || !placed.is_sorted() {
+            records::reorder(&partial, inputs, earlier_lines, &placed)?;
         }
         std::fs::rename(&partial, &out).map_err(|e| Error::write(&out, &e))?;
     }
     summary.skipped = skipped;
     summary.write_errors = write_errors.into_inner().expect("no panics while locked");
     Ok(summary)
+}
+
+/// What the writer put out: the summary so far, and the clips (by place
+/// in the list run) in the order their records were written.
+#[derive(Debug, Default)]
+struct Written {
+    summary: Summary,
+    order: Vec<usize>,
+    /// The failures with their place in the list run, to be put in order.
+    failures: Vec<(usize, String, String)>,
+}
+
+impl Written {
+    /// Counts the record of clip `k` (`input`) as written.
+    fn note(&mut self, k: usize, input: &Input, rec: Record) {
+        self.order.push(k);
+        match (rec.frames, rec.failure) {
+            (Some(f), _) => {
+                self.summary.ok += 1;
+                self.summary.frames += f;
+            }
+            (None, failure) => {
+                self.summary.failed += 1;
+                self.failures.push((
+                    k,
+                    crate::io::escape::path_text(input.path.as_os_str())
+                        .0
+                        .into_owned(),
+                    failure.unwrap_or_default(),
+                ));
+            }
+        }
+    }
 }
 
 /// The folders a run created, so a failed run can take away those it left empty.

@@ -171,30 +171,61 @@ pub fn parse_recorded(bytes: &[u8], path: &Path) -> Result<Recorded> {
 }
 
 /// Rewrites the JSON Lines file at `path` with its records in the order of
-/// `inputs` (records of other files keep their order, after them).
-pub(super) fn reorder(path: &Path, inputs: &[Input]) -> Result<()> {
+/// `inputs`. Its first `earlier` lines (an earlier run's, for `--resume`)
+/// are placed by the file they name, those of other files keep their order
+/// after all others; each line after them is the record of the input at
+/// `placed[k]`, as the batch wrote it.
+pub(super) fn reorder(
+    path: &Path,
+    inputs: &[Input],
+    earlier: usize,
+    placed: &[usize],
+) -> Result<()> {
     let text = crate::io::input::read(path, crate::io::input::Kind::Records, None)?;
-    let rank: std::collections::HashMap<PathBuf, usize> = inputs
-        .iter()
-        .enumerate()
-        .map(|(k, i)| (identity(&i.path), k))
-        .collect();
-    let mut lines: Vec<(usize, &[u8])> = text
+    let lines: Vec<&[u8]> = text
         .split(|&b| b == b'\n')
         .filter(|l| !l.is_empty())
-        .map(|line| {
-            let file = serde_json::from_slice::<serde_json::Value>(line)
-                .ok()
-                .and_then(|v| recorded_file(&v));
-            let at = file
-                .and_then(|f| rank.get(&identity(&f)).copied())
-                .unwrap_or(usize::MAX);
+        .collect();
+    if lines.len() != earlier + placed.len() {
+        return Err(Error::Write {
+            path: path.to_path_buf(),
+            message: format!(
+                "holds {} records where this run wrote {}: changed by something else while \
+                 the batch ran; rerun with --resume",
+                lines.len(),
+                earlier + placed.len()
+            ),
+            closed: false,
+        });
+    }
+    let rank: std::collections::HashMap<PathBuf, usize> = if earlier > 0 {
+        inputs
+            .iter()
+            .enumerate()
+            .map(|(k, i)| (identity(&i.path), k))
+            .collect()
+    } else {
+        std::collections::HashMap::new()
+    };
+    let mut ranked: Vec<(usize, &[u8])> = lines
+        .iter()
+        .enumerate()
+        .map(|(n, &line)| {
+            let at = match n.checked_sub(earlier) {
+                Some(k) => placed[k],
+                None => serde_json::from_slice::<serde_json::Value>(line)
+                    .ok()
+                    .and_then(|v| recorded_file(&v))
+                    .and_then(|f| rank.get(&identity(&f)).copied())
+                    .unwrap_or(usize::MAX),
+            };
             (at, line)
         })
         .collect();
-    lines.sort_by_key(|(at, _)| *at);
+    // Stable: lines of one rank (other files') keep their order.
+    ranked.sort_by_key(|(at, _)| *at);
     let mut out = Vec::with_capacity(text.len());
-    for (_, line) in lines {
+    for (_, line) in ranked {
         out.extend_from_slice(line);
         out.push(b'\n');
     }
