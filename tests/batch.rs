@@ -424,3 +424,95 @@ fn sigterm_stops_cleanly_keeping_whole_records() {
     assert!(text.ends_with('\n'));
     assert!(common::records(&text).len() < 40);
 }
+
+#[test]
+fn folders_without_clips_say_so_exit_5_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty");
+    std::fs::create_dir_all(empty.join("sub")).unwrap();
+    std::fs::write(empty.join("sub/readme.txt"), "not a clip").unwrap();
+    let other = dir.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    let out = dir.path().join("keys.jsonl");
+    let keys = dir.path().join("keys");
+    let (o, k) = (out.to_str().unwrap(), keys.to_str().unwrap());
+    let warning = |folders: &str| {
+        format!(
+            "warning: {folders}: no clips (.bvh, .amc, .glb, .gltf) found; nothing was written\n"
+        )
+    };
+    let one = warning(&empty.display().to_string());
+    for extra in [
+        vec!["-o", o],
+        vec!["--out-dir", k],
+        vec![],
+        vec!["-o", "-"],
+        // Said even with --quiet: it is why the run exits 5.
+        vec!["--quiet", "-o", o],
+        vec!["--resume", "-o", o],
+    ] {
+        gwo_keys()
+            .args(["extract", "-r", empty.to_str().unwrap()])
+            .args(&extra)
+            .assert()
+            .code(5)
+            .stdout("")
+            .stderr(one.clone());
+    }
+    let mut left: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        ["empty", "other"],
+        "no output, .partial, lock or folder"
+    );
+    // An earlier output is left as it was.
+    std::fs::write(&out, "{\"file\":\"earlier.bvh\",\"keyframes\":[0]}\n").unwrap();
+    gwo_keys()
+        .args(["extract", "-r", empty.to_str().unwrap(), "-o", o])
+        .assert()
+        .code(5);
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        "{\"file\":\"earlier.bvh\",\"keyframes\":[0]}\n"
+    );
+    // Every folder named is named in the one line.
+    gwo_keys()
+        .args([
+            "extract",
+            "-r",
+            empty.to_str().unwrap(),
+            other.to_str().unwrap(),
+        ])
+        .assert()
+        .code(5)
+        .stdout("")
+        .stderr(warning(&format!(
+            "{}, {}",
+            empty.display(),
+            other.display()
+        )));
+}
+
+#[test]
+fn an_empty_shard_of_a_folder_with_clips_is_an_empty_part() {
+    let dir = mixed_folder();
+    let out = dir.path().join("part6.jsonl");
+    // Five clips in six shards: the sixth has none, and is complete.
+    gwo_keys()
+        .args([
+            "extract",
+            "-r",
+            dir.path().to_str().unwrap(),
+            "--shard",
+            "6/6",
+        ])
+        .args(["-o", out.to_str().unwrap()])
+        .assert()
+        .code(0)
+        .stderr("");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "");
+}

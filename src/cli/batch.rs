@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use super::extract::ExtractArgs;
-use super::{EXIT_INTERRUPTED, EXIT_SOME_FAILED};
+use super::{EXIT_INTERRUPTED, EXIT_NO_CLIPS, EXIT_SOME_FAILED};
 use gwo_keys::Result;
 use gwo_keys::batch::{self, Destination};
 use gwo_keys::io::output::{Target, check_distinct};
@@ -110,6 +110,25 @@ pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
     args.refuse_single_clip_outputs()?;
     let config = args.config()?;
     let mut inputs = batch::discover(&args.inputs, args.recursive)?;
+    if inputs.is_empty() {
+        // Only folders can hold no clip (a named file is an input); said
+        // even with --quiet, as it is why the run exits non-zero.
+        let folders: Vec<String> = args
+            .inputs
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        let kinds: Vec<String> = batch::CLIP_EXTENSIONS
+            .iter()
+            .map(|e| format!(".{e}"))
+            .collect();
+        super::say(&format!(
+            "warning: {}: no clips ({}) found; nothing was written",
+            folders.join(", "),
+            kinds.join(", ")
+        ));
+        return Ok(EXIT_NO_CLIPS);
+    }
     if let Some(text) = &args.shard {
         let (i, n) = batch::parse_shard(text)?;
         inputs = batch::shard(inputs, i, n);

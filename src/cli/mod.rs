@@ -37,6 +37,8 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 pub const EXIT_SOME_FAILED: u8 = 3;
 /// Exit status when `score` finds keys over a threshold.
 pub const EXIT_OVER_THRESHOLD: u8 = 4;
+/// Exit status when a batch's folders hold no clip (nothing is written).
+pub const EXIT_NO_CLIPS: u8 = 5;
 /// Most threads per core a run starts, whatever `--threads` or `--jobs` ask.
 const MAX_THREADS_PER_CORE: usize = 4;
 /// Exit status when a run was stopped by SIGINT or SIGTERM.

@@ -33,7 +33,8 @@ use crate::error::{Error, Result};
 use crate::io::output::{write_atomic, write_atomic_io};
 use crate::pipeline::config::ExtractConfig;
 pub use inputs::{
-    Input, check_folder_collisions, discover, failure_path, folder_path, parse_shard, shard,
+    CLIP_EXTENSIONS, Input, check_folder_collisions, discover, failure_path, folder_path,
+    parse_shard, shard,
 };
 pub use lock::{OutputLock, folder_lock_path, lock_path};
 pub use merge::{Merged, merge, merge_contents};
