@@ -115,6 +115,20 @@ impl OnTerminal {
         }
     }
 
+    /// Waits until the bar shows at least `done` clips done, or the run ends.
+    fn wait_for_at_least(&mut self, done: usize, limit: Duration) {
+        let start = Instant::now();
+        while !self.frames().iter().any(|f| f.done >= done)
+            && self.child.try_wait().unwrap().is_none()
+        {
+            assert!(
+                start.elapsed() < limit,
+                "the bar never showed {done} clips done"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
     /// Kills the run with SIGKILL (unless it has ended) and returns
     /// everything it drew, and whether it had ended by itself.
     fn kill(mut self) -> (Vec<u8>, bool) {
@@ -457,8 +471,17 @@ fn random_kills_keep_every_record_shown_finished_and_resume_to_the_same_file() {
         let before = std::fs::read_to_string(&partial)
             .map(|t| check_partial(&t, &expected).len())
             .unwrap_or(0);
-        let run = OnTerminal::spawn(&args);
-        let wait = rng.random_range(50..1500);
+        // Killed at a random point after a random number of clips (at most
+        // half of those left, so that several rounds land mid-run whatever
+        // the machine's speed), a few milliseconds into the next ones.
+        let left = 12 - before;
+        if left <= 1 {
+            break;
+        }
+        let mut run = OnTerminal::spawn(&args);
+        let target = rng.random_range(1..=(left / 2).max(1));
+        run.wait_for_at_least(target, LIMIT);
+        let wait = rng.random_range(0..40);
         std::thread::sleep(Duration::from_millis(wait));
         let (drawn, ended) = run.kill();
         let shown = frames(&drawn).last().map_or(0, |f| f.done);
@@ -469,7 +492,7 @@ fn random_kills_keep_every_record_shown_finished_and_resume_to_the_same_file() {
         };
         let _ = writeln!(
             std::io::stderr(),
-            "round {round}: killed after {wait} ms{}: {before} records before, \
+            "round {round}: killed {wait} ms after {target} clips{}: {before} records before, \
              {shown} clips shown done, {recorded} records after",
             if ended { " (it had ended)" } else { "" }
         );
