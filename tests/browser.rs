@@ -4,7 +4,11 @@
 //! the same flags, and `tests/js/check_pages.mjs` checks in the page what a
 //! user would see: the ready marker, pixels drawn, the ghost on the original
 //! at every key and `position_max` apart at the worst frame, clicks, play,
-//! the gallery's cards, failures, links and filters, no network.
+//! the first frame shown (the report's range's), `#frame=N` links, the worst
+//! joint in view after the worst-frame button, a figure filling the view
+//! whatever its unit, the pose strip's poses (the library's rule), the
+//! per-channel lanes, the gallery's cards, failures, links and filters, no
+//! network.
 //!
 //! Screenshots land in `target/browser/`. Without node, the npm packages
 //! (`.ci/install`) or the browser these tests print SKIPPED, unless
@@ -16,6 +20,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use gwo_keys::cost::per_channel::ChannelKeys;
 use serde_json::{Value, json};
 
 const BIN: &str = env!("CARGO_BIN_EXE_gwo-keys");
@@ -104,18 +109,96 @@ fn report(clip: &Path, flags: &[&str]) -> Value {
     serde_json::from_slice(&out.stdout).expect("a JSON report")
 }
 
+/// The poses a page's strip shows at the most (the number).
+const STRIP: usize = 24;
+
 /// What check_pages.mjs expects of one viewer page.
 fn page_spec(name: &str, html: &Path, report: &Value) -> Value {
     let height = report["height_m"].as_f64().unwrap() / report["metres_per_unit"].as_f64().unwrap();
-    json!({
+    let keys: Vec<usize> = serde_json::from_value(report["keyframes"].clone()).unwrap();
+    let first = report["range"][0].as_u64().unwrap_or(0);
+    let mut spec = json!({
         "name": name,
         "html": html,
         "count": report["count"],
-        "keys": report["keyframes"],
+        "keys": keys,
         "worst": report["position_max"]["frame"],
         "position_max": report["position_max"]["distance"],
         "height": height,
-    })
+        "first": first,
+    });
+    match report.get("channel_keys") {
+        Some(groups) => {
+            let groups: ChannelKeys = serde_json::from_value(groups.clone()).unwrap();
+            spec["poses"] = json!(groups.key_poses(STRIP));
+            // Where every group has a key, the rebuild is the original.
+            let every: Vec<usize> = keys
+                .iter()
+                .copied()
+                .filter(|k| groups.groups.iter().all(|g| g.keys.contains(k)))
+                .collect();
+            assert!(
+                every.len() >= 2,
+                "{name}: the range's ends are keys of every group"
+            );
+            spec["whole"] = json!(every);
+            spec["groups"] = json!(groups.groups.iter().map(|g| &g.keys).collect::<Vec<_>>());
+        }
+        None => {
+            // At most STRIP keys, the first, the last and the rest evenly in key order.
+            let poses: Vec<usize> = if keys.len() <= STRIP {
+                keys.clone()
+            } else {
+                (0..STRIP)
+                    .map(|i| keys[i * (keys.len() - 1) / (STRIP - 1)])
+                    .collect()
+            };
+            spec["poses"] = json!(poses);
+            spec["whole"] = json!(keys);
+        }
+    }
+    spec
+}
+
+/// `from` written to `to` with every length (offsets, position channels)
+/// times `factor`: the same clip in another unit.
+fn scaled_bvh(from: &Path, to: &Path, factor: f64) {
+    let text = std::fs::read_to_string(from).unwrap();
+    let (mut out, mut positions, mut motion, mut header_lines) =
+        (String::new(), Vec::new(), false, 0);
+    for line in text.lines() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let scaled = |w: &&str| format!("{}", w.parse::<f64>().unwrap() * factor);
+        if !motion {
+            match words.first() {
+                Some(&"OFFSET") => {
+                    let v: Vec<String> = words[1..].iter().map(scaled).collect();
+                    out.push_str(&format!("OFFSET {}\n", v.join(" ")));
+                    continue;
+                }
+                Some(&"CHANNELS") => {
+                    positions.extend(words[2..].iter().map(|c| c.ends_with("position")));
+                }
+                Some(&"MOTION") => motion = true,
+                _ => {}
+            }
+        } else if header_lines < 2 {
+            header_lines += 1;
+        } else if !words.is_empty() {
+            assert_eq!(words.len(), positions.len(), "a row of {}", from.display());
+            let v: Vec<String> = words
+                .iter()
+                .zip(&positions)
+                .map(|(w, &p)| if p { scaled(w) } else { w.to_string() })
+                .collect();
+            out.push_str(&v.join(" "));
+            out.push('\n');
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    std::fs::write(to, out).unwrap();
 }
 
 /// Writes the viewer page of `clip` (view with `flags`) and its spec.
@@ -235,8 +318,30 @@ fn spec(dir: &Path, with_shared: bool) -> Value {
     let wave = common::fixture("wave.bvh");
     let keys = dir.join("wave.keys.json");
     std::fs::write(&keys, "[0, 40, 150, 299]").unwrap();
+    // The wave in hundredths and hundreds of its inches (read as metres and
+    // millimetres) must fill the view as the wave does.
+    let (small, large) = (dir.join("wave-small.bvh"), dir.join("wave-large.bvh"));
+    scaled_bvh(&wave, &small, 0.01);
+    scaled_bvh(&wave, &large, 100.0);
+    let mut with_hash = viewer(dir, "wave-range", &wave, &["--range", "40:250"]);
+    with_hash["hash_frame"] = json!(7);
+    let (mut small, mut large) = (
+        viewer(dir, "wave-small", &small, &[]),
+        viewer(dir, "wave-large", &large, &[]),
+    );
+    small["fill_like"] = json!("wave");
+    large["fill_like"] = json!("wave");
     let mut pages = vec![
         viewer(dir, "wave", &wave, &[]),
+        with_hash,
+        viewer(
+            dir,
+            "wave-per-channel",
+            &wave,
+            &["--per-channel", "--ratio", "0.1"],
+        ),
+        small,
+        large,
         viewer(
             dir,
             "wave-slerp-stored",
@@ -274,7 +379,20 @@ fn spec(dir: &Path, with_shared: bool) -> Value {
                 &["--method", "optimal"][..],
             ),
         ] {
-            pages.push(viewer(dir, name, &mocap.join(file), flags));
+            let mut page = viewer(dir, name, &mocap.join(file), flags);
+            if name == "dance" {
+                // The user's case: the dance opened at a link to a frame.
+                page["hash_frame"] = json!(306);
+            }
+            pages.push(page);
+        }
+        for (name, file) in [
+            ("dance-per-channel", "cmu_05_02_dance_pirouette.bvh"),
+            ("walk-per-channel", "cmu_02_01_walk.bvh"),
+            ("boxing-per-channel", "assimp_boxing_toes.bvh"),
+        ] {
+            let flags = ["--per-channel", "--ratio", "0.1"];
+            pages.push(viewer(dir, name, &mocap.join(file), &flags));
         }
         let shared_site = dir.join("shared-site");
         gallery(&mocap, &shared_site, false);

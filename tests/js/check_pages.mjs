@@ -3,9 +3,16 @@
 //   node check_pages.mjs --browser chromium|firefox --shots DIR SPEC.json
 //
 // SPEC.json, written by tests/browser.rs:
-//   { "pages":     [{ "html", "name", "count", "keys", "worst", "position_max", "height" }],
+//   { "pages":     [{ "html", "name", "count", "keys", "worst", "position_max", "height",
+//                     "first", "poses", "whole", "groups", "hash_frame", "fill_like" }],
 //     "galleries": [{ "index", "name", "clips": [names], "failed": [names] }] }
-// with lengths in the clip's file units. Prints one JSON line per page with
+// with lengths in the clip's file units: "first" the frame the page must open
+// on, "poses" the frames its pose strip must show, "whole" the frames where
+// the ghost must be the original (every key, or for per-channel keys the
+// frames every group keys), "groups" (per-channel) each group's keys, which
+// the lanes must draw, "hash_frame" a frame to open with #frame=N, and
+// "fill_like" the name of an earlier page whose figure this one's must fill
+// the view's height as much as, within 10% (one clip in other units). Prints one JSON line per page with
 // what it measured, then "ok" or the failures; exits 1 on any failure.
 //
 // Chromium is driven by playwright-core (WebGL on SwiftShader, headless);
@@ -81,7 +88,7 @@ async function launch() {
 }
 
 /** Opens `file`, collecting console errors, and waits for the ready marker. */
-async function open(browser, file, where) {
+async function open(browser, file, where, hash = '') {
   const page = await browser.newPage();
   const errors = [];
   page.on('console', (m) => {
@@ -96,7 +103,7 @@ async function open(browser, file, where) {
     if (!/^(file|blob|data):/.test(url)) errors.push(`asked the network for ${url}`);
   });
   const started = Date.now();
-  await page.goto(pathToFileURL(file).href);
+  await page.goto(pathToFileURL(file).href + hash);
   let ready = null;
   try {
     await page.waitForFunction(
@@ -134,14 +141,83 @@ async function checkViewer(browser, spec) {
     frames: window.gwoKeys.frames,
     painted: window.gwoKeys.paintedPixels(),
     points: window.gwoKeys.drawn().original.length,
+    frame: window.gwoKeys.frame,
+    scrubber: Number(document.getElementById('scrubber').value),
+    // How much of the view's height the figure (its points drawn) fills now.
+    fill: (() => {
+      const drawn = window.gwoKeys.header.drawn.flatMap((d, i) => (d ? [i] : []));
+      const ys = drawn.map((i) => window.gwoKeys.projected(i).y);
+      return (Math.max(...ys) - Math.min(...ys)) / window.gwoKeys.projected(0).height;
+    })(),
+    strip: {
+      poses: document.getElementById('strip').dataset.keyPoses,
+      cells: [...document.querySelectorAll('#strip .key')].map((e) => Number(e.dataset.frame)),
+      rule: document.getElementById('strip').title,
+    },
   }));
   measured.painted_pixels = state.painted;
+  measured.fill = state.fill;
   if (JSON.stringify(state.keys) !== JSON.stringify(spec.keys)) fail(where, `keys ${state.keys} != report ${spec.keys}`);
   if (state.painted < 200) fail(where, `only ${state.painted} pixels drawn in the 3D view`);
+  // It opens on the first frame the report measured.
+  if (state.frame !== spec.first || state.scrubber !== spec.first)
+    fail(where, `opened on frame ${state.frame} (scrubber ${state.scrubber}), the report's range starts at ${spec.first}`);
+  if (!(state.fill > 0.25 && state.fill < 1)) fail(where, `the figure fills ${state.fill} of the view's height`);
+  // The pose strip: the poses the library's rule picks, as many as it says.
+  measured.key_poses = state.strip.poses;
+  if (state.strip.poses !== String(spec.poses.length))
+    fail(where, `data-key-poses is ${state.strip.poses}, the rule gives ${spec.poses.length}`);
+  if (JSON.stringify(state.strip.cells) !== JSON.stringify(spec.poses))
+    fail(where, `the strip shows ${state.strip.cells}, the rule gives ${spec.poses}`);
+  if (!state.strip.rule.startsWith('Key poses shown: ')) fail(where, `the strip's title does not state its rule: ${state.strip.rule}`);
 
-  // At every key the ghost is the original.
+  // Per-channel: a lane per group, each drawing that group's keys.
+  const lanes = await page.evaluate(() => {
+    const canvas = document.getElementById('lanes');
+    if (!canvas) return null;
+    const { lanes, height } = window.gwoKeys.lanes();
+    const ratio = canvas.width / canvas.clientWidth;
+    const g = canvas.getContext('2d');
+    const ink = (x, y) => {
+      const [r, , b] = g.getImageData(Math.floor(x * ratio), Math.floor(y * ratio), 1, 1).data;
+      return r < 120 && b > 100; // the keys' blue, not the lane's grey or white
+    };
+    // Every key is inked at its frame (but under the cursor, a dark line
+    // over every lane); a frame with no key within two frames is not.
+    const now = window.gwoKeys.frame;
+    const underCursor = (n) => Math.abs(window.gwoKeys.laneX(n) - window.gwoKeys.laneX(now)) < 2;
+    const checks = lanes.map((lane) => {
+      const mid = lane.top + height / 2 - 0.5;
+      const missing = lane.keys.filter((k) => !underCursor(k) && !ink(window.gwoKeys.laneX(k), mid));
+      const gaps = [];
+      for (let n = 2; n + 2 < window.gwoKeys.frames && gaps.length < 5; n++) {
+        if (!underCursor(n) && !lane.keys.some((k) => Math.abs(k - n) <= 2)) gaps.push(n);
+      }
+      const inked = gaps.filter((n) => ink(window.gwoKeys.laneX(n), mid));
+      return { missing: missing.length, inked: inked.length };
+    });
+    return { count: canvas.dataset.lanes, lanes, checks };
+  });
+  if (spec.groups) {
+    if (!lanes) fail(where, 'no lanes for a per-channel report');
+    else {
+      measured.lanes = lanes.lanes.length;
+      if (lanes.count !== String(spec.groups.length) || lanes.lanes.length !== spec.groups.length)
+        fail(where, `${lanes.lanes.length} lanes (data-lanes ${lanes.count}), ${spec.groups.length} groups`);
+      spec.groups.forEach((keys, i) => {
+        if (JSON.stringify(lanes.lanes[i]?.keys) !== JSON.stringify(keys)) fail(where, `lane ${i} keys differ from its group's`);
+      });
+      const missing = lanes.checks.reduce((a, c) => a + c.missing, 0);
+      const inked = lanes.checks.reduce((a, c) => a + c.inked, 0);
+      if (missing > 0) fail(where, `${missing} keys not drawn in their lanes`);
+      if (inked > 0) fail(where, `${inked} frames without a key drawn as keys`);
+    }
+  } else if (lanes) fail(where, 'lanes on a whole-pose report');
+
+  // Where the ghost must be the original: every key (whole-pose), or
+  // where every group has a key (per-channel).
   let atKeys = 0;
-  for (const k of spec.keys) {
+  for (const k of spec.whole) {
     const drawn = await page.evaluate((n) => {
       window.gwoKeys.setFrame(n);
       return window.gwoKeys.drawn();
@@ -163,7 +239,7 @@ async function checkViewer(browser, spec) {
     fail(where, `at the worst frame ${spec.worst} the figures differ by ${worstGap}, the report says ${spec.position_max}`);
 
   // Clicking a key in the strip moves the scrubber there; so does the worst-frame button.
-  const target = spec.keys[Math.floor(spec.keys.length / 2)];
+  const target = spec.poses[Math.floor(spec.poses.length / 2)];
   await page.click(`#strip .key[data-frame="${target}"]`);
   const afterKey = await page.evaluate(() => ({
     frame: window.gwoKeys.frame,
@@ -173,9 +249,33 @@ async function checkViewer(browser, spec) {
   if (afterKey.frame !== target || afterKey.scrubber !== target)
     fail(where, `clicking key ${target} left the frame at ${afterKey.frame}, the scrubber at ${afterKey.scrubber}`);
   if (JSON.stringify(afterKey.on) !== JSON.stringify([target])) fail(where, `highlighted keys ${afterKey.on}`);
+  // Following, with the camera zoomed in close, the worst-frame button
+  // still shows the worst joint, of both figures, inside the view.
+  await page.evaluate(() => {
+    const follow = document.getElementById('follow');
+    if (!follow.checked) follow.click();
+    const { position, target } = window.gwoKeys.camera();
+    window.gwoKeys.look(
+      position.map((p, i) => target[i] + 0.12 * (p - target[i])),
+      target,
+    );
+  });
   await page.click('#worst');
-  const afterWorst = await page.evaluate(() => Number(document.getElementById('scrubber').value));
-  if (afterWorst !== spec.worst) fail(where, `the worst-frame button moved the scrubber to ${afterWorst}, not ${spec.worst}`);
+  const afterWorst = await page.evaluate(() => ({
+    scrubber: Number(document.getElementById('scrubber').value),
+    point: window.gwoKeys.worstPoint,
+    original: window.gwoKeys.projected(window.gwoKeys.worstPoint),
+    ghost: window.gwoKeys.projected(window.gwoKeys.worstPoint, 'ghost'),
+  }));
+  if (afterWorst.scrubber !== spec.worst) fail(where, `the worst-frame button moved the scrubber to ${afterWorst.scrubber}, not ${spec.worst}`);
+  if (afterWorst.point < 0) fail(where, 'the worst joint is not a point of the figure');
+  for (const which of ['original', 'ghost']) {
+    const p = afterWorst[which];
+    measured[`worst_${which}_at`] = [Math.round(p.x), Math.round(p.y)];
+    if (!(p.x >= 0 && p.x <= p.width && p.y >= 0 && p.y <= p.height && p.depth < 1))
+      fail(where, `after the worst-frame button the worst joint of the ${which} is at (${p.x}, ${p.y}), outside the ${p.width}x${p.height} view`);
+  }
+  await page.evaluate(() => document.getElementById('follow').checked && document.getElementById('follow').click());
   await settle(page);
   await page.screenshot({ path: join(shots, `${browserName}-${spec.name}-worst.png`) });
 
@@ -193,7 +293,7 @@ async function checkViewer(browser, spec) {
   if (wasFollowing) await page.click('#follow');
   await page.click('#follow');
   let drift = 0;
-  for (const n of [spec.keys[0], spec.worst, spec.keys[spec.keys.length - 1]]) {
+  for (const n of [spec.poses[0], spec.worst, spec.poses[spec.poses.length - 1]]) {
     const at = await page.evaluate((n) => {
       window.gwoKeys.setFrame(n);
       const { header } = window.gwoKeys;
@@ -208,8 +308,37 @@ async function checkViewer(browser, spec) {
   await settle(page);
   await page.screenshot({ path: join(shots, `${browserName}-${spec.name}-key.png`) });
 
+  // The hash follows the frame shown, and a hash change moves the frame.
+  const followed = await page.evaluate(async (n) => {
+    window.gwoKeys.setFrame(n);
+    await new Promise((done) => setTimeout(done, 600));
+    const hash = window.location.hash;
+    window.location.hash = `#frame=${Math.max(0, n - 1)}`;
+    await new Promise((done) => setTimeout(done, 100));
+    return { hash, frame: window.gwoKeys.frame, link: document.getElementById('frame-link')?.getAttribute('href') };
+  }, spec.worst);
+  if (followed.hash !== `#frame=${spec.worst}`) fail(where, `after frame ${spec.worst} the address ends in "${followed.hash}"`);
+  if (followed.frame !== Math.max(0, spec.worst - 1)) fail(where, `#frame=${spec.worst - 1} set by hand shows frame ${followed.frame}`);
+  if (followed.link !== `#frame=${Math.max(0, spec.worst - 1)}`) fail(where, `the frame's link is ${followed.link}`);
+
   for (const e of errors) fail(where, `console error: ${e}`);
   await page.close();
+
+  // A link to a frame opens there.
+  if (spec.hash_frame !== undefined) {
+    const linked = await open(browser, spec.html, `${where}#frame=${spec.hash_frame}`, `#frame=${spec.hash_frame}`);
+    if (linked.ready) {
+      const at = await linked.page.evaluate(() => ({
+        frame: window.gwoKeys.frame,
+        scrubber: Number(document.getElementById('scrubber').value),
+      }));
+      measured.hash_opened = at.frame;
+      if (at.frame !== spec.hash_frame || at.scrubber !== spec.hash_frame)
+        fail(where, `#frame=${spec.hash_frame} opened on frame ${at.frame} (scrubber ${at.scrubber})`);
+      for (const e of linked.errors) fail(where, `console error: ${e}`);
+    }
+    await linked.page.close();
+  }
   return measured;
 }
 
@@ -280,7 +409,16 @@ async function checkGallery(browser, spec) {
 const browser = await launch();
 try {
   console.log(JSON.stringify({ browser: browserName, version: browser.version }));
-  for (const p of spec.pages ?? []) console.log(JSON.stringify(await checkViewer(browser, p)));
+  const fills = {};
+  for (const p of spec.pages ?? []) {
+    const measured = await checkViewer(browser, p);
+    console.log(JSON.stringify(measured));
+    fills[p.name] = measured.fill;
+    // The same clip in another unit fills the view as much, within 10%.
+    const like = fills[p.fill_like];
+    if (p.fill_like && !(Math.abs(measured.fill / like - 1) <= 0.1))
+      fail(`${browserName} ${p.name}`, `the figure fills ${measured.fill} of the view's height, ${p.fill_like}'s ${like}`);
+  }
   for (const g of spec.galleries ?? []) console.log(JSON.stringify(await checkGallery(browser, g)));
 } catch (e) {
   fail(browserName, e.stack || String(e));

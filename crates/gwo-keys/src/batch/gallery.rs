@@ -38,6 +38,9 @@ struct Card {
     worst_cm: f64,
     units: String,
     warnings: Vec<String>,
+    /// Where the worst error is, for the run's summary (not on the card).
+    #[serde(skip)]
+    worst_at: (usize, String),
 }
 
 /// A clip that failed, and why.
@@ -56,6 +59,9 @@ pub struct Built {
     pub pages: usize,
     /// The index file.
     pub index: PathBuf,
+    /// The pages' figures in one line (keys, joint RMSE and the worst error
+    /// in cm, and where), when there are pages.
+    pub summary: Option<String>,
 }
 
 /// Extracts `inputs` into `site` and writes the gallery: see the module comment.
@@ -89,6 +95,7 @@ pub fn build(
             batch,
             pages: 0,
             index: site.join("index.html"),
+            summary: None,
         });
     }
     write_in_place(&site.join("assets/gwo-viewer.js"), bundle().as_bytes())?;
@@ -128,7 +135,38 @@ pub fn build(
         batch,
         pages: page_count,
         index,
+        summary: summary(&cards),
     })
+}
+
+/// The cards' figures in one line: keys and frames in all, the median and
+/// range of the joint RMSE, and the worst error of all with its clip, frame
+/// and joint.
+fn summary(cards: &[Card]) -> Option<String> {
+    let worst = cards
+        .iter()
+        .max_by(|a, b| a.worst_cm.total_cmp(&b.worst_cm).then(b.name.cmp(&a.name)))?;
+    let mut rmse: Vec<f64> = cards.iter().map(|c| c.rmse_cm).collect();
+    rmse.sort_by(f64::total_cmp);
+    let m = rmse.len();
+    let median = if m % 2 == 1 {
+        rmse[m / 2]
+    } else {
+        (rmse[m / 2 - 1] + rmse[m / 2]) / 2.0
+    };
+    Some(format!(
+        "{} keys of {} frames in {} pages; joint RMSE median {:.2} cm ({:.2} to {:.2}); worst {:.1} cm, {} frame {} ({})",
+        cards.iter().map(|c| c.keys).sum::<usize>(),
+        cards.iter().map(|c| c.frames).sum::<usize>(),
+        m,
+        median,
+        rmse[0],
+        rmse[m - 1],
+        worst.worst_cm,
+        worst.name,
+        worst.worst_at.0,
+        worst.worst_at.1
+    ))
 }
 
 enum Either {
@@ -208,10 +246,13 @@ fn one(site: &Path, line: &str, inputs: &Lookup, read: &crate::io::ReadOptions) 
     } else {
         crate::clip::euler::continuous_clip(&clip)
     };
-    write_in_place(
-        &thumb_path,
-        thumbnail::svg(&angles, &report.key_indices()).as_bytes(),
-    )?;
+    // Per-channel keys are drawn as the viewer's strip draws them: the
+    // library's pick of whole poses, not every frame some group keys.
+    let thumbed = match &report.channel_keys {
+        Some(groups) => groups.key_poses(thumbnail::MOST),
+        None => report.key_indices(),
+    };
+    write_in_place(&thumb_path, thumbnail::svg(&angles, &thumbed).as_bytes())?;
     let url = |p: &Path| {
         p.strip_prefix(site)
             .unwrap_or(p)
@@ -232,6 +273,10 @@ fn one(site: &Path, line: &str, inputs: &Lookup, read: &crate::io::ReadOptions) 
         worst_cm: report.position_max.distance_cm,
         units: report.units.clone(),
         warnings: report.warnings.clone(),
+        worst_at: (
+            report.position_max.frame.0,
+            report.position_max.joint.clone(),
+        ),
     }))
 }
 

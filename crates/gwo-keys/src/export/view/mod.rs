@@ -21,6 +21,7 @@ use crate::clip::Clip;
 use crate::clip::kinematics;
 use crate::clip::units::{Unit, UnitChoice, Units};
 use crate::cost::interpolate::spanning;
+use crate::cost::per_channel::ChannelKeys;
 use crate::cost::per_channel::rebuild_stored;
 use crate::error::Result;
 use crate::io::escape::html;
@@ -34,6 +35,67 @@ const BOOT: &str = include_str!("boot.js");
 const THREE_CORE: &str = include_str!("../../../../../assets/vendor/three/three.core.min.js");
 const THREE_MODULE: &str = include_str!("../../../../../assets/vendor/three/three.module.min.js");
 const THREE_ORBIT: &str = include_str!("../../../../../assets/vendor/three/OrbitControls.min.js");
+
+/// Key poses a page's strip shows at the most, whatever the number of keys.
+pub const STRIP_POSES: usize = 24;
+
+/// The frames a report's pose strip shows (file frames, sorted) and the
+/// rule that chose them, in words for the page. Per-channel keys take
+/// [`ChannelKeys::key_poses`] of [`STRIP_POSES`]; whole-pose keys are all
+/// shown up to [`STRIP_POSES`], and past that [`thumbnail::evenly`] picks
+/// them (the first, the last, and the rest evenly spread in key order).
+pub fn strip_poses(report: &Report) -> (Vec<usize>, String) {
+    let max = STRIP_POSES;
+    match &report.channel_keys {
+        Some(groups) => {
+            let union = groups.union();
+            let poses = groups.key_poses(max);
+            let rule = if union.len() <= max {
+                format!(
+                    "every one of the {} frames where some group has a key",
+                    union.len()
+                )
+            } else {
+                let span = union[union.len() - 1] - union[0];
+                format!(
+                    "{} poses standing for the {} frames where some group has a key: the first and the last of them, \
+                     then the frames where the most groups have a key (the earlier on a tie), each more than {} frames \
+                     (the span of {span} frames over {}) from every pose already taken",
+                    poses.len(),
+                    union.len(),
+                    span / (2 * max),
+                    2 * max
+                )
+            };
+            (poses, rule)
+        }
+        None => {
+            let keys = report.key_indices();
+            let poses = thumbnail::evenly(&keys, max);
+            let rule = if keys.len() <= max {
+                format!("every key ({})", keys.len())
+            } else {
+                format!(
+                    "{max} of the {} keys: the first, the last, and {} between spread evenly in key order \
+                     (key number i x (keys - 1) / {})",
+                    keys.len(),
+                    max - 2,
+                    max - 1
+                )
+            };
+            (poses, rule)
+        }
+    }
+}
+
+/// The key groups as the page draws them, one lane each.
+fn lanes_json(groups: &ChannelKeys) -> serde_json::Value {
+    groups
+        .groups
+        .iter()
+        .map(|g| json!({"joint": g.joint, "channels": g.channels.join(" "), "keys": g.keys}))
+        .collect()
+}
 
 /// Where a page finds three.js and the viewer.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,7 +168,18 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
         })
         .collect();
     let mut header = payload::clip_header(clip, &units);
+    // The frames the report measured: the page opens on the first.
+    let (first, last) = match report.range {
+        Some([a, b]) => (a.0, b.0),
+        None => (0, n.saturating_sub(1)),
+    };
+    let (poses, rule) = strip_poses(report);
     let extra = json!({
+        "first_frame": first,
+        "last_frame": last,
+        "key_poses": poses,
+        "key_poses_rule": rule,
+        "groups": report.channel_keys.as_ref().map(lanes_json),
         "keys": keys,
         "spanning": spanning,
         "count": report.count,
@@ -129,21 +202,9 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
         .0
         .into_owned();
     let duration = n as f64 * clip.frame_time;
-    let keyed = match report.channel_keys {
-        Some(_) => format!(
-            "{} key points on {} of {n} frames ({:.1}% of frames x channels)",
-            report.key_points,
-            report.count,
-            100.0 * report.compression
-        ),
-        None => format!(
-            "{} keys of {n} frames ({:.1}%)",
-            report.count,
-            100.0 * report.compression
-        ),
-    };
     let stats = format!(
-        "<span class=\"stat\">{keyed} · {duration:.1} s · {} · joint RMSE {:.2} cm, worst {:.1} cm · {} units{}</span>",
+        "<span class=\"stat\">{} · {duration:.1} s · {} · joint RMSE {:.2} cm, worst {:.1} cm · {} units{}</span>",
+        html(&keyed(report)),
         html(&report.method),
         report.position_rmse_cm,
         report.position_max.distance_cm,
@@ -164,6 +225,16 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
             .collect::<Vec<_>>()
             .join("\n")
     };
+    let lanes = match &report.channel_keys {
+        Some(groups) => format!(
+            "<p class=\"caption\">Where each group's keys fall: one lane per group of channels sharing a key set \
+             ({} groups, by joint; point at a lane for its name), and on top how many groups have a key on each frame (bar height the square root of their share).</p>\n\
+             <canvas id=\"lanes\" data-lanes=\"{}\"></canvas>",
+            groups.groups.len(),
+            groups.groups.len()
+        ),
+        None => String::new(),
+    };
     let assets = match assets {
         Assets::Inline => format!("<script>\n{}\n</script>", bundle()),
         Assets::Shared(url) => format!("<script src=\"{}\"></script>", html(url)),
@@ -173,8 +244,43 @@ pub fn page(clip: &Clip, report: &Report, assets: &Assets) -> Result<String> {
         .replace("{{STATS}}", &stats)
         .replace("{{INTERP}}", &html(&report.interp))
         .replace("{{WARNINGS}}", &warnings)
+        .replace("{{LANES}}", &lanes)
+        .replace("{{POSES}}", &poses.len().to_string())
+        .replace("{{POSE_RULE}}", &html(&rule))
         .replace("{{DATA}}", &data)
         .replace("{{ASSETS}}", &assets))
+}
+
+/// How many keys a report has, as a page's header says it.
+fn keyed(report: &Report) -> String {
+    let n = report.frames;
+    match report.channel_keys {
+        Some(_) => format!(
+            "{} key points on {} of {n} frames ({:.1}% of frames x channels)",
+            report.key_points,
+            report.count,
+            100.0 * report.compression
+        ),
+        None => format!(
+            "{} keys of {n} frames ({:.1}%)",
+            report.count,
+            100.0 * report.compression
+        ),
+    }
+}
+
+/// A page's summary in one line, for the command that wrote it: the keys
+/// and the joint errors in cm, as the page's header gives them, and where
+/// the worst is.
+pub fn summary(report: &Report) -> String {
+    format!(
+        "{}, joint RMSE {:.2} cm, worst {:.1} cm at frame {} ({})",
+        keyed(report),
+        report.position_rmse_cm,
+        report.position_max.distance_cm,
+        report.position_max.frame,
+        report.position_max.joint
+    )
 }
 
 /// The units a report used (its unit name and whether it was guessed).

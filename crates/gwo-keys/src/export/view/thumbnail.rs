@@ -14,15 +14,24 @@ pub const MOST: usize = 8;
 const CELL_W: f64 = 56.0;
 const CELL_H: f64 = 80.0;
 
-/// The thumbnail of `keys` of `clip`.
+/// At most `max` of `keys`: all of them when they are that few, otherwise
+/// the first, the last and the rest evenly spread in key order (key number
+/// `i (len - 1) / (max - 1)` for `i` in `0..max`).
+pub fn evenly(keys: &[usize], max: usize) -> Vec<usize> {
+    if keys.len() <= max {
+        return keys.to_vec();
+    }
+    if max < 2 {
+        return keys[..max].to_vec();
+    }
+    (0..max)
+        .map(|i| keys[i * (keys.len() - 1) / (max - 1)])
+        .collect()
+}
+
+/// The thumbnail of `keys` of `clip` (at most [`MOST`] of them, [`evenly`]).
 pub fn svg(clip: &Clip, keys: &[usize]) -> String {
-    let shown: Vec<usize> = if keys.len() <= MOST {
-        keys.to_vec()
-    } else {
-        (0..MOST)
-            .map(|i| keys[i * (keys.len() - 1) / (MOST - 1)])
-            .collect()
-    };
+    let shown = evenly(keys, MOST);
     let poses: Vec<kinematics::Pose> = shown
         .iter()
         .map(|&k| kinematics::pose(&clip.skeleton, clip.motion.frame(k)))
