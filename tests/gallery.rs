@@ -94,6 +94,51 @@ fn a_gallery_is_a_page_and_a_thumbnail_per_clip_and_an_index_of_their_figures() 
         let seconds = record["frames"].as_f64().unwrap() * record["frame_time"].as_f64().unwrap();
         assert!((card["seconds"].as_f64().unwrap() - seconds).abs() < 1e-12);
     }
+    // The run's summary line: the pages' keys and frames, the median and
+    // range of their joint RMSE (two pages: the mean of the two), the worst.
+    let ok: Vec<&Value> = records
+        .iter()
+        .filter(|r| r.get("count").is_some())
+        .collect();
+    let f = |r: &Value, k: &str| r[k].as_f64().unwrap();
+    let (a, b) = (f(ok[0], "position_rmse_cm"), f(ok[1], "position_rmse_cm"));
+    let worst = ok
+        .iter()
+        .max_by(|x, y| {
+            let d = |r: &Value| r["position_max"]["distance_cm"].as_f64().unwrap();
+            d(x).total_cmp(&d(y))
+        })
+        .unwrap();
+    let worst_name = cards
+        .iter()
+        .find(|c| {
+            worst["file"]
+                .as_str()
+                .unwrap()
+                .ends_with(c["name"].as_str().unwrap())
+        })
+        .unwrap()["name"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let line = format!(
+        "gwo-keys: {} keys of {} frames in 2 pages; joint RMSE median {:.2} cm ({:.2} to {:.2}); worst {:.1} cm, {} frame {} ({})",
+        ok.iter().map(|r| r["count"].as_u64().unwrap()).sum::<u64>(),
+        ok.iter()
+            .map(|r| r["frames"].as_u64().unwrap())
+            .sum::<u64>(),
+        (a + b) / 2.0,
+        a.min(b),
+        a.max(b),
+        worst["position_max"]["distance_cm"].as_f64().unwrap(),
+        worst_name,
+        worst["position_max"]["frame"],
+        worst["position_max"]["joint"].as_str().unwrap(),
+    );
+    assert!(
+        stderr.lines().any(|l| l == line),
+        "no line\n{line}\nin\n{stderr}"
+    );
     // Links are percent-encoded, and the nested page finds the shared script.
     let nested = cards
         .iter()
@@ -200,6 +245,75 @@ fn view_writes_one_page_and_refuses_what_it_cannot_write() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // On success it says where it wrote and the page's summary, on stderr.
+    let report: Value =
+        serde_json::from_slice(&gwo(&["extract", wave.to_str().unwrap()]).stdout).unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let size = std::fs::metadata(&html).unwrap().len();
+    let said = format!(
+        "gwo-keys: wrote {} ({:.2} MB): {} keys of {} frames ({:.1}%), joint RMSE {:.2} cm, worst {:.1} cm at frame {} ({})\n",
+        html.display(),
+        size as f64 / 1e6,
+        report["count"],
+        report["frames"],
+        100.0 * report["compression"].as_f64().unwrap(),
+        report["position_rmse_cm"].as_f64().unwrap(),
+        report["position_max"]["distance_cm"].as_f64().unwrap(),
+        report["position_max"]["frame"],
+        report["position_max"]["joint"].as_str().unwrap(),
+    );
+    assert_eq!(stderr, said);
+    assert!(out.stdout.is_empty());
+    // To standard output it is the page alone, and stderr stays empty; so
+    // with --quiet.
+    let out = gwo(&["view", wave.to_str().unwrap(), "-o", "-"]);
+    assert!(out.status.success());
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(out.stdout, std::fs::read(&html).unwrap());
+    let out = gwo(&["view", wave.to_str().unwrap()]);
+    assert!(out.stderr.is_empty() && out.stdout.starts_with(b"<!doctype html>"));
+    let out = gwo(&[
+        "view",
+        wave.to_str().unwrap(),
+        "-q",
+        "-o",
+        html.to_str().unwrap(),
+    ]);
+    assert!(out.status.success() && out.stderr.is_empty() && out.stdout.is_empty());
+    // A per-channel page says its key points the same way.
+    let out = gwo(&[
+        "view",
+        wave.to_str().unwrap(),
+        "--per-channel",
+        "--ratio",
+        "0.1",
+        "-o",
+        html.to_str().unwrap(),
+    ]);
+    let per: Value = serde_json::from_slice(
+        &gwo(&[
+            "extract",
+            wave.to_str().unwrap(),
+            "--per-channel",
+            "--ratio",
+            "0.1",
+        ])
+        .stdout,
+    )
+    .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let part = format!(
+        "): {} key points on {} of {} frames",
+        per["key_points"], per["count"], per["frames"]
+    );
+    assert!(out.status.success() && stderr.contains(&part), "{stderr}");
+    let out = gwo(&["view", wave.to_str().unwrap(), "-o", html.to_str().unwrap()]);
+    assert!(out.status.success());
+
     let text = std::fs::read_to_string(&html).unwrap();
     assert!(text.starts_with("<!doctype html>"));
     assert!(text.contains("id=\"gwo-data\""));
@@ -208,8 +322,6 @@ fn view_writes_one_page_and_refuses_what_it_cannot_write() {
         "three.js is not in the page"
     );
     // The header states the report's figures.
-    let report: Value =
-        serde_json::from_slice(&gwo(&["extract", wave.to_str().unwrap()]).stdout).unwrap();
     let stat = format!("{} keys of {} frames", report["count"], report["frames"]);
     assert!(text.contains(&stat), "no '{stat}' in the page");
 
@@ -245,4 +357,71 @@ fn view_writes_one_page_and_refuses_what_it_cannot_write() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(!page.exists());
+}
+
+/// The number in `data-key-poses="N"` of a page.
+fn key_poses_attribute(page: &str) -> usize {
+    let at = page.find("data-key-poses=\"").expect("a pose strip") + "data-key-poses=\"".len();
+    page[at..at + page[at..].find('"').unwrap()]
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn a_pose_strip_holds_at_most_24_poses_whatever_the_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let wave = common::fixture("wave.bvh");
+    let html = dir.path().join("wave.html");
+    // Every frame a whole-pose key: 300 keys, 24 poses.
+    let keys = dir.path().join("all.json");
+    let all: Vec<usize> = (0..300).collect();
+    std::fs::write(&keys, serde_json::to_string(&all).unwrap()).unwrap();
+    let view = |extra: &[&str]| {
+        let mut args = vec![
+            "view",
+            wave.to_str().unwrap(),
+            "-q",
+            "-o",
+            html.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let out = gwo(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read_to_string(&html).unwrap()
+    };
+    let page = view(&["--keys", keys.to_str().unwrap()]);
+    assert_eq!(key_poses_attribute(&page), 24);
+    assert!(page.contains("24 of the 300 keys: the first, the last, and 22 between"));
+    assert!(!page.contains("id=\"lanes\""), "lanes on a whole-pose page");
+    // Fewer keys than that: all of them.
+    std::fs::write(&keys, "[0, 40, 150, 299]").unwrap();
+    assert_eq!(
+        key_poses_attribute(&view(&["--keys", keys.to_str().unwrap()])),
+        4
+    );
+    // Per-channel: the library's rule, and a lane per group.
+    let page = view(&["--per-channel", "--ratio", "0.1"]);
+    let report: Value = serde_json::from_slice(
+        &gwo(&[
+            "extract",
+            wave.to_str().unwrap(),
+            "--per-channel",
+            "--ratio",
+            "0.1",
+        ])
+        .stdout,
+    )
+    .unwrap();
+    let groups: gwo_keys::cost::per_channel::ChannelKeys =
+        serde_json::from_value(report["channel_keys"].clone()).unwrap();
+    assert!(
+        groups.union().len() > 24,
+        "the wave keys more frames than that"
+    );
+    assert_eq!(key_poses_attribute(&page), groups.key_poses(24).len());
+    assert!(page.contains(&format!("data-lanes=\"{}\"", groups.groups.len())));
 }

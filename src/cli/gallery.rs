@@ -74,6 +74,9 @@ pub(crate) fn run(args: GalleryArgs) -> Result<u8> {
             built.pages,
             built.index.display()
         ));
+        if let Some(line) = &built.summary {
+            super::say(&format!("gwo-keys: {line}"));
+        }
     }
     Ok(if s.failed > 0 { EXIT_SOME_FAILED } else { 0 })
 }

@@ -1,6 +1,8 @@
 //! `gwo-keys view`: one self-contained HTML page of a clip and its keys
 //! (extracted with the flags given, or stored in a --keys file), that plays
-//! offline from file://.
+//! offline from file://. Written to a file, it says on stderr where, and
+//! the page's summary (keys, joint RMSE and worst in cm); written to
+//! standard output it says nothing, so a pipe gets the page alone.
 
 use std::path::PathBuf;
 
@@ -8,7 +10,7 @@ use clap::Args;
 
 use super::select::SelectArgs;
 use super::{check_paths, clip_and_keys, emit};
-use gwo_keys::export::view::{Assets, page};
+use gwo_keys::export::view::{Assets, page, summary};
 use gwo_keys::report::extract;
 use gwo_keys::report::score::score;
 use gwo_keys::report::stored::StoredKeys;
@@ -30,6 +32,10 @@ pub(crate) struct ViewArgs {
     /// Write the page here (atomically) instead of stdout.
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
+
+    /// Say nothing on success (errors and warnings still go to stderr).
+    #[arg(short, long)]
+    quiet: bool,
 
     #[command(flatten)]
     select: SelectArgs,
@@ -66,5 +72,17 @@ pub(crate) fn run(args: ViewArgs) -> Result<()> {
         None => extract(&clip, &config)?,
     };
     let text = page(&clip, &report, &Assets::Inline)?;
-    emit(args.output.as_ref(), text.as_bytes())
+    emit(args.output.as_ref(), text.as_bytes())?;
+    // Standard output carries the page itself; then stderr stays quiet too.
+    if let Some(path) = args.output.as_ref().filter(|p| p.as_os_str() != "-")
+        && !args.quiet
+    {
+        super::say(&format!(
+            "gwo-keys: wrote {} ({:.2} MB): {}",
+            path.display(),
+            text.len() as f64 / 1e6,
+            summary(&report)
+        ));
+    }
+    Ok(())
 }
