@@ -80,8 +80,8 @@ fn every_subcommand_runs_on_repeated_axes() {
     run_ok(&["export", clip, "--keys", keys, "-o", s(&glb)]);
     run_ok(&["export", clip, "--all-frames", "-o", s(&gltf)]);
     run_ok(&["extract", clip, "--gltf", s(&glb), "-o", keys]);
-    run_ok(&["view", clip, "-o", s(&html)]);
-    run_ok(&["view", clip, "--keys", keys, "-o", s(&html)]);
+    run_ok(&["view", clip, "-q", "-o", s(&html)]);
+    run_ok(&["view", clip, "-q", "--keys", keys, "-o", s(&html)]);
     let info = String::from_utf8(run_ok(&["info", clip])).unwrap();
     assert!(
         info.contains("XX x1, YXYZ x1, ZXY x1, ZXZ x1, ZYXZYX x1"),
