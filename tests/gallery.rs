@@ -425,3 +425,30 @@ fn a_pose_strip_holds_at_most_24_poses_whatever_the_keys() {
     assert_eq!(key_poses_attribute(&page), groups.key_poses(24).len());
     assert!(page.contains(&format!("data-lanes=\"{}\"", groups.groups.len())));
 }
+
+/// A gallery of folders without clips says so, exits 5 as a batch does,
+/// and makes no site folder.
+#[test]
+fn a_gallery_of_no_clips_says_so_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    std::fs::write(empty.join("notes.txt"), "not a clip").unwrap();
+    let site = dir.path().join("site");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gwo-keys"))
+        .args(["gallery", "-r", "-q"])
+        .arg(&empty)
+        .arg("-o")
+        .arg(&site)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(5));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        format!(
+            "warning: {}: no clips (.bvh, .amc, .glb, .gltf) found; nothing was written\n",
+            empty.display()
+        )
+    );
+    assert!(!site.exists());
+}

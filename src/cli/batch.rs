@@ -106,28 +106,29 @@ pub(super) fn stop_on_signal() -> &'static AtomicBool {
     &STOP
 }
 
+/// Says that the folders `inputs` hold no clip and gives the exit status
+/// for it. Only folders can hold none (a named file is an input); said even
+/// with --quiet, as it is why the run exits non-zero.
+pub(crate) fn no_clips(inputs: &[std::path::PathBuf]) -> u8 {
+    let folders: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
+    let kinds: Vec<String> = batch::CLIP_EXTENSIONS
+        .iter()
+        .map(|e| format!(".{e}"))
+        .collect();
+    super::say(&format!(
+        "warning: {}: no clips ({}) found; nothing was written",
+        folders.join(", "),
+        kinds.join(", ")
+    ));
+    EXIT_NO_CLIPS
+}
+
 pub(crate) fn run(args: &ExtractArgs) -> Result<u8> {
     args.refuse_single_clip_outputs()?;
     let config = args.config()?;
     let mut inputs = batch::discover(&args.inputs, args.recursive)?;
     if inputs.is_empty() {
-        // Only folders can hold no clip (a named file is an input); said
-        // even with --quiet, as it is why the run exits non-zero.
-        let folders: Vec<String> = args
-            .inputs
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect();
-        let kinds: Vec<String> = batch::CLIP_EXTENSIONS
-            .iter()
-            .map(|e| format!(".{e}"))
-            .collect();
-        super::say(&format!(
-            "warning: {}: no clips ({}) found; nothing was written",
-            folders.join(", "),
-            kinds.join(", ")
-        ));
-        return Ok(EXIT_NO_CLIPS);
+        return Ok(no_clips(&args.inputs));
     }
     if let Some(text) = &args.shard {
         let (i, n) = batch::parse_shard(text)?;

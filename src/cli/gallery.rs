@@ -55,6 +55,9 @@ pub(crate) fn run(args: GalleryArgs) -> Result<u8> {
         ..args.select.config(&args.search)?
     };
     let inputs = batch::discover(&args.inputs, args.recursive)?;
+    if inputs.is_empty() {
+        return Ok(super::batch::no_clips(&args.inputs));
+    }
     let stop = super::batch::stop_on_signal();
     let terminal = std::io::stderr().is_terminal() && !args.quiet;
     let bar = super::batch::Bar::new(terminal, inputs.len());
