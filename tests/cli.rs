@@ -338,8 +338,9 @@ fn bad_flags_name_themselves() {
         .code(2)
         .stderr(
             "error: --count must be between 3 and 300 for a clip of 300 frames \
-             (with --metric positions a fixed count's keys are at most twice their even \
-             spacing apart, within 64 to 256 frames; --max-gap G allows wider gaps), got 1\n",
+             (with --metric positions, --method optimal searches a fixed count's keys at most \
+             twice their even spacing apart, within 64 to 256 frames; --max-gap G allows \
+             wider gaps), got 1\n",
         );
     gwo_keys()
         .args(["extract", p, "--count", "5", "--ratio", "0.1"])
@@ -395,9 +396,9 @@ fn bad_flags_name_themselves() {
         .code(2)
         .stderr(
             "error: --count must be between 5 and 300 for a clip of 300 frames \
-             (the first, last and locked frames are keys; with --metric positions a fixed \
-             count's keys are at most twice their even spacing apart, within 64 to 256 \
-             frames; --max-gap G allows wider gaps), got 3\n",
+             (the first, last and locked frames are keys; with --metric positions, --method \
+             gwo searches a fixed count's keys at most twice their even spacing apart, within \
+             64 to 256 frames; --max-gap G allows wider gaps), got 3\n",
         );
     gwo_keys()
         .args(["extract", p, "--method", "annealing"])

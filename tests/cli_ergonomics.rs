@@ -314,15 +314,19 @@ fn the_advertised_count_range_is_the_one_that_works_for_every_method() {
         assert_eq!(words.next(), Some("and"));
         (low, words.next().unwrap().parse().unwrap())
     };
-    // 300 frames: with joint positions no band is wider than 256 frames, so
-    // 3 keys at the least; with channels any two; locks 10 and 11 leave a
-    // 288-frame gap that takes two keys' gaps, so five.
-    for (extra, low) in [
-        (&[][..], 3),
-        (&["--metric", "channels"][..], 2),
-        (&["--lock", "10,11"][..], 5),
+    // 300 frames. With joint positions the exact solver and the optimizers
+    // search a fixed count within a band no wider than 256 frames, so 3 keys
+    // at the least; the count-driven methods keep their own keys, so 2; with
+    // channels any two; locks 10 and 11 leave a 288-frame gap that takes two
+    // keys' gaps in a band (5), and none without one (4).
+    let banded = |m: &str| matches!(m, "optimal" | "gwo" | "pso" | "ga" | "qpso");
+    for (extra, low_banded, low_free) in [
+        (&[][..], 3, 2),
+        (&["--metric", "channels"][..], 2, 2),
+        (&["--lock", "10,11"][..], 5, 4),
     ] {
         for method in METHODS {
+            let low = if banded(method) { low_banded } else { low_free };
             let refused = run(method, extra, 1);
             assert_eq!(refused.status.code(), Some(2), "{method} {extra:?}");
             assert_eq!(range_of(&refused.stderr), (low, 300), "{method} {extra:?}");

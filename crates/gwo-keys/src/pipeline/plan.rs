@@ -354,14 +354,22 @@ fn fewest_keys(n: usize, gap: Option<usize>, locks: &[usize]) -> usize {
     keys
 }
 
-/// The fewest keys a fixed count may ask for, whatever the method: with
-/// joint positions and no `--max-gap`, every method's count goes through
-/// the exact solver within [`count_band`], so the count must keep every gap
-/// within its own band (the ends and locks keys too).
+/// The fewest keys a fixed count may ask for: the ends and locks are keys,
+/// and every gap keeps within the limit the count is searched under. That
+/// is `--max-gap` when given, and none with the channel metric or for the
+/// count-driven methods, whose keys are their own. With joint positions the
+/// exact solver and the optimizers (whose count is reached on the chord
+/// surrogate, then by the exact solver) search within [`count_band`], so
+/// the count must keep every gap within its own band.
 fn fewest_count(config: &ExtractConfig, n: usize, locks: &[usize]) -> usize {
     match (config.metric, config.max_gap) {
         (_, Some(g)) => fewest_keys(n, Some(g), locks),
         (Metric::Channels, None) => fewest_keys(n, None, locks),
+        (Metric::Positions, None)
+            if config.method != MethodKind::Optimal && !config.method.is_optimizer() =>
+        {
+            fewest_keys(n, None, locks)
+        }
         (Metric::Positions, None) => {
             // No band is wider than WIDEST_COUNT_BAND: start from the fewest
             // keys within it, then take the first count its own band admits
@@ -407,9 +415,10 @@ fn count_error(
         why.push(match config.max_gap {
             Some(g) => format!("no gap may exceed --max-gap {g}"),
             None => format!(
-                "with --metric positions a fixed count's keys are at most twice their even \
-                 spacing apart, within {DEFAULT_SEARCH_GAP} to {WIDEST_COUNT_BAND} frames; \
-                 --max-gap G allows wider gaps"
+                "with --metric positions, --method {} searches a fixed count's keys at most \
+                 twice their even spacing apart, within {DEFAULT_SEARCH_GAP} to \
+                 {WIDEST_COUNT_BAND} frames; --max-gap G allows wider gaps",
+                config.method.name()
             ),
         });
     }
