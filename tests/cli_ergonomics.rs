@@ -150,9 +150,9 @@ fn a_closed_pipe_ends_the_run_quietly() {
 }
 
 #[test]
-fn a_picture_that_is_not_svg_is_refused_before_any_work() {
+fn a_picture_that_is_not_svg_or_png_is_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
-    let png = dir.path().join("p.png");
+    let png = dir.path().join("p.jpg");
     let out = dir.path().join("k.json");
     gwo_keys()
         .args(["extract", fixture("wave.bvh").to_str().unwrap(), "--plot"])
@@ -162,7 +162,7 @@ fn a_picture_that_is_not_svg_is_refused_before_any_work() {
         .assert()
         .code(2)
         .stderr(format!(
-            "error: --plot {}: the picture is SVG; give the file a .svg name\n",
+            "error: --plot {}: a picture is SVG or PNG; give the file a .svg or .png name\n",
             png.display()
         ));
     assert!(!png.exists() && !out.exists());

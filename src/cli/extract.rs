@@ -7,7 +7,7 @@ use clap::Args;
 
 use super::args::{SearchArgs, choice, heading};
 use super::select::SelectArgs;
-use super::{check_paths, json_line, svg_path};
+use super::{check_paths, json_line, picture_path};
 use gwo_keys::clip::motion::Motion;
 use gwo_keys::export::plot::View;
 use gwo_keys::io::bvh;
@@ -31,7 +31,7 @@ pub(crate) struct ExtractArgs {
     #[arg(short, long, value_name = "FILE", help_heading = heading::OUTPUT)]
     pub(super) output: Option<PathBuf>,
 
-    /// Also draw the key poses and a timeline to this SVG file (as `gwo-keys plot`).
+    /// Also draw the key poses and a timeline to this .svg or .png file (as `gwo-keys plot`).
     #[arg(long, value_name = "FILE", help_heading = heading::OUTPUT)]
     plot: Option<PathBuf>,
 
@@ -139,7 +139,7 @@ impl ExtractArgs {
 /// One clip's extract (a batch is [`ExtractArgs::single`]'s other case).
 pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
     if let Some(path) = &args.plot {
-        svg_path("--plot", path)?;
+        picture_path("--plot", path)?;
     }
     if let Some(path) = &args.gltf {
         gwo_keys::export::gltf::Format::of(path, "--gltf")?;
@@ -173,8 +173,17 @@ pub(crate) fn run(args: ExtractArgs) -> Result<u8> {
         gwo_keys::clip::euler::continuous_clip(&clip)
     };
     if let Some(path) = &args.plot {
-        let svg = super::plot::sheet(&angles, &keys, config.interp, args.plane, config.units)?;
-        staged.add(Some(path), svg.into_bytes())?;
+        let drawn = gwo_keys::export::plot::Keys::of(&keys, extraction.channel_keys.as_ref());
+        let picture = picture_path("--plot", path)?;
+        let bytes = super::plot::sheet(
+            &angles,
+            drawn,
+            config.interp,
+            args.plane,
+            config.units,
+            picture,
+        )?;
+        staged.add(Some(path), bytes)?;
     }
     if let Some(path) = &args.write_keys {
         // The key poses with the angles the report measured.

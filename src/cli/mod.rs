@@ -204,6 +204,12 @@ fn json_line(value: &impl serde::Serialize) -> String {
     s
 }
 
+/// The kind of picture a file name asks for (.svg or .png; `-` is SVG);
+/// any other name is refused in one line.
+fn picture_path(flag: &str, path: &Path) -> Result<gwo_keys::export::plot::Picture> {
+    gwo_keys::export::plot::Picture::of(path, flag)
+}
+
 /// Refuses a picture file whose name says it is not SVG.
 fn svg_path(flag: &str, path: &Path) -> Result<()> {
     let svg = path.as_os_str() == "-"
