@@ -1,4 +1,4 @@
-//! The contact sheet's size: a title line, a grid of figure cells that
+//! The contact sheet's size: a two-line title, a grid of figure cells that
 //! narrows (more columns, smaller cells) as poses are added, and a timeline
 //! of fixed height, so a sheet is never taller than [`MAX_HEIGHT`].
 
