@@ -430,3 +430,51 @@ fn paper_is_the_channel_metric_on_raw_angles_for_extract_and_compare() {
         .assert()
         .code(2);
 }
+
+/// The plot's plane flag is `--plane`; `--view`, its name before the `view`
+/// command, still draws the same picture, for extract and plot alike.
+#[test]
+fn the_old_plane_flag_still_draws_the_same_picture() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = fixture("wave.bvh");
+    let p = p.to_str().unwrap();
+    let draw = |flag: &str, plane: &str| {
+        let out = dir.path().join(format!("{}{plane}.svg", &flag[2..]));
+        gwo_keys()
+            .args(["extract", p, "--stable", "-o", "-", "--plot"])
+            .arg(&out)
+            .args([flag, plane])
+            .assert()
+            .success();
+        std::fs::read(out).unwrap()
+    };
+    let new = draw("--plane", "front");
+    assert_eq!(new, draw("--view", "front"));
+    assert_ne!(new, draw("--plane", "top"));
+    let keys = dir.path().join("keys.json");
+    gwo_keys()
+        .args(["extract", p, "-o"])
+        .arg(&keys)
+        .assert()
+        .success();
+    let plot = |flag: &str| {
+        let out = gwo_keys()
+            .args(["plot", p, "--keys"])
+            .arg(&keys)
+            .args([flag, "front"])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        out.stdout
+    };
+    assert_eq!(plot("--plane"), plot("--view"));
+    assert_ne!(plot("--plane"), {
+        let out = gwo_keys()
+            .args(["plot", p, "--keys"])
+            .arg(&keys)
+            .args(["--plane", "top"])
+            .output()
+            .unwrap();
+        out.stdout
+    });
+}

@@ -29,9 +29,9 @@ pub(crate) struct PlotArgs {
     #[arg(short, long, value_name = "FILE")]
     output: Option<PathBuf>,
 
-    /// Plane of the stick figures.
-    #[arg(long, value_parser = choice::<View>(), default_value = "auto")]
-    view: View,
+    /// The plane the stick figures are drawn in (--view is an older name for it).
+    #[arg(long, alias = "view", value_parser = choice::<View>(), default_value = "auto")]
+    plane: View,
 
     /// How frames between keys are rebuilt for the error curve [default: the report's, else linear].
     #[arg(long, value_parser = choice::<Interpolation>())]
@@ -62,7 +62,7 @@ pub(crate) fn run(args: PlotArgs) -> Result<()> {
         .or(stored.interp)
         .unwrap_or(Interpolation::Linear);
     let keys = Keys::of(&stored.keys, stored.channels.as_ref());
-    let bytes = sheet(&clip, keys, interp, args.view, args.units, picture)?;
+    let bytes = sheet(&clip, keys, interp, args.plane, args.units, picture)?;
     emit(args.output.as_ref(), &bytes)
 }
 
