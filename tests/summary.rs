@@ -57,14 +57,14 @@ fn naive_worst(clip: &Clip, poses: &[Vec<[f64; 3]>], i: usize, j: usize) -> f64 
     let c = clip.motion.channels();
     let (a, b) = (clip.motion.frame(i), clip.motion.frame(j));
     let mut worst: f64 = 0.0;
-    for f in i + 1..j {
+    for (f, original) in poses.iter().enumerate().take(j).skip(i + 1) {
         let t = (f - i) as f64 / (j - i) as f64;
         let row: Vec<f64> = (0..c).map(|k| a[k] + t * (b[k] - a[k])).collect();
         let one = Clip {
             motion: Motion::from_rows(1, c, row),
             ..clip.clone()
         };
-        for (p, q) in naive_pose(&one, 0).iter().zip(&poses[f]) {
+        for (p, q) in naive_pose(&one, 0).iter().zip(original) {
             let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
             worst = worst.max(d);
         }
