@@ -613,3 +613,24 @@ fn a_shared_clip_exported_is_reduced_below_its_tolerance() {
     assert!(worst <= 0.01 + 1e-6);
     assert!(u(line, "keys_after") * 4 < u(line, "keys_before"), "{line}");
 }
+
+/// Regression (found by the reduce fuzz target): a file of six keys, two
+/// tracks unevenly keyed over 8,209 s, was sampled at 30 fps to 246,278
+/// frames and the per-track solve ran for hours. Uneven keys are now
+/// sampled to at most 4 frames per key (1,000 at least).
+#[test]
+fn a_few_uneven_keys_over_hours_are_sampled_to_a_bounded_number_of_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/regressions/reduce_uneven_keys_over_hours.glb");
+    let out = dir.path().join("out.glb");
+    let records = lines(&["reduce", s(&input), "-o", s(&out)]);
+    assert_eq!(records.len(), 1);
+    let r = &records[0];
+    assert_eq!(r["frames"], 1000, "{r}");
+    assert_eq!(r["keys_before"], 6);
+    // 999 steps over the keys' span, 0.007827 s to 8209.25 s.
+    let fps = r["fps"].as_f64().unwrap();
+    assert!((fps - 999.0 / (8209.25 - 0.007827)).abs() < 1e-6, "{fps}");
+    assert!(out.is_file());
+}

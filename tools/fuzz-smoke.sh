@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every cargo-fuzz target in fuzz/ for a short fixed time (default 15 s
 # each, FUZZ_SECONDS to change it) on a seed corpus made from fixtures/, and
-# fails on the first crash (libFuzzer saves it in fuzz/artifacts/TARGET/).
+# fails on the first crash (libFuzzer saves it in fuzz/artifacts/TARGET/),
+# or on an input that runs over 2 minutes (a hang, saved as timeout-*).
 # Called from .ci/run; needs cargo-fuzz (installed by .ci/install) and the
 # release binary (for the seed reports). The machine's toolchain is stable,
 # so RUSTC_BOOTSTRAP=1 lets cargo-fuzz pass its sanitizer flags.
@@ -60,7 +61,7 @@ for t in "${targets[@]}"; do
   echo "fuzz-smoke: $t for ${seconds} s on $(ls "$seeds/$t" | wc -l) seeds"
   status=0
   RUSTC_BOOTSTRAP=1 cargo fuzz run --release "$t" "$seeds/$t" -- \
-    -max_total_time="$seconds" -rss_limit_mb=2048 -print_final_stats=1 >"$log" 2>&1 || status=$?
+    -max_total_time="$seconds" -timeout=120 -rss_limit_mb=2048 -print_final_stats=1 >"$log" 2>&1 || status=$?
   grep -E '^(Done |stat::number_of_executed_units|SUMMARY|==[0-9]+== ?ERROR)|panicked|Test unit written' "$log" || true
   if ((status != 0)); then
     { grep -m1 -A12 'panicked' "$log" || tail -n 30 "$log"; } >&2

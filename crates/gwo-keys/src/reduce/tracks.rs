@@ -296,9 +296,19 @@ pub(crate) fn choose(
     }))
 }
 
+/// Most frames an unevenly keyed animation is sampled to, for each key it
+/// holds (and a floor for short ones): the finest spacing of a file made
+/// to ask for millions of frames from a handful of keys would otherwise
+/// take the per-track solve hours.
+const FRAMES_PER_KEY: f64 = 4.0;
+/// The floor of that bound, in frames.
+const FRAMES_FLOOR: f64 = 1000.0;
+
 /// The frame rate an animation is keyed at: `asked`, else none (the
 /// reader's choice: its own key spacing when uniform), else for unevenly
-/// spaced keys the finest spacing, so most keys fall on frames.
+/// spaced keys the finest spacing, so most keys fall on frames, but no more
+/// than [`FRAMES_PER_KEY`] frames per key of the animation (at least
+/// [`FRAMES_FLOOR`] frames), which a real export never comes near.
 pub(crate) fn sampling_fps(
     tracks: &reader::Tracks,
     asked: Option<f64>,
@@ -313,6 +323,23 @@ pub(crate) fn sampling_fps(
             .flat_map(|t| t.times.windows(2).map(|w| w[1] - w[0]))
             .filter(|&g| g > reader::STEP_TOLERANCE)
             .fold(f64::INFINITY, f64::min);
+        let keys: usize = all.iter().map(|t| t.times.len()).sum();
+        let (first, last) = all
+            .iter()
+            .filter_map(|t| Some((*t.times.first()?, *t.times.last()?)))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (f, l)| {
+                (a.min(f), b.max(l))
+            });
+        let span = last - first;
+        let most = (FRAMES_PER_KEY * keys as f64).max(FRAMES_FLOOR);
+        if span.is_finite() && span > 0.0 && (!finest.is_finite() || span / finest > most) {
+            let fps = (most - 1.0) / span;
+            notes.push(format!(
+                "keys are unevenly spaced: sampled at {fps:.6} fps, {most:.0} frames at most for \
+                 the animation's {keys} keys (--fps sets the rate)"
+            ));
+            return Some(fps);
+        }
         finest.is_finite().then(|| {
             notes.push(format!(
                 "keys are unevenly spaced: sampled at {:.6} fps, the finest spacing; keys off those frames are rebuilt from the frames",
