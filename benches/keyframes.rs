@@ -1,6 +1,7 @@
 //! Criterion benches: one fitness evaluation, one GWO iteration, the exact
-//! solver (fitness, fixed count, tolerance, levels), and over joint
-//! positions one segment's cost and the exact solver's minimum fitness.
+//! solver (fitness, fixed count, tolerance, levels), over joint positions
+//! one segment's cost and the exact solver's minimum fitness, and
+//! per-channel keys (a points budget, one price).
 //!
 //! Real clips come from ../shared/mocap when it is there; otherwise a
 //! generated clip of the same shape stands in, so `cargo bench` always runs.
@@ -120,6 +121,35 @@ fn positions(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("minimum fitness (dance)", |b| {
         b.iter(|| optimal::minimum_fitness_keys(black_box(&objective)))
+    });
+    group.finish();
+    per_channel(c, &clip);
+}
+
+/// `--per-channel` keys on the dance clip: a points budget of a tenth of the
+/// frames (the bisected price, as `--ratio 0.1`) and one price alone (the
+/// fitness's one shortest path per group).
+fn per_channel(c: &mut Criterion, clip: &gwo_keys::clip::Clip) {
+    use gwo_keys::cost::per_channel::{Budget, choose, weights};
+    let (motion, skeleton) = (&clip.motion, &clip.skeleton);
+    let w = weights(motion, skeleton, Metric::Positions);
+    let points = motion.frames() * motion.channels() / 10;
+    let run = |budget: Budget, interp: Interpolation| {
+        choose(motion, skeleton, interp, &w, budget, None, usize::MAX)
+    };
+    let price = run(Budget::Points(points), Interpolation::Linear).price;
+    let mut group = c.benchmark_group("per-channel keys");
+    group.sample_size(10);
+    for (name, interp) in [
+        ("linear", Interpolation::Linear),
+        ("slerp", Interpolation::Slerp),
+    ] {
+        group.bench_function(format!("a tenth of the points, {name} (dance)"), |b| {
+            b.iter(|| run(black_box(Budget::Points(points)), interp))
+        });
+    }
+    group.bench_function("one price, linear (dance)", |b| {
+        b.iter(|| run(black_box(Budget::Price(price)), Interpolation::Linear))
     });
     group.finish();
 }

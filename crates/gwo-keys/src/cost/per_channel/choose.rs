@@ -4,17 +4,48 @@
 
 use rayon::prelude::*;
 
-use super::{ChannelKeys, Group, LineCosts, groups};
+use super::{ChannelKeys, Group, LineCosts, Spans, groups};
 use crate::clip::motion::Motion;
 use crate::clip::skeleton::Skeleton;
 use crate::cost::locks::Locks;
 use crate::vocabulary::Interpolation;
 
 /// One group's least `cost + price x keys` over its own key frames: a
-/// shortest path, stopped early where the segment's lower bound alone
-/// exceeds the best found (exact). Locked frames are never jumped over.
+/// shortest path with frames as nodes. Locked frames are never jumped over,
+/// and no segment is longer than `max_gap`.
+///
+/// The scan back from each frame `j` stops, exactly, once no earlier key can
+/// win. What makes that early is a second array, `low[i]`: a lower bound on
+/// what any path has spent by frame `i` if its last key is at or before `i`
+/// (and within reach of the frames after `i`), the open segment counted at
+/// the best-fit line's residual. A path from such a key `k <= i` to `j`
+/// costs at least `best[k] + residual(k+1..=i) + residual(i+1..j) + price`
+/// (the residual is superadditive and at most the chord's error), so at
+/// least `low[i] + bound(i, j) + price`.
+///
+/// `low[j - 1]` comes free from the scan for `j`, which computes
+/// `bound(i, j) = residual(i+1..=j-1)` for every key `i` it visits: the
+/// least `best[i] + bound(i, j)` among them, and where the scan stopped
+/// early at `i`, `low[i] + bound(i, j)` for the keys below.
 fn shortest(
     lines: &LineCosts,
+    spans: &Spans,
+    price: f64,
+    locks: Option<&Locks>,
+    max_gap: usize,
+) -> (Vec<usize>, f64) {
+    // The inner loop compiled for the usual group widths.
+    match lines.width() {
+        1 => shortest_of::<1>(lines, spans, price, locks, max_gap),
+        3 => shortest_of::<3>(lines, spans, price, locks, max_gap),
+        _ => shortest_of::<0>(lines, spans, price, locks, max_gap),
+    }
+}
+
+/// [`shortest`], its segment costs for groups of `W` channels (0: any).
+fn shortest_of<const W: usize>(
+    lines: &LineCosts,
+    spans: &Spans,
     price: f64,
     locks: Option<&Locks>,
     max_gap: usize,
@@ -23,31 +54,53 @@ fn shortest(
     if n <= 1 {
         return ((0..n).collect(), price * n as f64);
     }
-    // A group its two end keys rebuild exactly (constant or straight) needs no other.
-    let free = locks.is_none_or(|l| l.frames().is_empty()) && n <= max_gap + 1;
-    if free && lines.cost(0, n - 1) <= 0.0 {
-        return (vec![0, n - 1], 2.0 * price);
+    let free = locks.is_none_or(|l| l.frames().is_empty()) && n - 1 <= max_gap;
+    if free {
+        let ends = lines.cost(0, n - 1);
+        // A group its two end keys rebuild exactly (constant or straight)
+        // needs no other.
+        if ends <= 0.0 {
+            return (vec![0, n - 1], 2.0 * price);
+        }
+        // A key anywhere lowers the error by at most the ends' error: above
+        // that price the two ends are the answer.
+        if price > ends {
+            return (vec![0, n - 1], price + ends + price);
+        }
     }
+    let locked = locks.map_or(&[][..], |l| l.frames());
     let mut best = vec![f64::INFINITY; n];
+    let mut low = vec![0.0; n];
     let mut from = vec![0usize; n];
     best[0] = price;
+    low[0] = price;
+    let (mut floor, mut next_lock) = (0, 0);
     for j in 1..n {
-        let floor = locks
-            .and_then(|l| l.frames().iter().rev().find(|&&f| f < j).copied())
-            .unwrap_or(0);
+        // The last locked frame before `j`.
+        while next_lock < locked.len() && locked[next_lock] < j {
+            floor = locked[next_lock];
+            next_lock += 1;
+        }
         let lowest = j.saturating_sub(max_gap).max(floor);
-        let (mut b, mut at) = (f64::INFINITY, j - 1);
-        for i in (lowest..j).rev() {
-            if price + lines.bound(i, j) + price >= b {
+        // The key just before `j` first: it needs no bound.
+        let mut b = best[j - 1] + lines.cost(j - 1, j) + price;
+        let mut at = j - 1;
+        let mut least = best[j - 1];
+        for i in (lowest..j - 1).rev() {
+            let s = lines.segment(spans, i, j, if W == 0 { lines.width() } else { W });
+            if low[i] + s.to_j + price >= b {
+                least = least.min(low[i] + lines.bound(i, j));
                 break;
             }
-            let v = best[i] + lines.cost(i, j) + price;
+            least = least.min(best[i] + s.from_i);
+            let v = best[i] + s.cost + price;
             if v < b {
                 (b, at) = (v, i);
             }
         }
         best[j] = b;
         from[j] = at;
+        low[j - 1] = least;
     }
     let mut keys = vec![n - 1];
     while let Some(&k) = keys.last() {
@@ -122,11 +175,12 @@ pub fn choose(
             LineCosts::new(motion, &g.columns, &w)
         })
         .collect();
+    let spans = Spans::new(motion.frames());
     let solve_within = |price: f64, windows: &[usize]| -> Vec<(Vec<usize>, f64)> {
         lines
             .par_iter()
             .zip(windows)
-            .map(|(l, &w)| shortest(l, price * l.columns().len() as f64, locks, w))
+            .map(|(l, &w)| shortest(l, &spans, price * l.columns().len() as f64, locks, w))
             .collect()
     };
     let full = vec![max_gap; lines.len()];
@@ -315,7 +369,7 @@ mod tests {
         let m = Motion::from_rows(frames, 1, values);
         let lines = LineCosts::new(&m, &[0], &[1.0]);
         for price in [0.01, 0.3, 2.0, 40.0] {
-            let (keys, value) = shortest(&lines, price, None, usize::MAX);
+            let (keys, value) = shortest(&lines, &Spans::new(frames), price, None, usize::MAX);
             // Every key set holding both ends.
             let mut best = f64::INFINITY;
             for mask in 0u32..1 << (frames - 2) {

@@ -50,7 +50,7 @@ use crate::cost::interpolate::{reconstruct_with, spanning};
 use crate::vocabulary::Interpolation;
 use crate::vocabulary::Metric;
 pub use choose::{Budget, Chosen, choose, ends_error};
-pub use group_costs::LineCosts;
+pub use group_costs::{LineCosts, Segment, Spans};
 
 /// The channels of one group sharing a key set, and its keys.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
