@@ -304,6 +304,17 @@ impl Costs {
         }
     }
 
+    /// Computes now, in parallel, every table a backend fills on demand:
+    /// for callers that will read most segments (the exact solver), which
+    /// would otherwise fill them one at a time as it scans.
+    pub fn tabulate(&self) {
+        match &self.backend {
+            Backend::Channels(_) => {}
+            Backend::Positions(p) => p.tabulate(),
+            Backend::Chord(c) => c.tabulate(),
+        }
+    }
+
     /// The metric's tables.
     pub fn backend(&self) -> &Backend {
         &self.backend

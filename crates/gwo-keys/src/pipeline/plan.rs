@@ -204,12 +204,21 @@ impl<'a> Plan<'a> {
                 build(gaps.exact)
             }
         });
+        // The exact solver reads most short segments: their table is filled
+        // at once, in parallel, rather than row by row as it scans.
+        if config.method == MethodKind::Optimal {
+            objective.costs().tabulate();
+        }
+        if let Some(e) = &exact {
+            e.costs().tabulate();
+        }
         let levels = config.levels.map(|max| {
             let table = if gaps.levels == gaps.search {
                 objective.clone()
             } else {
                 build(gaps.levels)
             };
+            table.costs().tabulate();
             (max.min(n), table)
         });
         let mut warnings = clip.warnings.clone();

@@ -9,7 +9,8 @@
 //!
 //! Two forms:
 //! - **limited** (`Some(gap)`): every segment of up to `gap` frames is
-//!   evaluated once, in parallel, into a banded table; longer segments are
+//!   evaluated once, when first asked for, into a banded table (or all at
+//!   once, in parallel, by `tabulate`); longer segments are
 //!   not allowed (infinite cost). The heuristics search this form.
 //! - **unlimited** (`None`): short segments are tabulated and longer ones are
 //!   evaluated when asked. [`PositionCosts::bounded_cost`] evaluates a
@@ -27,6 +28,8 @@ mod trig;
 mod turn;
 
 use std::sync::Arc;
+
+use std::sync::OnceLock;
 
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
@@ -56,9 +59,10 @@ pub struct PositionCosts {
     gap: usize,
     /// Longest allowed segment; `None`: any.
     limit: Option<usize>,
-    /// cost(i, i + len) at `i * width + (len - 2)`, len in 2..=gap.
-    table: Vec<f64>,
-    width: usize,
+    /// Row `i`: cost(i, i + len) at `len - 2`, len in 2..=gap, each row
+    /// computed when first asked for ([`Self::tabulate`] computes them all
+    /// at once, in parallel) and shared by every clone.
+    table: Arc<[OnceLock<Box<[f64]>>]>,
     /// Sum over frames of the squared error with only the first and last frame as keys.
     ends_cost: f64,
     /// Mean over frames of the summed squared distance of the points to their mean.
@@ -79,20 +83,7 @@ impl PositionCosts {
         let longest = n.saturating_sub(1).max(1);
         let gap = max_gap.unwrap_or(SHORT_GAP).max(1).min(longest);
         let limit = max_gap.filter(|&g| g < longest);
-        let width = gap.saturating_sub(1).max(1);
-        let mut table = vec![f64::INFINITY; n * width];
-        table
-            .par_chunks_mut(width)
-            .enumerate()
-            .for_each(|(i, row)| {
-                let mut work = model.workspace();
-                for len in 2..=gap {
-                    if i + len >= n {
-                        break;
-                    }
-                    row[len - 2] = model.segment(i, i + len, &mut work);
-                }
-            });
+        let table = (0..n).map(|_| OnceLock::new()).collect::<Vec<_>>().into();
         let ends_cost = if n >= 3 {
             model.segment(0, n - 1, &mut model.workspace())
         } else {
@@ -105,10 +96,37 @@ impl PositionCosts {
             gap,
             limit,
             table,
-            width,
             ends_cost,
             variance,
         }
+    }
+
+    /// The tabulated costs of the segments from `i`: cost(i, i + len) at
+    /// `len - 2` for len in 2..=gap (infinite past the clip's end).
+    #[inline]
+    fn row(&self, i: usize) -> &[f64] {
+        self.table[i].get_or_init(|| self.compute_row(i))
+    }
+
+    fn compute_row(&self, i: usize) -> Box<[f64]> {
+        let mut work = self.model.workspace();
+        (2..=self.gap)
+            .map(|len| {
+                if i + len >= self.frames {
+                    f64::INFINITY
+                } else {
+                    self.model.segment(i, i + len, &mut work)
+                }
+            })
+            .collect()
+    }
+
+    /// Computes every row of the table now, in parallel: for callers that
+    /// will read most of it (the exact solver).
+    pub fn tabulate(&self) {
+        self.table.par_iter().enumerate().for_each(|(i, row)| {
+            row.get_or_init(|| self.compute_row(i));
+        });
     }
 
     /// These costs with segments longer than `gap` frames forbidden too.
@@ -144,7 +162,7 @@ impl PositionCosts {
         } else if len < 2 {
             0.0
         } else if len <= self.gap {
-            self.table[i * self.width + len - 2]
+            self.row(i)[len - 2]
         } else {
             self.model.segment(i, j, &mut self.model.workspace())
         }
@@ -189,7 +207,7 @@ impl PositionCosts {
             return within(0.0);
         }
         if len <= self.gap {
-            return within(self.table[i * self.width + len - 2]);
+            return within(self.row(i)[len - 2]);
         }
         if bound.is_finite() && !low_checked {
             let low = self.model.chord_bound(i, j, work);
@@ -233,7 +251,7 @@ impl PositionCosts {
         } else if len < 2 {
             return 0.0;
         } else if len <= self.gap {
-            return self.table[i * self.width + len - 2];
+            return self.row(i)[len - 2];
         }
         if let Some(most) = most {
             let roots = self.model.roots_share(i, j);
@@ -330,6 +348,11 @@ pub struct ChordCosts {
 }
 
 impl ChordCosts {
+    /// [`PositionCosts::tabulate`] of the true costs.
+    pub fn tabulate(&self) {
+        self.exact.tabulate();
+    }
+
     /// The estimate of segment i..j's cost (infinite beyond the gap limit).
     #[inline]
     pub fn cost(&self, i: usize, j: usize) -> f64 {
