@@ -33,7 +33,7 @@ fn shortest(
     price: f64,
     locks: Option<&Locks>,
     max_gap: usize,
-) -> (Vec<usize>, f64) {
+) -> (Vec<usize>, f64, bool) {
     // The inner loop compiled for the usual group widths.
     match lines.width() {
         1 => shortest_of::<1>(lines, spans, price, locks, max_gap),
@@ -49,10 +49,10 @@ fn shortest_of<const W: usize>(
     price: f64,
     locks: Option<&Locks>,
     max_gap: usize,
-) -> (Vec<usize>, f64) {
+) -> (Vec<usize>, f64, bool) {
     let n = lines.frames();
     if n <= 1 {
-        return ((0..n).collect(), price * n as f64);
+        return ((0..n).collect(), price * n as f64, false);
     }
     let free = locks.is_none_or(|l| l.frames().is_empty()) && n - 1 <= max_gap;
     if free {
@@ -60,12 +60,12 @@ fn shortest_of<const W: usize>(
         // A group its two end keys rebuild exactly (constant or straight)
         // needs no other.
         if ends <= 0.0 {
-            return (vec![0, n - 1], 2.0 * price);
+            return (vec![0, n - 1], 2.0 * price, false);
         }
         // A key anywhere lowers the error by at most the ends' error: above
         // that price the two ends are the answer.
         if price > ends {
-            return (vec![0, n - 1], price + ends + price);
+            return (vec![0, n - 1], price + ends + price, false);
         }
     }
     let locked = locks.map_or(&[][..], |l| l.frames());
@@ -75,6 +75,8 @@ fn shortest_of<const W: usize>(
     best[0] = price;
     low[0] = price;
     let (mut floor, mut next_lock) = (0, 0);
+    // Whether some scan stopped at the gap limit rather than by its bound.
+    let mut cut = false;
     for j in 1..n {
         // The last locked frame before `j`.
         while next_lock < locked.len() && locked[next_lock] < j {
@@ -86,10 +88,12 @@ fn shortest_of<const W: usize>(
         let mut b = best[j - 1] + lines.cost(j - 1, j) + price;
         let mut at = j - 1;
         let mut least = best[j - 1];
+        let mut stopped = false;
         for i in (lowest..j - 1).rev() {
             let s = lines.segment(spans, i, j, if W == 0 { lines.width() } else { W });
             if low[i] + s.to_j + price >= b {
                 least = least.min(low[i] + lines.bound(i, j));
+                stopped = true;
                 break;
             }
             least = least.min(best[i] + s.from_i);
@@ -98,6 +102,9 @@ fn shortest_of<const W: usize>(
                 (b, at) = (v, i);
             }
         }
+        // A scan that ran out at the gap limit, not at its bound, may have
+        // missed a key a longer reach would have taken.
+        cut |= !stopped && lowest > floor;
         best[j] = b;
         from[j] = at;
         low[j - 1] = least;
@@ -110,7 +117,7 @@ fn shortest_of<const W: usize>(
         keys.push(from[k]);
     }
     keys.reverse();
-    (keys, best[n - 1])
+    (keys, best[n - 1], cut)
 }
 
 /// The weighted error of every group keyed at its two ends alone (no
@@ -176,15 +183,25 @@ pub fn choose(
         })
         .collect();
     let spans = Spans::new(motion.frames());
-    let solve_within = |price: f64, windows: &[usize]| -> Vec<(Vec<usize>, f64)> {
-        lines
+    // Every group's path at one price per point, each scan reaching back at
+    // most its group's window; also whether every path is the one the full
+    // reach would give (no scan ran out at a window shorter than the gap
+    // limit).
+    let solve_within = |price: f64, windows: &[usize]| -> (Vec<(Vec<usize>, f64)>, bool) {
+        let paths: Vec<(Vec<usize>, f64, bool)> = lines
             .par_iter()
             .zip(windows)
             .map(|(l, &w)| shortest(l, &spans, price * l.columns().len() as f64, locks, w))
-            .collect()
+            .collect();
+        let full_reach = paths
+            .iter()
+            .zip(windows)
+            .all(|(p, &w)| !p.2 || w >= max_gap);
+        let paths = paths.into_iter().map(|(k, v, _)| (k, v)).collect();
+        (paths, full_reach)
     };
     let full = vec![max_gap; lines.len()];
-    let solve = |price: f64| solve_within(price, &full);
+    let solve = |price: f64| solve_within(price, &full).0;
     // While the price is bisected, each group's scan reaches four times its
     // longest segment at the last price (and 32 frames), within the gap limit.
     let windows_after = |paths: &[(Vec<usize>, f64)]| -> Vec<usize> {
@@ -241,6 +258,7 @@ pub fn choose(
             let mut windows = windows_after(&below);
             let widest = lines.iter().map(|l| l.columns().len()).max().unwrap_or(1);
             let slack = target / 1000 + 2 * widest;
+            let mut kept = None;
             if hi_points < target {
                 // Secant steps on log price against log points, kept inside the
                 // middle of the bracket so that it always shrinks.
@@ -252,11 +270,12 @@ pub fn choose(
                         ((a - (target as f64).ln()) / (a - b)).clamp(0.1, 0.9)
                     };
                     let mid = (lo.ln() + t * (hi.ln() - lo.ln())).exp();
-                    let paths = solve_within(mid, &windows);
+                    let (paths, full_reach) = solve_within(mid, &windows);
                     let p = points(&paths);
                     windows = windows_after(&paths);
                     if p <= target {
                         (hi, hi_points, below_price) = (mid, p, mid);
+                        kept = full_reach.then_some(paths);
                     } else {
                         (lo, lo_points) = (mid, p);
                     }
@@ -267,8 +286,12 @@ pub fn choose(
                         break;
                     }
                 }
-                // The answer's own paths, with the full reach.
-                below = solve(below_price);
+                // The answer's own paths, with the full reach (those of the
+                // bisection when its windows cut no scan short).
+                below = match kept {
+                    Some(paths) => paths,
+                    None => solve(below_price),
+                };
                 if points(&below) > target {
                     below = solve(hi);
                     below_price = hi;
@@ -369,7 +392,7 @@ mod tests {
         let m = Motion::from_rows(frames, 1, values);
         let lines = LineCosts::new(&m, &[0], &[1.0]);
         for price in [0.01, 0.3, 2.0, 40.0] {
-            let (keys, value) = shortest(&lines, &Spans::new(frames), price, None, usize::MAX);
+            let (keys, value, _) = shortest(&lines, &Spans::new(frames), price, None, usize::MAX);
             // Every key set holding both ends.
             let mut best = f64::INFINITY;
             for mask in 0u32..1 << (frames - 2) {
