@@ -9,7 +9,7 @@ mod common;
 use gwo_keys::clip::Clip;
 use gwo_keys::clip::euler::continuous_clip;
 use gwo_keys::cost::locks::Locks;
-use gwo_keys::cost::per_channel::{Budget, LineCosts, choose, weights};
+use gwo_keys::cost::per_channel::{Budget, Chosen, LineCosts, choose, weights};
 use gwo_keys::io::bvh;
 use gwo_keys::vocabulary::{Interpolation, Metric};
 use rayon::prelude::*;
@@ -40,20 +40,27 @@ fn plain(lines: &LineCosts, price: f64, locked: &[usize], max_gap: usize) -> (Ve
     (keys, best[n - 1])
 }
 
-/// Checks every group of `clip` at `price` per point against [`plain`].
-fn check(name: &str, clip: &Clip, price: f64, locked: &[usize], max_gap: usize) {
+/// The solver's per-channel keys of `clip` (linear, joint-position weights).
+fn solve(clip: &Clip, budget: Budget, locks: Option<&Locks>, max_gap: usize) -> Chosen {
     let (motion, skeleton) = (&clip.motion, &clip.skeleton);
     let w = weights(motion, skeleton, Metric::Positions);
-    let locks = (!locked.is_empty()).then(|| Locks::new(locked, motion.frames()));
-    let chosen = choose(
+    choose(
         motion,
         skeleton,
         Interpolation::Linear,
         &w,
-        Budget::Price(price),
-        locks.as_ref(),
+        budget,
+        locks,
         max_gap,
-    );
+    )
+}
+
+/// Checks every group of `clip` at `price` per point against [`plain`].
+fn check(name: &str, clip: &Clip, price: f64, locked: &[usize], max_gap: usize) {
+    let motion = &clip.motion;
+    let w = weights(motion, &clip.skeleton, Metric::Positions);
+    let locks = (!locked.is_empty()).then(|| Locks::new(locked, motion.frames()));
+    let chosen = solve(clip, Budget::Price(price), locks.as_ref(), max_gap);
     let mismatches: Vec<String> = chosen
         .keys
         .groups
@@ -100,20 +107,8 @@ fn the_early_stopped_paths_are_the_plain_shortest_paths_on_every_shared_clip() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let clip = continuous_clip(&bvh::load(&path).unwrap()).into_owned();
         // The price of about a tenth of the frames' points.
-        let (motion, skeleton) = (&clip.motion, &clip.skeleton);
-        let w = weights(motion, skeleton, Metric::Positions);
-        let width: usize = motion.channels();
-        let target = motion.frames() * width / 10;
-        let tenth = choose(
-            motion,
-            skeleton,
-            Interpolation::Linear,
-            &w,
-            Budget::Points(target),
-            None,
-            usize::MAX,
-        )
-        .price;
+        let target = clip.motion.frames() * clip.motion.channels() / 10;
+        let tenth = solve(&clip, Budget::Points(target), None, usize::MAX).price;
         for price in [tenth, tenth * 30.0] {
             check(&name, &clip, price, &[], usize::MAX);
         }
