@@ -16,17 +16,23 @@ use crate::vocabulary::Interpolation;
 ///
 /// The scan back from each frame `j` stops, exactly, once no earlier key can
 /// win. What makes that early is a second array, `low[i]`: a lower bound on
-/// what any path has spent by frame `i` if its last key is at or before `i`
-/// (and within reach of the frames after `i`), the open segment counted at
-/// the best-fit line's residual. A path from such a key `k <= i` to `j`
-/// costs at least `best[k] + residual(k+1..=i) + residual(i+1..j) + price`
-/// (the residual is superadditive and at most the chord's error), so at
-/// least `low[i] + bound(i, j) + price`.
+/// what any path has spent by frame `i` if its last key `k` is at or before
+/// `i` (and within reach of the frames after `i`), the open segment counted
+/// at the residual of the best line through the key at `k`. The chord from
+/// `k` to `j` passes through both keys, and the residual is superadditive,
+/// so that path costs at least `best[k]`, plus the residual over `k+1..=i`
+/// of the lines through the key at `k`, plus the residual over `i+1..j` of
+/// the lines through the key at `j` (`to_j` of [`LineCosts::segment`]),
+/// plus `price`: at least `low[i] + to_j + price`.
 ///
-/// `low[j - 1]` comes free from the scan for `j`, which computes
-/// `bound(i, j) = residual(i+1..=j-1)` for every key `i` it visits: the
-/// least `best[i] + bound(i, j)` among them, and where the scan stopped
-/// early at `i`, `low[i] + bound(i, j)` for the keys below.
+/// `low[j - 1]` comes free from the scan for `j`, which computes the
+/// residual over `i+1..=j-1` of the lines through the key at `i` (`from_i`)
+/// for every key `i` it visits: the least `best[i] + from_i` among them, and
+/// where the scan stopped early at `i`, `low[i]` plus the free residual over
+/// `i+1..=j-1` (`bound(i, j)`) for the keys below.
+///
+/// Also returns whether a scan ran out at `max_gap` rather than stopping at
+/// its bound (then a longer reach might have found a better key).
 fn shortest(
     lines: &LineCosts,
     spans: &Spans,
@@ -252,13 +258,13 @@ pub fn choose(
                 .sum::<f64>()
                 .max(1e-300);
             let (mut lo, mut hi) = (scale * 1e-16, scale * 10.0);
-            let mut below = solve(hi);
-            let mut below_price = hi;
-            let (mut lo_points, mut hi_points) = (usize::MAX, points(&below));
-            let mut windows = windows_after(&below);
+            // The full-reach paths at `hi`, when known (a re-solve otherwise).
+            let first = solve(hi);
+            let (mut lo_points, mut hi_points) = (usize::MAX, points(&first));
+            let mut windows = windows_after(&first);
+            let mut below = Some(first);
             let widest = lines.iter().map(|l| l.columns().len()).max().unwrap_or(1);
             let slack = target / 1000 + 2 * widest;
-            let mut kept = None;
             if hi_points < target {
                 // Secant steps on log price against log points, kept inside the
                 // middle of the bracket so that it always shrinks.
@@ -274,8 +280,10 @@ pub fn choose(
                     let p = points(&paths);
                     windows = windows_after(&paths);
                     if p <= target {
-                        (hi, hi_points, below_price) = (mid, p, mid);
-                        kept = full_reach.then_some(paths);
+                        (hi, hi_points) = (mid, p);
+                        // The windowed paths are the full reach's when no
+                        // window cut a scan short.
+                        below = full_reach.then_some(paths);
                     } else {
                         (lo, lo_points) = (mid, p);
                     }
@@ -286,25 +294,17 @@ pub fn choose(
                         break;
                     }
                 }
-                // The answer's own paths, with the full reach (those of the
-                // bisection when its windows cut no scan short).
-                below = match kept {
-                    Some(paths) => paths,
-                    None => solve(below_price),
-                };
-                if points(&below) > target {
-                    below = solve(hi);
-                    below_price = hi;
-                }
             }
-            let dual: f64 = below.iter().map(|(_, v)| v).sum::<f64>() - below_price * target as f64;
+            // The answer's own paths, with the full reach.
+            let below = below.unwrap_or_else(|| solve(hi));
+            let dual: f64 = below.iter().map(|(_, v)| v).sum::<f64>() - hi * target as f64;
             let exact = points(&below) == target;
             finish(&mut groups, below);
             fill(&mut groups, &lines, target);
             let error = error_of(&groups);
             Chosen {
                 keys: ChannelKeys { groups },
-                price: below_price,
+                price: hi,
                 error,
                 error_bound: Some(if exact {
                     error

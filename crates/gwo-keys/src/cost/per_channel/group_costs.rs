@@ -1,8 +1,9 @@
 //! Straight-line costs of one group of channels sharing a key set, from
 //! prefix sums: the summed weighted squared distance of the frames between
-//! two keys from the chord between them, and a lower bound on it that only
-//! grows as the segment grows (the best-fit line's residual), which lets the
-//! shortest path stop scanning early and stay exact.
+//! two keys from the chord between them, and lower bounds on it (the
+//! least-squares residual of the best line through the frames, free or
+//! through one of the keys), which let the shortest path stop scanning early
+//! and stay exact.
 
 use crate::clip::motion::Motion;
 
@@ -95,14 +96,8 @@ impl LineCosts {
         let mut total = 0.0;
         for (c, &w) in self.weights.iter().enumerate() {
             let (sx, sxx, sux) = self.over(c, i + 1, j, i as f64);
-            let a = self.values[i * width + c];
-            let slope = (self.values[j * width + c] - a) / len;
-            // Σ (x - a - slope u)²
-            let r = sxx - 2.0 * a * sx - 2.0 * slope * sux
-                + m * a * a
-                + 2.0 * a * slope * su
-                + slope * slope * suu;
-            total += w * r.max(0.0);
+            let (a, b) = (self.values[i * width + c], self.values[j * width + c]);
+            total += w * chord_error(sx, sxx, sux, a, b, len, m, su, suu).max(0.0);
         }
         total
     }
@@ -151,12 +146,7 @@ impl LineCosts {
             let sx = x1 - x0;
             let (sxx, sux) = (xx1 - xx0, (nx1 - nx0) - origin * sx);
             let (a, b, w) = (at_i[c], at_j[c], weights[c]);
-            let slope = (b - a) / len;
-            let r = sxx - 2.0 * a * sx - 2.0 * slope * sux
-                + m * a * a
-                + 2.0 * a * slope * su
-                + slope * slope * suu;
-            cost += w * r.max(0.0);
+            cost += w * chord_error(sx, sxx, sux, a, b, len, m, su, suu).max(0.0);
             // About the key at i: y = x - a against u.
             let yy = sxx - 2.0 * a * sx + m * a * a;
             let uy = sux - a * su;
@@ -221,6 +211,28 @@ impl LineCosts {
     pub fn total(&self, keys: &[usize]) -> f64 {
         keys.windows(2).map(|w| self.cost(w[0], w[1])).sum()
     }
+}
+
+/// One channel's squared distance from the chord `a..b` over a segment's
+/// `m = len - 1` interior frames, Σ (x - a - slope u)², from its sums Σx,
+/// Σx² and Σux and those of u (`su`, `suu`): the one formula of
+/// [`LineCosts::cost`] and [`LineCosts::segment`], so that both give the
+/// same bits.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn chord_error(
+    sx: f64,
+    sxx: f64,
+    sux: f64,
+    a: f64,
+    b: f64,
+    len: f64,
+    m: f64,
+    su: f64,
+    suu: f64,
+) -> f64 {
+    let slope = (b - a) / len;
+    sxx - 2.0 * a * sx - 2.0 * slope * sux + m * a * a + 2.0 * a * slope * su + slope * slope * suu
 }
 
 /// One segment's cost and bounds: [`LineCosts::segment`].

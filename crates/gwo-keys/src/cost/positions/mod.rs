@@ -27,9 +27,7 @@ mod prefix;
 mod trig;
 mod turn;
 
-use std::sync::Arc;
-
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
