@@ -19,6 +19,23 @@ fn gwo(args: &[&str]) -> std::process::Output {
         .expect("the binary runs")
 }
 
+/// `extract CLIP --per-channel --ratio 0.1`'s report, as the pages above show it.
+fn per_channel_report(clip: &Path) -> Value {
+    let out = gwo(&[
+        "extract",
+        clip.to_str().unwrap(),
+        "--per-channel",
+        "--ratio",
+        "0.1",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 /// The cards an index holds: the JSON array after `const cards = `.
 fn cards(index: &Path) -> Vec<Value> {
     let text = std::fs::read_to_string(index).unwrap();
@@ -294,17 +311,7 @@ fn view_writes_one_page_and_refuses_what_it_cannot_write() {
         "-o",
         html.to_str().unwrap(),
     ]);
-    let per: Value = serde_json::from_slice(
-        &gwo(&[
-            "extract",
-            wave.to_str().unwrap(),
-            "--per-channel",
-            "--ratio",
-            "0.1",
-        ])
-        .stdout,
-    )
-    .unwrap();
+    let per = per_channel_report(&wave);
     let stderr = String::from_utf8_lossy(&out.stderr);
     let part = format!(
         "): {} key points on {} of {} frames",
@@ -405,17 +412,7 @@ fn a_pose_strip_holds_at_most_24_poses_whatever_the_keys() {
     );
     // Per-channel: the library's rule, and a lane per group.
     let page = view(&["--per-channel", "--ratio", "0.1"]);
-    let report: Value = serde_json::from_slice(
-        &gwo(&[
-            "extract",
-            wave.to_str().unwrap(),
-            "--per-channel",
-            "--ratio",
-            "0.1",
-        ])
-        .stdout,
-    )
-    .unwrap();
+    let report = per_channel_report(&wave);
     let groups: gwo_keys::cost::per_channel::ChannelKeys =
         serde_json::from_value(report["channel_keys"].clone()).unwrap();
     assert!(

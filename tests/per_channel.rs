@@ -7,6 +7,8 @@
 
 mod common;
 
+use common::succeed;
+
 use std::process::Command;
 
 use gwo_keys::clip::Clip;
@@ -24,17 +26,6 @@ use gwo_keys::vocabulary::Target;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gwo-keys"))
-}
-
-/// Runs `command`, which must succeed; its stdout.
-fn succeed(command: &mut Command) -> Vec<u8> {
-    let out = command.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out.stdout
 }
 
 fn config(metric: Metric, target: Target) -> ExtractConfig {

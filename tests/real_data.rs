@@ -434,18 +434,13 @@ fn paper_flag_reproduces_the_exact_column_of_table_1() {
         (mocap.join("cmu_10_01_kick_ball_daz.bvh"), 802, 17),
         (paper.join("cmu_05_04_dance_arabesque.bvh"), 1199, 33),
     ] {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_gwo-keys"))
-            .arg("extract")
-            .arg(&clip)
-            .args(["--paper", "--method", "optimal", "--stable"])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        let out = common::succeed(
+            std::process::Command::new(env!("CARGO_BIN_EXE_gwo-keys"))
+                .arg("extract")
+                .arg(&clip)
+                .args(["--paper", "--method", "optimal", "--stable"]),
         );
-        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let report: serde_json::Value = serde_json::from_slice(&out).unwrap();
         assert_eq!(report["range_frames"], frames, "{}", clip.display());
         assert_eq!(report["count"], keys, "{}", clip.display());
         assert_eq!(report["metric"], "channels");

@@ -26,6 +26,17 @@ pub const VALID_FIXTURES: [&str; 10] = [
     "repeated_axes.bvh",
 ];
 
+/// Runs `command`, which must succeed (else its stderr is the failure); its stdout.
+pub fn succeed(command: &mut std::process::Command) -> Vec<u8> {
+    let out = command.output().expect("the command runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
 /// `fixtures/NAME`.
 pub fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
